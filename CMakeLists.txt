@@ -1,0 +1,74 @@
+cmake_minimum_required(VERSION 3.25)
+project(tdctm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Eigen's float speed on this class of CPU comes from AVX-512/AVX2 code paths (about 4.5x on
+# small float matrix products), so local builds use -march=native. Portable binaries: OFF.
+option(TDCTM_NATIVE "Compile for the building machine's CPU (-march=native)" ON)
+option(TDCTM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TDCTM_BUILD_BENCH "Build the Google Benchmark programs under bench/" ON)
+option(TDCTM_BUILD_TESTS "Build the GoogleTest suite under tests/" ON)
+
+if(TDCTM_NATIVE)
+  add_compile_options(-march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(TDCTM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(toml11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(SQLite3 REQUIRED)
+# Debian's OMPL 1.5.2 config gives variables (OMPL_INCLUDE_DIRS, OMPL_LIBRARIES), not a target.
+find_package(ompl REQUIRED)
+# NLopt's C++ library has its own config under cmake/nlopt_cxx; the plain one is the C API.
+find_package(NLopt REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/nlopt_cxx NO_DEFAULT_PATH)
+find_package(Ceres REQUIRED)
+# Ipopt ships only a pkg-config file (which also supplies the -DHAVE_CSTDDEF its headers need).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+add_library(tdctm_ompl INTERFACE)
+target_include_directories(tdctm_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(tdctm_ompl INTERFACE ${OMPL_LIBRARIES})
+
+# Version and commit, refreshed at every build (not only at configure time).
+add_custom_target(tdctm_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/tdctm/version_info.hpp
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/tdctm/version_info.hpp)
+
+file(GLOB_RECURSE TDCTM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(FILTER TDCTM_CORE_SOURCES EXCLUDE REGEX "/src/cli/main\\.cpp$")
+add_library(tdctm_core STATIC ${TDCTM_CORE_SOURCES})
+add_dependencies(tdctm_core tdctm_version)
+target_include_directories(tdctm_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(tdctm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json toml11::toml11
+                      SQLite::SQLite3 Threads::Threads)
+target_compile_definitions(tdctm_core PUBLIC TDCTM_CXX_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+
+# Solvers: one folder each, listed in solvers/CMakeLists.txt (one line per solver).
+add_subdirectory(solvers)
+
+add_executable(tdctm src/cli/main.cpp)
+target_link_libraries(tdctm PRIVATE tdctm_solvers tdctm_core CLI11::CLI11)
+
+if(TDCTM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TDCTM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

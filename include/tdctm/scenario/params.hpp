@@ -1,0 +1,90 @@
+// Every parameter of SPEC.md, with its default. The simulator's single source of truth.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace tdctm::scenario {
+
+enum class Layout { kGrid, kClusters };
+enum class Fading { kRician, kLosOnly };
+
+struct CityParams {
+  double area_m = 1000.0;            // D
+  double built_fraction = 0.3;       // alpha, in (0, 1)
+  double buildings_per_km2 = 144.0;  // beta
+  double height_scale_m = 50.0;      // lambda: Rayleigh scale
+  double height_min_m = 10.0;
+  double height_max_m = 50.0;
+  Layout layout = Layout::kGrid;
+  std::uint64_t seed = 1;
+};
+
+struct GtParams {
+  int count = 25;                 // K
+  double file_size_bits = 20e6;   // D_k
+  std::uint64_t seed = 1;
+};
+
+struct ChannelParams {
+  double carrier_hz = 2e9;
+  double eta_los_db = 0.1;
+  double eta_nlos_db = 21.0;
+  double rician_factor_db = 15.0;  // G
+  int antennas = 12;               // N_t
+  double tx_power_dbm = 10.0;      // P, per stream
+  double noise_dbm = -75.0;        // sigma^2
+  double snr_threshold_db = 0.0;   // rho_th
+  double bandwidth_hz = 5e6;       // W
+  Fading fading = Fading::kRician;
+};
+
+struct UavParams {
+  double max_speed_mps = 20.0;  // v_max
+  double flight_time_s = 2.5;   // delta_ft
+  double z_min_m = 75.0;
+  double z_max_m = 125.0;
+};
+
+struct MissionParams {
+  int max_steps = 200;            // N_max
+  double kappa_cov = 10.0;
+  double kappa_dis = 2.0;         // pheromone lost per step without service
+  double boundary_penalty = 10.0; // P_ob
+  int realizations = 25;
+  std::uint64_t seed = 1;         // seeds of the realizations (start positions, fading)
+};
+
+struct Params {
+  std::string preset = "paper";
+  CityParams city;
+  GtParams gts;
+  ChannelParams channel;
+  UavParams uav;
+  MissionParams mission;
+};
+
+// Road width between the 3 x 3 clusters of layout "clusters": 5 % of D (50 m for D = 1 km),
+// about a four-lane street with sidewalks; no road along the outer edge.
+double cluster_road_width_m(const CityParams& c);
+
+// Building count per side for the grid layout: round(sqrt(beta D^2 / 1e6)), at least 1.
+int buildings_per_side(const CityParams& c);
+
+const char* to_string(Layout l);
+const char* to_string(Fading f);
+
+// The names of the presets, the paper's first.
+std::vector<std::string> preset_names();
+// Sets the five city values of a preset; throws ScenarioError for an unknown name.
+void apply_preset(Params& p, const std::string& name);
+
+// Canonical, ordered JSON of every parameter (the scenario's identity).
+nlohmann::json to_json(const Params& p);
+// A stable 64-bit hash (FNV-1a) over the canonical text of every parameter and seed,
+// printed as 16 hex digits.
+std::string scenario_hash(const Params& p);
+
+}  // namespace tdctm::scenario

@@ -1,0 +1,1 @@
+# One line per solver (folder name; '+' not allowed in folder names).

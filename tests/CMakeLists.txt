@@ -1,0 +1,13 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# One executable per tests/test_*.cpp, each test discovered by ctest.
+file(GLOB TDCTM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src IN LISTS TDCTM_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE tdctm_solvers tdctm_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE TDCTM_BINARY="$<TARGET_FILE:tdctm>"
+                             TDCTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  add_dependencies(${name} tdctm)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endforeach()
