@@ -51,7 +51,7 @@ add_custom_target(tdctm_version
   BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/tdctm/version_info.hpp)
 
 file(GLOB_RECURSE TDCTM_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(FILTER TDCTM_CORE_SOURCES EXCLUDE REGEX "/src/cli/main\\.cpp$")
+list(FILTER TDCTM_CORE_SOURCES EXCLUDE REGEX "/src/cli/")
 add_library(tdctm_core STATIC ${TDCTM_CORE_SOURCES})
 add_dependencies(tdctm_core tdctm_version)
 target_include_directories(tdctm_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE_BINARY_DIR}/generated)
@@ -62,7 +62,8 @@ target_compile_definitions(tdctm_core PUBLIC TDCTM_CXX_COMPILER="${CMAKE_CXX_COM
 # Solvers: one folder each, listed in solvers/CMakeLists.txt (one line per solver).
 add_subdirectory(solvers)
 
-add_executable(tdctm src/cli/main.cpp)
+file(GLOB TDCTM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(tdctm ${TDCTM_CLI_SOURCES})
 target_link_libraries(tdctm PRIVATE tdctm_solvers tdctm_core CLI11::CLI11)
 
 if(TDCTM_BUILD_TESTS)

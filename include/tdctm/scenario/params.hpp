@@ -86,5 +86,8 @@ nlohmann::json to_json(const Params& p);
 // A stable 64-bit hash (FNV-1a) over the canonical text of every parameter and seed,
 // printed as 16 hex digits.
 std::string scenario_hash(const Params& p);
+// The same without the evaluation settings (mission.realizations, mission.seed): the identity
+// of the world a policy is trained in (city, GTs, channel, UAV, MDP). Checkpoints carry it.
+std::string world_hash(const Params& p);
 
 }  // namespace tdctm::scenario

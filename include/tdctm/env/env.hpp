@@ -1,0 +1,127 @@
+// The mission MDP of SPEC section 6: reset(realization), step(action), the state vector, the
+// reward and the facts of each step; and a rollout that plays a policy to the end.
+// Model / workspace split: the Params, City and ChannelModel are shared read-only; an Env is
+// one thread's workspace, and a step allocates nothing.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "tdctm/channel/channel.hpp"
+#include "tdctm/city/city.hpp"
+#include "tdctm/scenario/params.hpp"
+
+namespace tdctm::env {
+
+// v in m/s, phi (pitch from +z) and theta (heading from +x) in radians.
+struct Action {
+  double v = 0, phi = 0, theta = 0;
+};
+
+// One realization of a scenario: the UAV's start and the fading seed (SPEC 3 and 8).
+struct Realization {
+  int index = 0;
+  Vec3 start;
+  std::uint64_t fading_seed = 0;
+};
+// Realization `index` of the scenario: a pure function of (mission.seed, index).
+Realization make_realization(const scenario::Params& p, const city::City& c, int index);
+
+struct StepInfo {
+  int n = 0;               // step index, from 1
+  Vec3 position;           // after the move (or where the UAV stayed)
+  bool moved = true;       // false exactly when the move was cancelled (a violation)
+  std::span<const int> woken;  // GTs served in this step, by index
+  int groups = 0;          // zero-forcing groups used
+  double hover_s = 0;
+  double duration_s = 0;   // delta_ft + hover
+  double zeta = 0;
+  double reward = 0;
+  bool done = false;
+  bool success = false;
+};
+
+struct Metrics {
+  bool success = false;
+  double mission_time_s = 0;
+  int steps = 0;
+  double flight_distance_m = 0;
+  double hover_time_s = 0;
+  int served = 0;
+  int violations = 0;
+};
+
+class Env {
+ public:
+  Env(const scenario::Params& p, const city::City& city, const channel::ChannelModel& model);
+
+  void reset(const Realization& r);
+  // Plays one step. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
+  // infinite component throws std::invalid_argument (a caller error).
+  const StepInfo& step(const Action& a);
+
+  // State of SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)].
+  std::span<const float> observation() const { return obs_; }
+  int state_dim() const { return 2 * k_ + 4; }
+
+  const scenario::Params& params() const { return *p_; }
+  const city::City& city() const { return *city_; }
+  const channel::ChannelModel& model() const { return *model_; }
+  const Realization& realization() const { return real_; }
+  Vec3 position() const { return q_; }
+  bool served(int k) const { return served_[k] != 0; }
+  int served_count() const { return served_count_; }
+  int gt_count() const { return k_; }
+  int step_index() const { return n_; }
+  double zeta() const { return zeta_; }
+  bool done() const { return done_; }
+  const Metrics& metrics() const { return metrics_; }
+  const StepInfo& last_step() const { return info_; }
+
+  // Whether q lies in the flight box and outside every building.
+  bool admissible(const Vec3& q) const;
+
+ private:
+  void write_observation();
+
+  const scenario::Params* p_;
+  const city::City* city_;
+  const channel::ChannelModel* model_;
+  int k_;
+  Realization real_;
+  Vec3 q_;
+  int n_ = 0;
+  double zeta_ = 0;
+  bool done_ = false;
+  int served_count_ = 0;
+  std::vector<unsigned char> served_, broadcast_;
+  std::vector<int> woken_;
+  std::vector<double> woken_rho1_, woken_gain_;
+  std::vector<float> obs_;
+  channel::ServiceWorkspace ws_;
+  StepInfo info_;
+  Metrics metrics_;
+};
+
+// A policy maps the environment's current state (observation, position, served flags) to an
+// action.
+using Policy = std::function<Action(const Env&)>;
+
+struct TrajectoryPoint {
+  int n = 0;
+  Vec3 position;
+  int served = 0;  // GTs served so far
+  double hover_s = 0;
+  double time_s = 0;  // mission time so far
+};
+
+struct RolloutResult {
+  Metrics metrics;
+  std::vector<TrajectoryPoint> trajectory;  // from n = 0 (the start)
+};
+
+// Plays `policy` from the realization's start to the end of the episode.
+RolloutResult rollout(Env& env, const Realization& r, const Policy& policy);
+
+}  // namespace tdctm::env

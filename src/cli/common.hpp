@@ -1,0 +1,45 @@
+// Shared pieces of the tdctm subcommands: scenario options, errors, JSON printing.
+#pragma once
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "tdctm/scenario/load.hpp"
+
+namespace tdctm::cli {
+
+// A usage error: printed as one line, exit code 2.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ScenarioArgs {
+  std::string file, preset, fading;
+  std::string K;  // one value, or a comma list where a command sweeps
+  std::string seed, city_seed, gt_seed, realizations;
+  CLI::Option *o_preset = nullptr, *o_fading = nullptr, *o_K = nullptr, *o_seed = nullptr,
+              *o_city = nullptr, *o_gt = nullptr, *o_real = nullptr;
+};
+
+void add_scenario_options(CLI::App* app, ScenarioArgs& a, bool k_list = false);
+// Overrides from the flags given; K only when it is a single value.
+scenario::Overrides overrides_of(const ScenarioArgs& a);
+// The list of K values of --K (empty when not given).
+std::vector<int> k_values(const ScenarioArgs& a);
+// The scenario the flags describe (for --K lists: with the first value).
+scenario::Params load(const ScenarioArgs& a);
+
+long long parse_int(const std::string& flag, const std::string& v, long long lo, long long hi);
+double parse_real(const std::string& flag, const std::string& v);
+
+// Writes JSON to stdout; doubles at full round-trip precision.
+void print_json(const nlohmann::json& j);
+
+void register_city(CLI::App& app);
+void register_inspect(CLI::App& app);
+void register_rollout(CLI::App& app);
+
+}  // namespace tdctm::cli

@@ -1,0 +1,43 @@
+// The tdctm command: one subcommand per job; every error is one line on stderr, exit code 2.
+#include <cstdio>
+#include <iostream>
+
+#include "common.hpp"
+#include "tdctm/version_info.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"tdctm: 3D trajectory design for a multi-antenna UAV serving ground terminals.\n"
+               "Runs the paper's DRL-TDCTM and classical planners on one simulator."};
+  app.set_version_flag("--version", std::string("tdctm ") + TDCTM_VERSION + " (commit " +
+                                        TDCTM_COMMIT + ")");
+  app.require_subcommand(0, 1);
+  tdctm::cli::register_city(app);
+  tdctm::cli::register_inspect(app);
+  tdctm::cli::register_rollout(app);
+  try {
+    app.parse(argc, argv);
+    if (app.get_subcommands().empty()) {
+      std::cout << app.help();
+      return 0;
+    }
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "tdctm: error: " << e.what() << '\n';
+    return 2;
+  } catch (const tdctm::scenario::ScenarioError& e) {
+    std::cerr << "tdctm: error: " << e.what() << '\n';
+    return 2;
+  } catch (const tdctm::cli::UsageError& e) {
+    std::cerr << "tdctm: error: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "tdctm: internal error: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}

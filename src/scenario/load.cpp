@@ -1,0 +1,315 @@
+#include "tdctm/scenario/load.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <toml.hpp>
+
+namespace tdctm::scenario {
+
+namespace {
+
+enum class Kind { kReal, kInt, kSeed, kLayout, kFading };
+
+// One settable parameter: its dotted key and where it lives in Params.
+struct Field {
+  const char* key;
+  Kind kind;
+  std::function<void*(Params&)> ref;
+};
+
+template <class T>
+std::function<void*(Params&)> at(T Params::*sec, auto member) {
+  return [sec, member](Params& p) -> void* { return &((p.*sec).*member); };
+}
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> f = {
+      {"city.area_m", Kind::kReal, at(&Params::city, &CityParams::area_m)},
+      {"city.built_fraction", Kind::kReal, at(&Params::city, &CityParams::built_fraction)},
+      {"city.buildings_per_km2", Kind::kReal, at(&Params::city, &CityParams::buildings_per_km2)},
+      {"city.height_scale_m", Kind::kReal, at(&Params::city, &CityParams::height_scale_m)},
+      {"city.height_min_m", Kind::kReal, at(&Params::city, &CityParams::height_min_m)},
+      {"city.height_max_m", Kind::kReal, at(&Params::city, &CityParams::height_max_m)},
+      {"city.layout", Kind::kLayout, at(&Params::city, &CityParams::layout)},
+      {"city.seed", Kind::kSeed, at(&Params::city, &CityParams::seed)},
+      {"gts.count", Kind::kInt, at(&Params::gts, &GtParams::count)},
+      {"gts.file_size_bits", Kind::kReal, at(&Params::gts, &GtParams::file_size_bits)},
+      {"gts.seed", Kind::kSeed, at(&Params::gts, &GtParams::seed)},
+      {"channel.carrier_hz", Kind::kReal, at(&Params::channel, &ChannelParams::carrier_hz)},
+      {"channel.eta_los_db", Kind::kReal, at(&Params::channel, &ChannelParams::eta_los_db)},
+      {"channel.eta_nlos_db", Kind::kReal, at(&Params::channel, &ChannelParams::eta_nlos_db)},
+      {"channel.rician_factor_db", Kind::kReal,
+       at(&Params::channel, &ChannelParams::rician_factor_db)},
+      {"channel.antennas", Kind::kInt, at(&Params::channel, &ChannelParams::antennas)},
+      {"channel.tx_power_dbm", Kind::kReal, at(&Params::channel, &ChannelParams::tx_power_dbm)},
+      {"channel.noise_dbm", Kind::kReal, at(&Params::channel, &ChannelParams::noise_dbm)},
+      {"channel.snr_threshold_db", Kind::kReal,
+       at(&Params::channel, &ChannelParams::snr_threshold_db)},
+      {"channel.bandwidth_hz", Kind::kReal, at(&Params::channel, &ChannelParams::bandwidth_hz)},
+      {"channel.fading", Kind::kFading, at(&Params::channel, &ChannelParams::fading)},
+      {"uav.max_speed_mps", Kind::kReal, at(&Params::uav, &UavParams::max_speed_mps)},
+      {"uav.flight_time_s", Kind::kReal, at(&Params::uav, &UavParams::flight_time_s)},
+      {"uav.z_min_m", Kind::kReal, at(&Params::uav, &UavParams::z_min_m)},
+      {"uav.z_max_m", Kind::kReal, at(&Params::uav, &UavParams::z_max_m)},
+      {"mission.max_steps", Kind::kInt, at(&Params::mission, &MissionParams::max_steps)},
+      {"mission.kappa_cov", Kind::kReal, at(&Params::mission, &MissionParams::kappa_cov)},
+      {"mission.kappa_dis", Kind::kReal, at(&Params::mission, &MissionParams::kappa_dis)},
+      {"mission.boundary_penalty", Kind::kReal,
+       at(&Params::mission, &MissionParams::boundary_penalty)},
+      {"mission.realizations", Kind::kInt, at(&Params::mission, &MissionParams::realizations)},
+      {"mission.seed", Kind::kSeed, at(&Params::mission, &MissionParams::seed)},
+  };
+  return f;
+}
+
+const Field* find_field(const std::string& key) {
+  for (const auto& f : fields())
+    if (key == f.key) return &f;
+  return nullptr;
+}
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+[[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& what) {
+  throw ScenarioError(key + " = " + value + ": " + what);
+}
+
+// Stores a value into a field, checking its type; range checks are validate()'s.
+void assign_real(const Field& f, Params& p, double v, const std::string& shown) {
+  if (!std::isfinite(v)) fail(f.key, shown, "must be a finite number");
+  *static_cast<double*>(f.ref(p)) = v;
+}
+
+void assign_int(const Field& f, Params& p, long long v, const std::string& shown) {
+  if (f.kind == Kind::kSeed) {
+    if (v < 0) fail(f.key, shown, "a seed must be an integer >= 0");
+    *static_cast<std::uint64_t*>(f.ref(p)) = static_cast<std::uint64_t>(v);
+    return;
+  }
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+    fail(f.key, shown, "out of the range of a 32-bit integer");
+  *static_cast<int*>(f.ref(p)) = static_cast<int>(v);
+}
+
+void assign_text(const Field& f, Params& p, const std::string& v) {
+  if (f.kind == Kind::kLayout) {
+    if (v == "grid")
+      *static_cast<Layout*>(f.ref(p)) = Layout::kGrid;
+    else if (v == "clusters")
+      *static_cast<Layout*>(f.ref(p)) = Layout::kClusters;
+    else
+      fail(f.key, "\"" + v + "\"", "allowed: \"grid\", \"clusters\"");
+    return;
+  }
+  if (v == "rician")
+    *static_cast<Fading*>(f.ref(p)) = Fading::kRician;
+  else if (v == "los_only")
+    *static_cast<Fading*>(f.ref(p)) = Fading::kLosOnly;
+  else
+    fail(f.key, "\"" + v + "\"", "allowed: \"rician\", \"los_only\"");
+}
+
+const char* kind_name(Kind k) {
+  switch (k) {
+    case Kind::kReal: return "a number";
+    case Kind::kInt: return "an integer";
+    case Kind::kSeed: return "an integer >= 0";
+    default: return "a string";
+  }
+}
+
+void assign_toml(const Field& f, Params& p, const toml::value& v) {
+  const std::string shown = toml::format(v);
+  switch (f.kind) {
+    case Kind::kReal:
+      if (v.is_floating()) return assign_real(f, p, v.as_floating(), shown);
+      if (v.is_integer()) return assign_real(f, p, static_cast<double>(v.as_integer()), shown);
+      break;
+    case Kind::kInt:
+    case Kind::kSeed:
+      if (v.is_integer()) return assign_int(f, p, v.as_integer(), shown);
+      break;
+    default:
+      if (v.is_string()) return assign_text(f, p, v.as_string().str);
+      break;
+  }
+  fail(f.key, shown, std::string("wrong type; must be ") + kind_name(f.kind));
+}
+
+void check_range(const std::string& key, double v, double lo, double hi, bool lo_open,
+                 bool hi_open, const std::string& allowed) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  if (!ok) fail(key, fmt(v), "allowed: " + allowed);
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+void validate(const Params& p) {
+  const auto& c = p.city;
+  auto pos = [](const char* k, double v) { check_range(k, v, 0, kInf, true, true, "> 0"); };
+  pos("city.area_m", c.area_m);
+  check_range("city.built_fraction", c.built_fraction, 0, 1, true, true, "in (0, 1)");
+  pos("city.buildings_per_km2", c.buildings_per_km2);
+  pos("city.height_scale_m", c.height_scale_m);
+  check_range("city.height_min_m", c.height_min_m, 0, kInf, false, true, ">= 0");
+  check_range("city.height_max_m", c.height_max_m, c.height_min_m, kInf, false, true,
+              ">= city.height_min_m (" + fmt(c.height_min_m) + ")");
+  const int n = buildings_per_side(c);
+  if (n > 1000)
+    fail("city.buildings_per_km2", fmt(c.buildings_per_km2),
+         "gives " + std::to_string(n) + " buildings per side; at most 1000 allowed");
+  if (c.layout == Layout::kClusters) {
+    const int m = std::max(1, static_cast<int>(std::lround(n / 3.0)));
+    const double cluster = (c.area_m - 2 * cluster_road_width_m(c)) / 3.0;
+    const double side = std::sqrt(c.built_fraction * c.area_m * c.area_m / (9.0 * m * m));
+    if (side >= cluster / m)
+      fail("city.built_fraction", fmt(c.built_fraction),
+           "too large for layout \"clusters\": buildings of side " + fmt(side) +
+               " m do not fit a cluster pitch of " + fmt(cluster / m) + " m");
+  }
+  if (p.gts.count < 1 || p.gts.count > 10000)
+    fail("gts.count", std::to_string(p.gts.count), "allowed: 1 to 10000");
+  pos("gts.file_size_bits", p.gts.file_size_bits);
+
+  const auto& ch = p.channel;
+  pos("channel.carrier_hz", ch.carrier_hz);
+  check_range("channel.eta_los_db", ch.eta_los_db, 0, kInf, false, true, ">= 0");
+  check_range("channel.eta_nlos_db", ch.eta_nlos_db, 0, kInf, false, true, ">= 0");
+  check_range("channel.rician_factor_db", ch.rician_factor_db, -100, 100, false, false,
+              "in [-100, 100]");
+  if (ch.antennas < 1 || ch.antennas > 256)
+    fail("channel.antennas", std::to_string(ch.antennas), "allowed: 1 to 256");
+  check_range("channel.tx_power_dbm", ch.tx_power_dbm, -100, 100, false, false, "in [-100, 100]");
+  check_range("channel.noise_dbm", ch.noise_dbm, -250, 100, false, false, "in [-250, 100]");
+  check_range("channel.snr_threshold_db", ch.snr_threshold_db, -100, 100, false, false,
+              "in [-100, 100]");
+  pos("channel.bandwidth_hz", ch.bandwidth_hz);
+
+  const auto& u = p.uav;
+  check_range("uav.max_speed_mps", u.max_speed_mps, 0, kInf, true, true, "> 0");
+  pos("uav.flight_time_s", u.flight_time_s);
+  check_range("uav.z_min_m", u.z_min_m, 0, kInf, true, true,
+              "> 0 (the ground terminals stand at z = 0)");
+  check_range("uav.z_max_m", u.z_max_m, u.z_min_m, kInf, true, true,
+              "> uav.z_min_m (" + fmt(u.z_min_m) + ")");
+
+  const auto& m = p.mission;
+  if (m.max_steps < 1 || m.max_steps > 1000000)
+    fail("mission.max_steps", std::to_string(m.max_steps), "allowed: 1 to 1000000");
+  pos("mission.kappa_cov", m.kappa_cov);
+  check_range("mission.kappa_dis", m.kappa_dis, 0, kInf, false, true, ">= 0");
+  check_range("mission.boundary_penalty", m.boundary_penalty, 0, kInf, false, true, ">= 0");
+  if (m.realizations < 1 || m.realizations > 1000000)
+    fail("mission.realizations", std::to_string(m.realizations), "allowed: 1 to 1000000");
+}
+
+void set_by_name(Params& p, const std::string& key, const std::string& value) {
+  if (key == "preset") return apply_preset(p, value);
+  const Field* f = find_field(key);
+  if (!f) {
+    std::string allowed = "preset";
+    for (const auto& x : fields()) (allowed += ", ") += x.key;
+    throw ScenarioError("unknown parameter \"" + key + "\"; known: " + allowed);
+  }
+  if (f->kind == Kind::kLayout || f->kind == Kind::kFading) return assign_text(*f, p, value);
+  errno = 0;
+  char* end = nullptr;
+  if (f->kind == Kind::kReal) {
+    const double v = std::strtod(value.c_str(), &end);
+    if (value.empty() || *end != '\0' || errno == ERANGE)
+      fail(key, "\"" + value + "\"", "must be a number");
+    return assign_real(*f, p, v, value);
+  }
+  const long long v = std::strtoll(value.c_str(), &end, 10);
+  if (value.empty() || *end != '\0' || errno == ERANGE)
+    fail(key, "\"" + value + "\"", std::string("must be ") + kind_name(f->kind));
+  assign_int(*f, p, v, value);
+}
+
+Params parse_scenario(const std::string& text, const std::string& source, const Overrides& o) {
+  toml::value root;
+  try {
+    std::istringstream is(text);
+    root = toml::parse(is, source);
+  } catch (const std::exception& e) {
+    throw ScenarioError(source + ": not a valid TOML file:\n" + e.what());
+  }
+  Params p;
+  if (!root.is_table()) throw ScenarioError(source + ": top level must be a table");
+  const auto& top = root.as_table();
+
+  // The preset comes first, so that file keys override its values.
+  std::string preset = "paper";
+  if (auto it = top.find("preset"); it != top.end()) {
+    if (!it->second.is_string())
+      fail("preset", toml::format(it->second), "wrong type; must be a string");
+    preset = it->second.as_string().str;
+  }
+  if (o.preset) preset = *o.preset;
+  apply_preset(p, preset);
+
+  for (const auto& [section, sv] : top) {
+    if (section == "preset") continue;
+    if (section == "solvers") continue;  // solver options: read by the harness
+    const bool known = section == "city" || section == "gts" || section == "channel" ||
+                       section == "uav" || section == "mission";
+    if (!known)
+      throw ScenarioError(source + ": unknown key \"" + section +
+                          "\"; allowed: preset, [city], [gts], [channel], [uav], [mission], "
+                          "[solvers.NAME]");
+    if (!sv.is_table())
+      fail(section, toml::format(sv), "must be a table ([" + section + "])");
+    for (const auto& [k, v] : sv.as_table()) {
+      const std::string key = section + "." + k;
+      const Field* f = find_field(key);
+      if (!f) {
+        std::string allowed;
+        for (const auto& x : fields())
+          if (std::string(x.key).rfind(section + ".", 0) == 0)
+            allowed += std::string(allowed.empty() ? "" : ", ") + (x.key + section.size() + 1);
+        throw ScenarioError(source + ": unknown key \"" + key + "\"; allowed in [" + section +
+                            "]: " + allowed);
+      }
+      try {
+        assign_toml(*f, p, v);
+      } catch (const ScenarioError& e) {
+        throw ScenarioError(source + ": " + e.what());
+      }
+    }
+  }
+  if (o.K) p.gts.count = *o.K;
+  if (o.seed) p.mission.seed = *o.seed;
+  if (o.city_seed) p.city.seed = *o.city_seed;
+  if (o.gt_seed) p.gts.seed = *o.gt_seed;
+  if (o.realizations) p.mission.realizations = *o.realizations;
+  if (o.fading) set_by_name(p, "channel.fading", *o.fading);
+  try {
+    validate(p);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(source + ": " + e.what());
+  }
+  return p;
+}
+
+Params load_scenario(const std::string& path, const Overrides& o) {
+  if (path.empty()) return parse_scenario("", "defaults", o);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError("--scenario " + path + ": cannot open the file for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw ScenarioError("--scenario " + path + ": cannot read the file");
+  return parse_scenario(ss.str(), path, o);
+}
+
+}  // namespace tdctm::scenario
