@@ -2,8 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 # One executable per tests/test_*.cpp, each test discovered by ctest.
 file(GLOB TDCTM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# Tests of solver folders not yet in solvers/list.cmake are skipped until their folder is.
+set(TDCTM_TESTS_PENDING test_aco_colony test_nn test_ddpg_agent)
 foreach(src IN LISTS TDCTM_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
+  if(name IN_LIST TDCTM_TESTS_PENDING)
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE tdctm_solvers tdctm_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE TDCTM_BINARY="$<TARGET_FILE:tdctm>"

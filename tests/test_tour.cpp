@@ -1,5 +1,3 @@
-#include "tdctm/plan/tour.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -9,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "tdctm/plan/tour.hpp"
 #include "tdctm/util/rng.hpp"
 
 namespace tdctm::plan {
@@ -17,7 +16,9 @@ namespace {
 constexpr double kTol = 1e-9;
 
 CostMatrix random_points(util::Rng& rng, int n) {
-  auto draw = [&] { return Point3{rng.uniform(0, 1000), rng.uniform(0, 1000), rng.uniform(75, 125)}; };
+  auto draw = [&] {
+    return Point3{rng.uniform(0, 1000), rng.uniform(0, 1000), rng.uniform(75, 125)};
+  };
   const Point3 start = draw();
   std::vector<Point3> pts;
   for (int i = 0; i < n; ++i) pts.push_back(draw());
@@ -70,8 +71,8 @@ TEST(CostMatrix, FromDenseChecksItsInput) {
   EXPECT_EQ(CostMatrix::from_dense({0}).num_points(), 0);
   EXPECT_THROW(CostMatrix::from_dense({}), std::invalid_argument);
   EXPECT_THROW(CostMatrix::from_dense({0, 1, 1}), std::invalid_argument);
-  EXPECT_THROW(CostMatrix::from_dense({0, 1, 2, 0}), std::invalid_argument);   // asymmetric
-  EXPECT_THROW(CostMatrix::from_dense({0, -1, -1, 0}), std::invalid_argument); // negative
+  EXPECT_THROW(CostMatrix::from_dense({0, 1, 2, 0}), std::invalid_argument);    // asymmetric
+  EXPECT_THROW(CostMatrix::from_dense({0, -1, -1, 0}), std::invalid_argument);  // negative
   EXPECT_THROW(CostMatrix::from_dense({0, NAN, NAN, 0}), std::invalid_argument);
   CostMatrix m(2);
   EXPECT_THROW(m.set(0, 3, 1.0), std::invalid_argument);
@@ -272,9 +273,9 @@ TEST(BuildTour, EdgeCasesZeroOneTwoPoints) {
     EXPECT_EQ(build_tour(one, opt), (std::vector<int>{0}));
     EXPECT_DOUBLE_EQ(solve_tour(one, opt).cost, 1.0);
 
-    // Point 1 is nearer the start, but visiting 0 first is shorter overall: 2 + 1 < 1.5 + 1 +...
-    const CostMatrix two = CostMatrix::from_points({0, 0, 0}, {{-1, 0, 0}, {2, 0, 0}});
-    EXPECT_EQ(build_tour(two, opt), (std::vector<int>{0, 1}));
+    // With two points the nearer one goes first: 1 + 3 < 2 + 3.
+    const CostMatrix two = CostMatrix::from_points({0, 0, 0}, {{2, 0, 0}, {-1, 0, 0}});
+    EXPECT_EQ(build_tour(two, opt), (std::vector<int>{1, 0}));
     EXPECT_DOUBLE_EQ(solve_tour(two, opt).cost, 4.0);
   }
 }

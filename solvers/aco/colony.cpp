@@ -156,7 +156,8 @@ class Colony {
       std::partial_sort(nodes.begin(), nodes.begin() + k, nodes.end(), [&](int a, int b) {
         return cost_(i, a) < cost_(i, b) || (cost_(i, a) == cost_(i, b) && a < b);
       });
-      std::copy(nodes.begin(), nodes.begin() + k, cand_.begin() + static_cast<std::ptrdiff_t>(i) * stride_);
+      std::copy(nodes.begin(), nodes.begin() + k,
+                cand_.begin() + static_cast<std::ptrdiff_t>(i) * stride_);
       cand_count_[i] = k;
     }
   }

@@ -66,9 +66,9 @@ enum class ColonyStatus {
 };
 
 struct ProgressPoint {
-  int iteration = 0;        // 0 = the nearest-neighbour start
-  double best_cost = 0.0;   // best cost so far
-  double elapsed_s = 0.0;   // since the start of solve_colony
+  int iteration = 0;       // 0 = the nearest-neighbour start
+  double best_cost = 0.0;  // best cost so far
+  double elapsed_s = 0.0;  // since the start of solve_colony
 };
 
 struct ColonyResult {
@@ -85,8 +85,9 @@ struct ColonyResult {
 
 // Runs the colony. should_stop (may be empty) is polled once before every iteration: return
 // true to end the run (time budget, user interrupt); the best tour so far is returned. The
-// result is never worse than the nearest-neighbour tour. Throws std::invalid_argument if
-// options.validate() is not empty.
+// result is never worse than the nearest-neighbour tour. With n <= 1 there is nothing to
+// choose: the trivial order is returned at once (iterations = 0). Allocates only before the
+// first iteration. Throws std::invalid_argument if options.validate() is not empty.
 ColonyResult solve_colony(const plan::CostMatrix& cost, const ColonyOptions& options = {},
                           const std::function<bool()>& should_stop = {});
 

@@ -38,14 +38,37 @@ ChannelModel::ChannelModel(const scenario::Params& p, const city::City& city)
                           ? ric_los_ + ric_scatter_ * std::sqrt(53 * std::numbers::ln2)
                           : 1.0;
   wake_d2_max_ = snr_scale_ * std::max(c_los_, c_nlos_) * gmax * gmax / th_ * (1 + 1e-9);
+  // u1_max_[i]: at squared distance d2_i = i / scale, waking needs |g0| >= s d with
+  // s = sqrt(th / (snr cmax)), so r = sqrt(-ln u1) >= t = (s d - a) / b, i.e. u1 <= exp(-t^2).
+  const int bins = 4096;
+  u1_bin_scale_ = bins / wake_d2_max_;
+  u1_max_.assign(bins, 1.0);
+  const double s = std::sqrt(th_ / (snr_scale_ * std::max(c_los_, c_nlos_)));
+  for (int i = 0; i < bins; ++i) {
+    const double d = std::sqrt(i / u1_bin_scale_);
+    const double t = (s * d - ric_los_) / ric_scatter_;
+    // A relative margin of 1e-9 keeps rounding from rejecting a GT the exact test would wake.
+    if (t > 0) u1_max_[i] = std::min(1.0, std::exp(-t * t) * (1 + 1e-9));
+  }
+}
+
+std::uint64_t ChannelModel::step_key(std::uint64_t seed, std::uint64_t n) {
+  return util::mix64(util::mix64(seed ^ 0x243f6a8885a308d3ULL) ^ n);
+}
+
+std::uint64_t ChannelModel::element_bits(std::uint64_t key, int k, int j) {
+  return util::mix64(util::mix64(key ^ static_cast<std::uint64_t>(k)) ^
+                     (static_cast<std::uint64_t>(j) + 0x13198a2e03707344ULL));
 }
 
 cd ChannelModel::scatter(std::uint64_t seed, std::uint64_t n, int k, int m) {
-  const std::uint64_t kk = static_cast<std::uint64_t>(k);
-  const double u1 = util::to_unit_open0(util::hash_draw(seed, n, kk, 2 * m));
-  const double u2 = util::to_unit(util::hash_draw(seed, n, kk, 2 * m + 1));
+  const std::uint64_t key = step_key(seed, n);
+  const double u1 = util::to_unit_open0(element_bits(key, k, 2 * m));
+  const double u2 = util::to_unit(element_bits(key, k, 2 * m + 1));
   const double r = std::sqrt(-std::log(u1));
-  return {r * std::cos(2 * kPi * u2), r * std::sin(2 * kPi * u2)};
+  double sn, cs;
+  sincos(2 * kPi * u2, &sn, &cs);
+  return {r * cs, r * sn};
 }
 
 cd ChannelModel::fading_element(std::uint64_t seed, std::uint64_t n, int k, int m,
@@ -58,12 +81,33 @@ cd ChannelModel::fading_element(std::uint64_t seed, std::uint64_t n, int k, int 
 
 ChannelModel::Broadcast ChannelModel::broadcast(const Vec3& q, int k, std::uint64_t seed,
                                                 std::uint64_t n, double* snr_gain) const {
+  return broadcast_keyed(q, k, step_key(seed, n), snr_gain);
+}
+
+ChannelModel::Broadcast ChannelModel::broadcast_keyed(const Vec3& q, int k, std::uint64_t key,
+                                                      double* snr_gain) const {
   const Vec3 w = city_->gt(k);
   const double d2 = dist2(q, w);
   if (d2 > wake_d2_max_) return {false, 0.0};
+  const double cmax_snr = snr_scale_ * std::max(c_los_, c_nlos_) / d2;
   double g0sq = 1.0;  // |g_k[0]|^2; a_k[0] = 1
-  if (fading_ == scenario::Fading::kRician) g0sq = std::norm(ric_los_ + ric_scatter_ * scatter(seed, n, k, 0));
-  const double best = snr_scale_ * std::max(c_los_, c_nlos_) * g0sq / d2;
+  if (fading_ == scenario::Fading::kRician) {
+    // The radius of g~_k[0] comes from u1 alone; if even the best phase cannot wake the GT,
+    // the phase (a second draw and a sin/cos) is never computed. Same value as scatter().
+    const double u1 = util::to_unit_open0(element_bits(key, k, 0));
+    // Table of the largest u1 that can still wake a GT at this distance (conservative:
+    // evaluated at the near edge of the bin): most far GTs are rejected without a log.
+    const auto bin = static_cast<size_t>(d2 * u1_bin_scale_);
+    if (bin < u1_max_.size() && u1 > u1_max_[bin]) return {false, 0.0};
+    const double r = std::sqrt(-std::log(u1));
+    const double gmax = ric_los_ + ric_scatter_ * r;
+    if (cmax_snr * gmax * gmax < th_) return {false, 0.0};
+    const double u2 = util::to_unit(element_bits(key, k, 1));
+    double sn, cs;
+    sincos(2 * kPi * u2, &sn, &cs);
+    g0sq = std::norm(cd(ric_los_ + ric_scatter_ * r * cs, ric_scatter_ * r * sn));
+  }
+  const double best = cmax_snr * g0sq;
   if (best < th_) return {false, best};
   const bool los = c_los_ == c_nlos_ || city_->los(w, q);
   const double sg = snr_scale_ * gain(d2, los);

@@ -106,9 +106,10 @@ const StepInfo& Env::step(const Action& a) {
   // Broadcast to every GT (b_k enters the state); the woken set is the unserved ones.
   const auto n = static_cast<std::uint64_t>(n_);
   int woken = 0;
+  const std::uint64_t key = channel::ChannelModel::step_key(real_.fading_seed, n);
   for (int k = 0; k < k_; ++k) {
     double g = 0;
-    const auto b = model_->broadcast(q_, k, real_.fading_seed, n, &g);
+    const auto b = model_->broadcast_keyed(q_, k, key, &g);
     broadcast_[k] = b.wakes;
     if (b.wakes && !served_[k]) {
       woken_[woken] = k;

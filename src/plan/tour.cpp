@@ -150,8 +150,19 @@ BestMove find_best_move(const CostMatrix& c, const int* s, int n, const LocalSea
   return best;
 }
 
-void check_permutation(const std::vector<int>& order, int n, const char* what) {
-  if (!is_permutation_of(order, n)) {
+bool is_permutation_with(const std::vector<int>& order, int n, std::vector<char>& seen) {
+  if (n < 0 || order.size() != static_cast<std::size_t>(n)) return false;
+  seen.assign(static_cast<std::size_t>(n), 0);
+  for (const int k : order) {
+    if (k < 0 || k >= n || seen[k]) return false;
+    seen[k] = 1;
+  }
+  return true;
+}
+
+void check_permutation(const std::vector<int>& order, int n, const char* what,
+                       std::vector<char>& seen) {
+  if (!is_permutation_with(order, n, seen)) {
     std::ostringstream os;
     os << what << " must be a permutation of 0.." << n - 1 << " (got " << order.size()
        << " entries)";
@@ -243,13 +254,8 @@ double open_path_cost(const CostMatrix& cost, const std::vector<int>& order) {
 }
 
 bool is_permutation_of(const std::vector<int>& order, int n) {
-  if (n < 0 || order.size() != static_cast<std::size_t>(n)) return false;
-  std::vector<char> seen(static_cast<std::size_t>(n), 0);
-  for (const int k : order) {
-    if (k < 0 || k >= n || seen[k]) return false;
-    seen[k] = 1;
-  }
-  return true;
+  std::vector<char> seen;
+  return is_permutation_with(order, n, seen);
 }
 
 std::vector<int> nearest_neighbour_order(const CostMatrix& cost) {
@@ -336,7 +342,7 @@ LocalSearchResult local_search(const CostMatrix& cost, std::vector<int>& order,
                                const LocalSearchOptions& options, LocalSearchWorkspace& ws) {
   if (const std::string err = options.validate(); !err.empty()) throw std::invalid_argument(err);
   const int n = cost.num_points();
-  check_permutation(order, n, "local_search: order");
+  check_permutation(order, n, "local_search: order", ws.seen);
 
   ws.seq.resize(static_cast<std::size_t>(n) + 1);
   int* s = ws.seq.data();
@@ -401,7 +407,10 @@ TourResult solve_tour(const CostMatrix& cost, const TourOptions& options) {
   if (const std::string err = options.validate(); !err.empty()) throw std::invalid_argument(err);
   const int n = cost.num_points();
   const bool has_initial = !options.initial_order.empty();
-  if (has_initial) check_permutation(options.initial_order, n, "TourOptions.initial_order");
+  if (has_initial) {
+    std::vector<char> seen;
+    check_permutation(options.initial_order, n, "TourOptions.initial_order", seen);
+  }
 
   TourResult result;
   if (n <= 1) {

@@ -256,8 +256,15 @@ Params parse_scenario(const std::string& text, const std::string& source, const 
       fail("preset", toml::format(it->second), "wrong type; must be a string");
     preset = it->second.as_string().str;
   }
-  if (o.preset) preset = *o.preset;
-  apply_preset(p, preset);
+  if (o.preset) {
+    apply_preset(p, *o.preset);
+  } else {
+    try {
+      apply_preset(p, preset);
+    } catch (const ScenarioError& e) {
+      throw ScenarioError(source + ": " + e.what());
+    }
+  }
 
   for (const auto& [section, sv] : top) {
     if (section == "preset") continue;
@@ -269,7 +276,8 @@ Params parse_scenario(const std::string& text, const std::string& source, const 
                           "\"; allowed: preset, [city], [gts], [channel], [uav], [mission], "
                           "[solvers.NAME]");
     if (!sv.is_table())
-      fail(section, toml::format(sv), "must be a table ([" + section + "])");
+      throw ScenarioError(source + ": " + section + " = " + toml::format(sv) +
+                          ": must be a table ([" + section + "])");
     for (const auto& [k, v] : sv.as_table()) {
       const std::string key = section + "." + k;
       const Field* f = find_field(key);

@@ -32,6 +32,10 @@ class ChannelModel {
   // Element m of the Rayleigh part g~_k of GT k at step n: CN(0, 1), a pure function of
   // (fading seed, n, k, m). Its squared modulus is -ln(u1) exactly (Box-Muller in polar form).
   static cd scatter(std::uint64_t fading_seed, std::uint64_t n, int k, int m);
+  // The counter-based bits behind it: a key per (seed, step), then 64 bits per (k, j), where
+  // j = 2m gives u1 (the radius) and j = 2m + 1 gives u2 (the phase) of element m.
+  static std::uint64_t step_key(std::uint64_t fading_seed, std::uint64_t n);
+  static std::uint64_t element_bits(std::uint64_t key, int k, int j);
   // Element m of g_k (rician: sqrt(G/(G+1)) a_k[m] + sqrt(1/(G+1)) g~_k[m]; los_only: a_k[m]).
   cd fading_element(std::uint64_t fading_seed, std::uint64_t n, int k, int m,
                     double theta) const;
@@ -45,6 +49,9 @@ class ChannelModel {
   // (snr_gain, when given, receives P/sigma^2 * 10^(-PL/10) of the link when rho1 is computed.)
   Broadcast broadcast(const Vec3& q, int k, std::uint64_t fading_seed, std::uint64_t n,
                       double* snr_gain = nullptr) const;
+  // The same with the step's key (step_key(fading_seed, n)) computed once for all GTs.
+  Broadcast broadcast_keyed(const Vec3& q, int k, std::uint64_t key,
+                            double* snr_gain = nullptr) const;
   // rho1 in the los_only mode with an explicit LoS flag (tdctm inspect, planners).
   double rho1_los_only(const Vec3& q, int k, bool los) const;
 
@@ -60,6 +67,8 @@ class ChannelModel {
   double p_w_, noise_w_, th_;
   double ric_los_, ric_scatter_;  // sqrt(G/(G+1)), sqrt(1/(G+1))
   double wake_d2_max_;
+  double u1_bin_scale_ = 0;
+  std::vector<double> u1_max_;
   double snr_scale_;  // P / sigma^2
  public:
   double snr_scale() const { return snr_scale_; }

@@ -95,7 +95,8 @@ struct LocalSearchResult {
 
 // Reusable buffers so that repeated local searches (e.g. once per ACO iteration) do not allocate.
 struct LocalSearchWorkspace {
-  std::vector<int> seq;  // matrix indices: seq[0] = start, seq[1..n] = order + 1
+  std::vector<int> seq;    // matrix indices: seq[0] = start, seq[1..n] = order + 1
+  std::vector<char> seen;  // permutation check of the input order
 };
 
 // Improves `order` (a permutation of 0..n-1, modified in place) by 2-opt and/or Or-opt until

@@ -1,0 +1,81 @@
+// Hot paths of the simulator: one LoS query and one environment step.
+// Run: build/bench/bench_env --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <numbers>
+
+#include "tdctm/env/env.hpp"
+#include "tdctm/scenario/load.hpp"
+#include "tdctm/util/rng.hpp"
+
+using namespace tdctm;
+
+namespace {
+struct World {
+  scenario::Params p;
+  std::unique_ptr<city::City> city;
+  std::unique_ptr<channel::ChannelModel> model;
+};
+
+World make_world(int k, int buildings, bool rician) {
+  World w;
+  w.p = scenario::load_scenario("");
+  w.p.gts.count = k;
+  w.p.city.buildings_per_km2 = buildings;
+  w.p.channel.fading = rician ? scenario::Fading::kRician : scenario::Fading::kLosOnly;
+  w.city = std::make_unique<city::City>(w.p);
+  w.model = std::make_unique<channel::ChannelModel>(w.p, *w.city);
+  return w;
+}
+}  // namespace
+
+static void BM_LosQuery(benchmark::State& st) {
+  const auto w = make_world(25, static_cast<int>(st.range(0)), true);
+  util::Rng r(1);
+  std::vector<std::pair<Vec3, Vec3>> segs(4096);
+  for (auto& s : segs) {
+    s.first = {r.uniform(0, 1000), r.uniform(0, 1000), 0};
+    s.second = {s.first.x + r.uniform(-200, 200), s.first.y + r.uniform(-200, 200),
+                r.uniform(75, 125)};
+  }
+  size_t i = 0, vis = 0;
+  for (auto _ : st) {
+    const auto& s = segs[i++ & 4095];
+    vis += w.city->los(s.first, s.second);
+  }
+  benchmark::DoNotOptimize(vis);
+  st.SetItemsProcessed(st.iterations());
+}
+BENCHMARK(BM_LosQuery)->Arg(144)->Arg(2500);
+
+// One step of a UAV wandering through the city (a fixed pseudo-random action sequence);
+// the episode restarts when done. items/s = environment steps per second on one core.
+static void BM_EnvStep(benchmark::State& st) {
+  const auto w = make_world(static_cast<int>(st.range(0)), static_cast<int>(st.range(1)),
+                            st.range(2) != 0);
+  env::Env e(w.p, *w.city, *w.model);
+  int ep = 0;
+  e.reset(env::make_realization(w.p, *w.city, ep));
+  util::Rng r(7);
+  std::vector<env::Action> acts(1024);
+  for (auto& a : acts) a = {r.uniform(10, 20), r.uniform(1.2, 1.9), r.uniform(0, 6.28)};
+  size_t i = 0;
+  for (auto _ : st) {
+    const auto& s = e.step(acts[i++ & 1023]);
+    if (s.done) e.reset(env::make_realization(w.p, *w.city, ++ep));
+  }
+  st.SetItemsProcessed(st.iterations());
+}
+BENCHMARK(BM_EnvStep)
+    ->ArgNames({"K", "buildings", "rician"})
+    ->Args({10, 144, 1})
+    ->Args({40, 144, 1})
+    ->Args({200, 144, 1})
+    ->Args({40, 2500, 1})
+    ->Args({10, 144, 0})
+    ->Args({40, 144, 0})
+    ->Args({200, 144, 0})
+    ->Args({40, 2500, 0});
+
+BENCHMARK_MAIN();

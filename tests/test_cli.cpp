@@ -1,0 +1,121 @@
+// End-to-end tests of the tdctm binary: outputs and the refusal of bad input.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_util.hpp"
+
+using tdctm::test::run_tdctm;
+using tdctm::test::write_file;
+
+TEST(Cli, VersionAndHelp) {
+  auto r = run_tdctm("--version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("tdctm 0."), std::string::npos);
+  r = run_tdctm("--help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("inspect"), std::string::npos);
+}
+
+TEST(Cli, CityJsonShape) {
+  const auto r = run_tdctm("city --json --K 7");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scenario_hash"].get<std::string>().size(), 16u);
+  EXPECT_EQ(j["area_m"], 1000.0);
+  EXPECT_EQ(j["buildings"].size(), 144u);
+  EXPECT_EQ(j["buildings"][0].size(), 5u);
+  EXPECT_EQ(j["gts"].size(), 7u);
+  EXPECT_EQ(j["params"]["gts"]["count"], 7);
+}
+
+TEST(Cli, InspectJsonShape) {
+  const auto r = run_tdctm("inspect --uav 500,500,100 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["uav"][2], 100.0);
+  ASSERT_EQ(j["gts"].size(), 25u);
+  for (const auto& g : j["gts"]) {
+    for (const char* key : {"k", "los", "distance_m", "pathloss_db", "snr_broadcast_db", "wakes"})
+      EXPECT_TRUE(g.contains(key)) << key;
+    EXPECT_EQ(g["wakes"].get<bool>(),
+              g["los"].get<bool>() && g["snr_broadcast_db"].get<double>() >= 0.0);
+  }
+}
+
+TEST(Cli, RolloutJsonShapeAndActionsRunOut) {
+  const auto a = write_file("a.csv", "v,phi,theta\n20,1.5707963,0\n# a comment\n0,0,0\n\n5,1,1\n");
+  const auto r = run_tdctm("rollout --actions " + a + " --json --fading los_only");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["steps"].size(), 3u);
+  EXPECT_EQ(j["start"].size(), 3u);
+  for (const char* key : {"n", "position", "moved", "woken", "hover_s", "duration_s", "zeta", "reward"})
+    EXPECT_TRUE(j["steps"][0].contains(key)) << key;
+  for (const char* key : {"success", "mission_time_s", "steps", "flight_distance_m",
+                          "hover_time_s", "served", "violations"})
+    EXPECT_TRUE(j["metrics"].contains(key)) << key;
+  EXPECT_EQ(j["metrics"]["steps"], 3);
+  // Deterministic: the same command gives the same bytes.
+  EXPECT_EQ(run_tdctm("rollout --actions " + a + " --json --fading los_only").out, r.out);
+}
+
+struct CliBad {
+  std::string args, toml, expect;
+};
+
+void PrintTo(const CliBad& c, std::ostream* os) { *os << '"' << c.args << '"'; }
+
+class CliRefuses : public ::testing::TestWithParam<CliBad> {};
+
+TEST_P(CliRefuses, WithOneMessageAndExitCode2) {
+  std::string args = GetParam().args;
+  if (!GetParam().toml.empty())
+    args += " --scenario " + write_file("s" + std::to_string(std::hash<std::string>{}(GetParam().toml)) + ".toml", GetParam().toml);
+  const auto r = run_tdctm(args);
+  EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
+  EXPECT_NE(r.err.find(GetParam().expect), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.rfind("tdctm: error: ", 0), 0u) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, CliRefuses,
+    ::testing::Values(
+        CliBad{"city", "[city]\narea_m = -1\n", "city.area_m = -1: allowed: > 0"},
+        CliBad{"city", "[city]\nbuilt_fraction = 1.5\n", "city.built_fraction = 1.5"},
+        CliBad{"city", "[gts]\ncount = 0\n", "gts.count = 0"},
+        CliBad{"city", "[channel]\nantennas = 0\n", "channel.antennas = 0"},
+        CliBad{"city", "[uav]\nz_min_m = 125\n", "uav.z_max_m = 125"},
+        CliBad{"city", "[uav]\nz_max_m = nan\n", "uav.z_max_m = nan"},
+        CliBad{"city", "[uav]\nz_max_m = -inf\n", "uav.z_max_m = -inf"},
+        CliBad{"city", "[mission]\nfoo = 1\n", "unknown key \"mission.foo\""},
+        CliBad{"city", "[gts]\ncount = \"many\"\n", "wrong type"},
+        CliBad{"city", "[gts\n", "not a valid TOML file"},
+        CliBad{"city --scenario /nonexistent.toml", "", "cannot open the file"},
+        CliBad{"city --K 0", "", "--K = \"0\""},
+        CliBad{"city --K x", "", "--K = \"x\""},
+        CliBad{"city --seed -3", "", "--seed = \"-3\""},
+        CliBad{"city --preset rural", "", "preset: unknown value \"rural\""},
+        CliBad{"city --fading rayleigh", "", "channel.fading = \"rayleigh\""},
+        CliBad{"inspect --uav 1,2", "", "--uav = \"1,2\""},
+        CliBad{"inspect --uav 1,nan,3", "", "must be a finite number"},
+        CliBad{"rollout --actions /nonexistent.csv", "", "cannot open"},
+        CliBad{"frobnicate", "", "frobnicate"}),
+    [](const auto& info) { return std::to_string(info.index); });
+
+TEST(Cli, MalformedActionFiles) {
+  struct Case {
+    std::string text, expect;
+  } cases[] = {{"1,2\n", ":1: 2 values"},
+               {"1,2,3\n1,x,3\n", ":2: \"x\" is not a number"},
+               {"1,2,nan\n", "NaN and infinity are not allowed"},
+               {"1,2,3,4\n", "4 values"}};
+  int i = 0;
+  for (const auto& c : cases) {
+    const auto f = write_file("bad" + std::to_string(i++) + ".csv", c.text);
+    const auto r = run_tdctm("rollout --actions " + f);
+    EXPECT_EQ(r.code, 2) << c.text;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+  }
+}
