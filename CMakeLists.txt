@@ -61,6 +61,11 @@ target_compile_definitions(tdctm_core PUBLIC TDCTM_CXX_COMPILER="${CMAKE_CXX_COM
 
 # Solvers: one folder each, listed in solvers/CMakeLists.txt (one line per solver).
 add_subdirectory(solvers)
+# The registry (core) calls every solver's registration (solvers): a cycle of static
+# libraries, which CMake resolves by repeating both on the link line.
+target_link_libraries(tdctm_core PUBLIC tdctm_solvers)
+set_property(TARGET tdctm_core PROPERTY LINK_INTERFACE_MULTIPLICITY 3)
+set_property(TARGET tdctm_solvers PROPERTY LINK_INTERFACE_MULTIPLICITY 3)
 
 file(GLOB TDCTM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(tdctm ${TDCTM_CLI_SOURCES})

@@ -25,6 +25,7 @@ foreach(n IN LISTS TDCTM_SOLVER_NAMES)
 endforeach()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/registry_init.cpp.in ${CMAKE_BINARY_DIR}/generated/registry_init.cpp @ONLY)
 
-add_library(tdctm_solvers STATIC ${TDCTM_SOLVER_SOURCES} ${CMAKE_BINARY_DIR}/generated/registry_init.cpp)
+add_library(tdctm_solvers STATIC ${TDCTM_SOLVER_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/versions.cpp
+            ${CMAKE_BINARY_DIR}/generated/registry_init.cpp)
 target_include_directories(tdctm_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tdctm_solvers PUBLIC tdctm_core tdctm_ompl NLopt::nlopt_cxx Ceres::ceres PkgConfig::IPOPT)

@@ -1,1 +1,4 @@
-# One line per solver (folder name; '+' not allowed in folder names).
+# One line per solver folder. A new solver: a folder with a register_solver_NAME function,
+# and one line here.
+tdctm_solver(scan)
+tdctm_solver(aco)

@@ -440,16 +440,18 @@ void Adam::step(Eigen::Ref<Vector> params, const Eigen::Ref<const Vector>& grads
     throw std::invalid_argument("Adam::step: size mismatch");
   ++step_count_;
   const double t = static_cast<double>(step_count_);
-  const float b1 = options_.beta1, b2 = options_.beta2;
-  const float step_size =
-      static_cast<float>(options_.learning_rate / (1.0 - std::pow(double(b1), t)));
-  const float inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(1.0 - std::pow(double(b2), t)));
-  const float eps = options_.epsilon;
+  const auto b1 = static_cast<float>(options_.beta1), b2 = static_cast<float>(options_.beta2);
+  const auto c1 = static_cast<float>(1.0 - options_.beta1);
+  const auto c2 = static_cast<float>(1.0 - options_.beta2);
+  const auto step_size =
+      static_cast<float>(options_.learning_rate / (1.0 - std::pow(options_.beta1, t)));
+  const auto inv_sqrt_bc2 = static_cast<float>(1.0 / std::sqrt(1.0 - std::pow(options_.beta2, t)));
+  const auto eps = static_cast<float>(options_.epsilon);
   auto m = m_.array();
   auto v = v_.array();
   const auto g = grads.array();
-  m = b1 * m + (1.0f - b1) * g;
-  v = b2 * v + (1.0f - b2) * g.square();
+  m = b1 * m + c1 * g;
+  v = b2 * v + c2 * g.square();
   params.array() -= step_size * m / (v.sqrt() * inv_sqrt_bc2 + eps);
 }
 

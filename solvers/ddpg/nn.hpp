@@ -177,11 +177,13 @@ void backward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& dy,
 // (same shape as pred). Returns L.
 float mse_loss(const ConstMatrixRef& pred, const ConstMatrixRef& target, MatrixRef grad);
 
+// Hyperparameters in double so that 1 - beta and beta^t are exact to float precision (a float
+// 0.999 would make 1 - beta2 off by 1.3e-5 relative).
 struct AdamOptions {
-  float learning_rate = 1e-3f;
-  float beta1 = 0.9f;
-  float beta2 = 0.999f;
-  float epsilon = 1e-8f;
+  double learning_rate = 1e-3;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double epsilon = 1e-8;
 };
 
 // Adam (Kingma & Ba) with bias correction, in PyTorch's form:
@@ -195,7 +197,7 @@ class Adam {
 
   Index num_params() const { return m_.size(); }
   const AdamOptions& options() const { return options_; }
-  void set_learning_rate(float lr) { options_.learning_rate = lr; }
+  void set_learning_rate(double lr) { options_.learning_rate = lr; }
   std::int64_t step_count() const { return step_count_; }
   // Moments and step count, for saving and restoring the optimiser.
   Vector& first_moment() { return m_; }

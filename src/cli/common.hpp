@@ -41,5 +41,7 @@ void print_json(const nlohmann::json& j);
 void register_city(CLI::App& app);
 void register_inspect(CLI::App& app);
 void register_rollout(CLI::App& app);
+void register_compare(CLI::App& app, const std::string& command_line);
+void register_solvers(CLI::App& app);
 
 }  // namespace tdctm::cli

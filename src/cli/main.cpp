@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include <toml.hpp>
+
 #include "common.hpp"
 #include "tdctm/version_info.hpp"
 
@@ -14,6 +16,10 @@ int main(int argc, char** argv) {
   tdctm::cli::register_city(app);
   tdctm::cli::register_inspect(app);
   tdctm::cli::register_rollout(app);
+  std::string command_line = "tdctm";
+  for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
+  tdctm::cli::register_compare(app, command_line);
+  tdctm::cli::register_solvers(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {
@@ -30,6 +36,9 @@ int main(int argc, char** argv) {
     std::cerr << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const tdctm::scenario::ScenarioError& e) {
+    std::cerr << "tdctm: error: " << e.what() << '\n';
+    return 2;
+  } catch (const toml::exception& e) {
     std::cerr << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const tdctm::cli::UsageError& e) {

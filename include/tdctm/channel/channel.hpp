@@ -2,6 +2,7 @@
 // drawn by a counter-based generator, broadcast wake-up, greedy zero-forcing groups, rates
 // and hover time. The model is immutable; the workspace holds every buffer of a step.
 #pragma once
+#include <cmath>
 #include <complex>
 #include <cstdint>
 #include <vector>
@@ -55,6 +56,9 @@ class ChannelModel {
   // rho1 in the los_only mode with an explicit LoS flag (tdctm inspect, planners).
   double rho1_los_only(const Vec3& q, int k, bool los) const;
 
+  // Distance (m) within which a GT with line of sight wakes in the los_only mode:
+  // sqrt(P/sigma^2 * 10^(-(FSPL(1 m) + eta_LoS)/10) / rho_th).
+  double los_range_m() const { return std::sqrt(snr_scale_ * c_los_ / th_); }
   // Squared distance beyond which no GT can wake, whatever the fading draw (the largest
   // |g_k[0]|^2 that 53-bit uniforms can produce) and with line of sight.
   double wake_d2_max() const { return wake_d2_max_; }

@@ -1,5 +1,134 @@
+// One interface for learned and classical solvers (after OMPL's Planner and Ceres' Options /
+// Summary). A solver is built with its options, prepares once per scenario under a budget
+// (plans or trains), and then gives, for each realization, a policy that the environment
+// rolls out. Options are plain structs, addressable by name through an OptionSet.
 #pragma once
+#include <functional>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tdctm/env/env.hpp"
+#include "tdctm/env/world.hpp"
+#include "tdctm/harness/budget.hpp"
+
 namespace tdctm::harness {
-class Registry;
+
+enum class Status { kSolved, kApproximate, kTimeout, kInfeasible, kFailed };
+const char* to_string(Status s);
+
+struct ProgressPoint {
+  double time_s = 0;
+  long iteration = 0;
+  double value = 0;  // best cost so far (planners) or episode return (learned solvers)
+};
+
+// What a preparation did (after Ceres' Solver::Summary).
+struct Summary {
+  Status status = Status::kSolved;
+  std::string message;
+  double wall_s = 0;
+  long iterations = 0;
+  std::string progress_label = "best_cost";  // what ProgressPoint::value means
+  std::vector<ProgressPoint> progress;
+  nlohmann::json extra = nlohmann::json::object();  // the solver's own figures
+  std::string brief() const;
+};
+
+struct Capabilities {
+  bool needs_training = false;
+  bool stochastic = false;
+  bool uses_city_map = false;
+  bool handles_tall_buildings = false;  // plans around buildings that reach the flight band
+};
+
+class OptionError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Binds option names to the fields of a solver's options struct, with ranges and help.
+class OptionSet {
+ public:
+  explicit OptionSet(std::string solver) : solver_(std::move(solver)) {}
+  void add(const std::string& key, int* v, int lo, int hi, const std::string& help);
+  void add(const std::string& key, long* v, long lo, long hi, const std::string& help);
+  void add(const std::string& key, double* v, double lo, double hi, const std::string& help);
+  void add(const std::string& key, bool* v, const std::string& help);
+  void add(const std::string& key, std::string* v, std::vector<std::string> allowed,
+           const std::string& help);
+  // Parses value into the field; throws OptionError naming the solver, key, value, allowed.
+  void set(const std::string& key, const std::string& value);
+  nlohmann::json to_json() const;
+  std::string help() const;
+  const std::string& solver() const { return solver_; }
+
+ private:
+  struct Entry {
+    std::string key, help;
+    std::variant<int*, long*, double*, bool*, std::string*> ptr;
+    double lo = 0, hi = 0;
+    std::vector<std::string> allowed;
+  };
+  std::string solver_;
+  std::vector<Entry> entries_;
+};
+
+// The per-realization part of a solver: its policy and what it cost to make.
+struct Episode {
+  env::Policy policy;
+  double plan_s = 0;  // wall time to make the policy for this realization (planning)
+  nlohmann::json info = nlohmann::json::object();
+};
+
+class Solver {
+ public:
+  virtual ~Solver() = default;
+  virtual Capabilities capabilities() const = 0;
+  virtual OptionSet& options() = 0;
+  // Cross-field checks after every option is set; "" = valid.
+  virtual std::string validate_options() const { return ""; }
+  // Once per scenario: plan, or train, within the budget.
+  virtual Summary prepare(const env::World& world, const Budget& budget) = 0;
+  // One realization's policy. Must be safe to call from several threads at once (const);
+  // the returned policy is used by one thread.
+  virtual Episode episode(const env::World& world, const env::Realization& r) const = 0;
+};
+
+// "aco:ants=64:iterations=500" -> name "aco" and its options in order.
+struct SolverSpec {
+  std::string name;
+  std::vector<std::pair<std::string, std::string>> options;
+  std::string label() const;  // the spec as text, the solver's column in the tables
+};
+// Parses "scan,aco:ants=64:iterations=500,ompl+ipopt"; throws OptionError.
+std::vector<SolverSpec> parse_solver_list(const std::string& text);
+
+class Registry {
+ public:
+  using Factory = std::function<std::unique_ptr<Solver>()>;
+  void add(const std::string& name, const std::string& description, Factory f);
+  // Creates the solver, sets its options and validates them; throws OptionError.
+  std::unique_ptr<Solver> create(const SolverSpec& spec) const;
+  std::vector<std::string> names() const;
+  const std::string& description(const std::string& name) const;
+  bool has(const std::string& name) const { return entries_.count(name) != 0; }
+
+ private:
+  struct Entry {
+    std::string description;
+    Factory factory;
+  };
+  std::map<std::string, Entry> entries_;
+};
+
+// The registry with every built-in solver (solvers/list.cmake).
+const Registry& registry();
 void register_builtin_solvers(Registry& r);
+
 }  // namespace tdctm::harness

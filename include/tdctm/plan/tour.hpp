@@ -113,8 +113,8 @@ enum class Perturbation {
 };
 
 struct TourOptions {
-  // Use exact Held-Karp when n <= exact_max_points (in [0, kMaxExactPoints]). 12 takes about
-  // a millisecond; each +1 roughly doubles time and memory.
+  // Use exact Held-Karp when n <= exact_max_points (in [0, kMaxExactPoints]). n = 12 takes
+  // ~3 ms and 0.4 MB here; each +1 a bit more than doubles both (n = 18: ~0.3 s, 42 MB).
   int exact_max_points = 12;
   // Local search of the heuristic path (nearest neighbour, then these moves).
   LocalSearchOptions local_search;

@@ -1,0 +1,26 @@
+// A scenario made concrete: parameters, city and channel model, built once and shared
+// read-only by every solver and thread (the "model" of the model / workspace split).
+#pragma once
+#include <string>
+
+#include "tdctm/channel/channel.hpp"
+#include "tdctm/city/city.hpp"
+#include "tdctm/scenario/params.hpp"
+
+namespace tdctm::env {
+
+struct World {
+  explicit World(const scenario::Params& p);
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  scenario::Params params;
+  city::City city;
+  channel::ChannelModel model;  // the scoring model (the scenario's fading mode)
+  scenario::Params los_params;  // the same with fading = los_only: the planners' model
+  channel::ChannelModel los_model;
+  std::string hash;             // scenario_hash(params)
+  std::string world_hash;       // scenario::world_hash(params)
+};
+
+}  // namespace tdctm::env

@@ -1,0 +1,81 @@
+// tdctm compare: every solver meets the same realizations of every scenario; the runs are
+// spread over threads with results independent of the thread count; tables, trajectories,
+// an SQLite database and provenance are written to one folder.
+#pragma once
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tdctm/harness/solver.hpp"
+#include "tdctm/scenario/params.hpp"
+
+namespace tdctm::harness {
+
+struct CompareConfig {
+  std::vector<scenario::Params> scenarios;
+  std::vector<std::string> scenario_labels;  // "K=25", "N_t=8", or "default"
+  std::vector<SolverSpec> solvers;
+  int realizations = 25;
+  int jobs = 0;                              // 0: every core
+  double prepare_time_s = Budget::kNoTimeLimit;  // per solver and scenario
+  std::string out_dir;                       // empty: write nothing
+  std::string command_line;
+  bool progress = true;                      // a progress bar on stderr
+  bool write_trajectories = true;
+};
+
+struct RunRecord {
+  int scenario = 0, solver = 0, realization = 0;
+  Vec3 start;
+  std::uint64_t fading_seed = 0;
+  std::string status = "ok";  // ok | failed
+  std::string error;
+  env::Metrics metrics;
+  double plan_s = 0;      // making this realization's policy
+  double act_s = 0;       // the rollout (every decision and step)
+  double decision_us = 0; // mean wall time of one decision
+  std::vector<env::TrajectoryPoint> trajectory;
+  bool success() const { return status == "ok" && metrics.success; }
+};
+
+struct SolverRecord {
+  SolverSpec spec;
+  nlohmann::json options;  // resolved, every option
+  Capabilities caps;
+  Summary summary;         // of the preparation
+};
+
+struct SummaryRow {
+  int scenario = 0, solver = 0;
+  int runs = 0, successes = 0;
+  double success_rate = 0, success_lo = 0, success_hi = 0;
+  double time_mean = 0, time_lo = 0, time_hi = 0, time_median = 0, time_q1 = 0, time_q3 = 0;
+  double distance_mean = 0, hover_mean = 0, steps_mean = 0, violations_mean = 0;
+  double prepare_s = 0, plan_s_mean = 0, decision_us_mean = 0;
+};
+
+struct CompareResult {
+  std::vector<std::string> scenario_hashes, world_hashes;
+  std::vector<std::vector<SolverRecord>> solvers;  // [scenario][solver]
+  std::vector<RunRecord> runs;                     // scenario-major, then solver, realization
+  std::vector<SummaryRow> summary;
+  std::string started, finished;                   // ISO 8601 UTC
+  int threads = 1;
+};
+
+CompareResult run_compare(const CompareConfig& cfg);
+
+// The summary table as Markdown (what the terminal shows too).
+std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r);
+// Writes runs.csv, summary.csv, summary.md, trajectories/, results.sqlite, meta.json into
+// cfg.out_dir, each to a temporary name first and then renamed.
+void write_outputs(const CompareConfig& cfg, const CompareResult& r);
+
+// Tools versions and machine facts for provenance (meta.json).
+nlohmann::json provenance();
+
+// Libraries of the solvers (OMPL, Ceres, Ipopt, NLopt): defined in the solvers library.
+nlohmann::json solver_library_versions();
+
+}  // namespace tdctm::harness

@@ -1,0 +1,30 @@
+// The shared waypoint follower: every planner's route is flown the same way.
+#pragma once
+#include <vector>
+
+#include "tdctm/env/env.hpp"
+
+namespace tdctm::plan {
+
+struct Waypoint {
+  Vec3 position;
+  // GTs this waypoint is meant to serve; once all of them are served the follower skips it.
+  // Empty: always flown (a scan lane corner).
+  std::vector<int> gts;
+};
+
+using Route = std::vector<Waypoint>;
+
+// The action that flies straight from q toward target at up to v_max, stopping on it if it is
+// closer than one step (v_max * delta_ft). The target is first clamped into the flight box.
+env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target);
+
+// A policy that flies `route` in order (skipping waypoints whose GTs are all served), then,
+// while GTs remain unserved, flies toward the nearest unserved GT (at the current altitude).
+// Each returned policy has its own progress state.
+env::Policy follow_route(Route route);
+
+// Length of the polyline start -> waypoints (m).
+double route_length(const Vec3& start, const Route& route);
+
+}  // namespace tdctm::plan

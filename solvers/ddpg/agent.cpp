@@ -1,0 +1,590 @@
+// GCC 12 false positive inside its AVX-512 intrinsics (_mm512_undefined_ps, GCC bug 105593).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
+#include "ddpg/agent.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <limits>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace tdctm::ddpg {
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Binary format helpers. Files are little-endian, as written by this machine; a byte-order mark
+// makes a file from a big-endian machine fail loudly instead of loading garbage.
+
+static_assert(std::endian::native == std::endian::little, "checkpoint format assumes little-endian");
+
+constexpr std::uint32_t kFormatVersion = 1;
+constexpr std::uint32_t kByteOrderMark = 0x01020304u;
+constexpr char kAgentMagic[16] = {'t', 'd', 'c', 't', 'm', '.', 'd', 'd',
+                                  'p', 'g', '.', 'a', 'g', 'e', 'n', 't'};
+constexpr char kActorMagic[16] = {'t', 'd', 'c', 't', 'm', '.', 'd', 'd',
+                                  'p', 'g', '.', 'a', 'c', 't', 'o', 'r'};
+constexpr std::uint64_t kMaxHiddenLayers = 64;
+
+std::uint64_t fnv1a64(const char* data, std::size_t n, std::uint64_t h = 14695981039346656037ull) {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+class Writer {
+ public:
+  explicit Writer(std::string& out) : out_(out) {}
+  template <class T>
+  void pod(const T& v) {
+    out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void u64(std::uint64_t v) { pod(v); }
+  void i64(std::int64_t v) { pod(v); }
+  void floats(const float* p, Index n) {
+    out_.append(reinterpret_cast<const char*>(p), static_cast<std::size_t>(n) * sizeof(float));
+  }
+  void rng(const util::Rng& r) {
+    u64(r.seed());
+    u64(r.stream());
+    u64(r.counter());
+  }
+
+ private:
+  std::string& out_;
+};
+
+class Reader {
+ public:
+  Reader(const std::string& data, const char* what) : data_(data), what_(what) {}
+  template <class T>
+  T pod() {
+    T v;
+    need(sizeof(T));
+    std::memcpy(&v, data_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  std::uint64_t u64() { return pod<std::uint64_t>(); }
+  std::int64_t i64() { return pod<std::int64_t>(); }
+  void floats(float* p, Index n) {
+    const std::size_t bytes = static_cast<std::size_t>(n) * sizeof(float);
+    need(bytes);
+    std::memcpy(p, data_.data() + pos_, bytes);
+    pos_ += bytes;
+  }
+  std::size_t remaining() const { return data_.size() - pos_; }
+
+ private:
+  void need(std::size_t n) const {
+    if (data_.size() - pos_ < n)
+      throw std::runtime_error(std::string(what_) + ": payload shorter than its contents");
+  }
+  const std::string& data_;
+  const char* what_;
+  std::size_t pos_ = 0;
+};
+
+// Reads exactly n bytes or throws a "truncated" error naming what was being read.
+void read_exact(std::istream& in, char* dst, std::size_t n, const char* what, const char* part) {
+  in.read(dst, static_cast<std::streamsize>(n));
+  const auto got = static_cast<std::size_t>(in.gcount());
+  if (got != n)
+    throw std::runtime_error(std::string(what) + ": stream truncated in the " + part + " (got " +
+                             std::to_string(got) + " of " + std::to_string(n) + " bytes)");
+}
+
+// Header: magic, version, byte-order mark, dimensions (as u64), payload size.
+struct Header {
+  std::vector<std::uint64_t> dims;
+  std::uint64_t payload_bytes = 0;
+};
+
+std::vector<std::uint64_t> agent_dims(const AgentOptions& o, bool actor_only) {
+  std::vector<std::uint64_t> d = {static_cast<std::uint64_t>(o.state_dim),
+                                  static_cast<std::uint64_t>(o.action_dim),
+                                  static_cast<std::uint64_t>(o.hidden.size())};
+  for (Index h : o.hidden) d.push_back(static_cast<std::uint64_t>(h));
+  if (!actor_only) {
+    d.push_back(static_cast<std::uint64_t>(o.variant));
+    d.push_back(static_cast<std::uint64_t>(o.batch_size));
+    d.push_back(static_cast<std::uint64_t>(o.replay_capacity));
+  }
+  return d;
+}
+
+std::string dims_name(std::size_t i, std::size_t n_hidden, bool actor_only) {
+  if (i == 0) return "state_dim";
+  if (i == 1) return "action_dim";
+  if (i == 2) return "number of hidden layers";
+  if (i < 3 + n_hidden) return "hidden[" + std::to_string(i - 3) + "]";
+  if (actor_only) return "dimension " + std::to_string(i);
+  static const char* kTail[] = {"variant", "batch_size", "replay_capacity"};
+  return kTail[i - 3 - n_hidden];
+}
+
+void write_file(std::ostream& out, const char (&magic)[16], const std::vector<std::uint64_t>& dims,
+                const std::string& payload, const char* what) {
+  std::string buf;
+  buf.reserve(64 + dims.size() * 8 + payload.size());
+  buf.append(magic, 16);
+  Writer w(buf);
+  w.pod(kFormatVersion);
+  w.pod(kByteOrderMark);
+  for (std::uint64_t d : dims) w.u64(d);
+  w.u64(payload.size());
+  buf += payload;
+  const std::uint64_t sum = fnv1a64(buf.data(), buf.size());
+  w.u64(sum);
+  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+  if (!out) throw std::runtime_error(std::string(what) + ": write failed");
+}
+
+// Reads and checks the header against `expected` dims, the payload (at most max_payload bytes)
+// and the checksum. Returns the payload.
+std::string read_file(std::istream& in, const char (&magic)[16], const char (&other_magic)[16],
+                      const std::vector<std::uint64_t>& expected, std::size_t n_hidden,
+                      bool actor_only, std::uint64_t max_payload, const char* what) {
+  std::string head(16, '\0');
+  read_exact(in, head.data(), 16, what, "magic");
+  if (std::memcmp(head.data(), magic, 16) != 0) {
+    if (std::memcmp(head.data(), other_magic, 16) == 0)
+      throw std::runtime_error(std::string(what) + ": this is a " +
+                               (actor_only ? "full agent checkpoint; use load()"
+                                           : "actor-only file; use load_actor()"));
+    throw std::runtime_error(std::string(what) + ": bad magic, not a tdctm DDPG " +
+                             (actor_only ? "actor file" : "agent checkpoint"));
+  }
+  auto read_pod = [&](auto& v, const char* part) {
+    const std::size_t at = head.size();
+    head.resize(at + sizeof(v));
+    read_exact(in, head.data() + at, sizeof(v), what, part);
+    std::memcpy(&v, head.data() + at, sizeof(v));
+  };
+  std::uint32_t version = 0, bom = 0;
+  read_pod(version, "header");
+  if (version != kFormatVersion)
+    throw std::runtime_error(std::string(what) + ": unsupported format version " +
+                             std::to_string(version) + " (this build reads " +
+                             std::to_string(kFormatVersion) + ")");
+  read_pod(bom, "header");
+  if (bom != kByteOrderMark)
+    throw std::runtime_error(std::string(what) + ": byte order mark mismatch (written on a "
+                             "machine of another byte order, or corrupted)");
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    std::uint64_t d = 0;
+    read_pod(d, "header");
+    if (d != expected[i]) {
+      if (i == 2 && d > kMaxHiddenLayers)
+        throw std::runtime_error(std::string(what) + ": implausible number of hidden layers " +
+                                 std::to_string(d) + " (corrupted)");
+      throw std::runtime_error(std::string(what) + ": dimension mismatch: " +
+                               dims_name(i, n_hidden, actor_only) + " is " + std::to_string(d) +
+                               " in the stream but " + std::to_string(expected[i]) +
+                               " in this agent");
+    }
+  }
+  std::uint64_t payload_bytes = 0;
+  read_pod(payload_bytes, "header");
+  if (payload_bytes > max_payload)
+    throw std::runtime_error(std::string(what) + ": payload size " + std::to_string(payload_bytes) +
+                             " exceeds the maximum " + std::to_string(max_payload) +
+                             " for these dimensions (corrupted)");
+  std::string payload(static_cast<std::size_t>(payload_bytes), '\0');
+  read_exact(in, payload.data(), payload.size(), what, "payload");
+  std::uint64_t stored = 0;
+  {
+    char buf[8];
+    read_exact(in, buf, 8, what, "checksum");
+    std::memcpy(&stored, buf, 8);
+  }
+  const std::uint64_t computed =
+      fnv1a64(payload.data(), payload.size(), fnv1a64(head.data(), head.size()));
+  if (stored != computed) {
+    std::ostringstream msg;
+    msg << what << ": checksum mismatch (stored " << std::hex << stored << ", computed "
+        << computed << "): the stream is corrupted";
+    throw std::runtime_error(msg.str());
+  }
+  return payload;
+}
+
+Mlp make_actor(const AgentOptions& o) {
+  std::vector<Index> sizes = {o.state_dim};
+  sizes.insert(sizes.end(), o.hidden.begin(), o.hidden.end());
+  sizes.push_back(o.action_dim);
+  std::vector<Activation> acts(o.hidden.size(), Activation::kRelu);
+  acts.push_back(Activation::kTanh);
+  return Mlp(sizes, acts);
+}
+
+Mlp make_critic(const AgentOptions& o) {
+  std::vector<Index> sizes = {o.state_dim + o.action_dim};
+  sizes.insert(sizes.end(), o.hidden.begin(), o.hidden.end());
+  sizes.push_back(1);
+  std::vector<Activation> acts(o.hidden.size(), Activation::kRelu);
+  acts.push_back(Activation::kIdentity);
+  return Mlp(sizes, acts);
+}
+
+const AgentOptions& checked(const AgentOptions& o) {
+  std::string error;
+  if (!o.is_valid(&error)) throw std::invalid_argument("AgentOptions: " + error);
+  return o;
+}
+
+}  // namespace
+
+const char* to_string(Variant v) {
+  switch (v) {
+    case Variant::kDdpg:
+      return "ddpg";
+    case Variant::kTd3:
+      return "td3";
+  }
+  return "?";
+}
+
+bool AgentOptions::is_valid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  auto num = [](auto v) {
+    std::ostringstream s;
+    s << v;
+    return s.str();
+  };
+  if (state_dim <= 0) return fail("state_dim = " + num(state_dim) + ", must be > 0");
+  if (action_dim <= 0) return fail("action_dim = " + num(action_dim) + ", must be > 0");
+  if (hidden.empty()) return fail("hidden is empty, need at least one hidden layer");
+  if (hidden.size() > kMaxHiddenLayers)
+    return fail("hidden has " + num(hidden.size()) + " layers, at most " + num(kMaxHiddenLayers));
+  for (std::size_t i = 0; i < hidden.size(); ++i)
+    if (hidden[i] <= 0) return fail("hidden[" + num(i) + "] = " + num(hidden[i]) + ", must be > 0");
+  if (batch_size <= 0) return fail("batch_size = " + num(batch_size) + ", must be > 0");
+  if (!(gamma >= 0.0f && gamma <= 1.0f)) return fail("gamma = " + num(gamma) + ", must be in [0, 1]");
+  if (!(tau > 0.0f && tau <= 1.0f)) return fail("tau = " + num(tau) + ", must be in (0, 1]");
+  if (!(actor_lr > 0.0 && std::isfinite(actor_lr)))
+    return fail("actor_lr = " + num(actor_lr) + ", must be > 0");
+  if (!(critic_lr > 0.0 && std::isfinite(critic_lr)))
+    return fail("critic_lr = " + num(critic_lr) + ", must be > 0");
+  if (replay_capacity <= 0)
+    return fail("replay_capacity = " + num(replay_capacity) + ", must be > 0");
+  if (warmup < 0) return fail("warmup = " + num(warmup) + ", must be >= 0");
+  if (warmup >= replay_capacity)
+    return fail("warmup = " + num(warmup) + ", must be < replay_capacity = " +
+                num(replay_capacity) + " (updates start once the buffer holds more than warmup)");
+  if (variant != Variant::kDdpg && variant != Variant::kTd3)
+    return fail("variant = " + num(static_cast<int>(variant)) + " is not ddpg or td3");
+  if (!(target_noise_std >= 0.0f))
+    return fail("target_noise_std = " + num(target_noise_std) + ", must be >= 0");
+  if (!(target_noise_clip >= 0.0f))
+    return fail("target_noise_clip = " + num(target_noise_clip) + ", must be >= 0");
+  if (policy_delay < 1) return fail("policy_delay = " + num(policy_delay) + ", must be >= 1");
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Losses
+
+float critic_loss_and_grad(const Mlp& critic, MlpWorkspace& ws, const ConstMatrixRef& critic_in,
+                           const ConstMatrixRef& y, Matrix& dq) {
+  const Matrix& q = forward(critic, ws, critic_in);
+  const float loss = mse_loss(q, y, dq);
+  backward(critic, ws, dq, BackwardRequest{true, 0, 0});
+  return loss;
+}
+
+float actor_loss_and_grad(const Mlp& actor, MlpWorkspace& actor_ws, const Mlp& critic,
+                          MlpWorkspace& critic_ws, MatrixRef critic_in, Matrix& dq) {
+  const Index s_dim = actor.in_dim(), a_dim = actor.out_dim();
+  if (critic_in.rows() != s_dim + a_dim || critic.in_dim() != s_dim + a_dim)
+    throw std::invalid_argument("actor_loss_and_grad: critic input is not [state; action]");
+  const Matrix& mu = forward(actor, actor_ws, critic_in.topRows(s_dim));
+  critic_in.bottomRows(a_dim) = mu;
+  const Matrix& q = forward(critic, critic_ws, critic_in);
+  const float loss = -q.mean();
+  dq.setConstant(-1.0f / static_cast<float>(q.cols()));
+  backward(critic, critic_ws, dq, BackwardRequest{false, s_dim, a_dim});
+  backward(actor, actor_ws, critic_ws.input_grad().bottomRows(a_dim), BackwardRequest{true, 0, 0});
+  return loss;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Agent
+
+DdpgAgent::DdpgAgent(const AgentOptions& options)
+    : options_(checked(options)),
+      state_dim_(options.state_dim),
+      action_dim_(options.action_dim),
+      scratch_(std::make_shared<GemmScratch>()),
+      actor_(make_actor(options)),
+      target_actor_(actor_),
+      actor_opt_(actor_.num_params(), AdamOptions{options.actor_lr}),
+      replay_(options.state_dim, options.action_dim, options.replay_capacity),
+      rng_(options.seed, 1),
+      explore_rng_(options.seed, 2),
+      actor_ws_(actor_, options.batch_size, scratch_),
+      target_actor_ws_(actor_, options.batch_size, scratch_),
+      act_ws_(actor_, 1, scratch_),
+      critic_in_(Matrix::Zero(options.state_dim + options.action_dim, options.batch_size)),
+      target_in_(Matrix::Zero(options.state_dim + options.action_dim, options.batch_size)),
+      rewards_(Matrix::Zero(1, options.batch_size)),
+      dones_(Matrix::Zero(1, options.batch_size)),
+      y_(Matrix::Zero(1, options.batch_size)),
+      dq_(Matrix::Zero(1, options.batch_size)),
+      last_critic_loss_(std::numeric_limits<float>::quiet_NaN()),
+      last_actor_loss_(std::numeric_limits<float>::quiet_NaN()) {
+  // Initialisation has its own stream (0), so it does not shift sampling or noise.
+  util::Rng init_rng(options_.seed, 0);
+  actor_.init_uniform_fan_in(init_rng);
+  target_actor_.copy_from(actor_);
+  for (int i = 0; i < num_critics(); ++i) {
+    critics_.push_back(make_critic(options_));
+    critics_.back().init_uniform_fan_in(init_rng);
+    target_critics_.push_back(critics_.back());
+    critic_opts_.emplace_back(critics_.back().num_params(), AdamOptions{options_.critic_lr});
+    critic_ws_.emplace_back(critics_.back(), options_.batch_size, scratch_);
+    target_critic_ws_.emplace_back(critics_.back(), options_.batch_size, scratch_);
+  }
+}
+
+void DdpgAgent::act(const float* state, float* action_out) {
+  const Eigen::Map<const Matrix> s(state, state_dim_, 1);
+  const Matrix& a = forward(actor_, act_ws_, s);
+  std::copy(a.data(), a.data() + action_dim_, action_out);
+}
+
+void DdpgAgent::act_explore(const float* state, float noise_std, float* action_out) {
+  act(state, action_out);
+  for (Index i = 0; i < action_dim_; ++i) {
+    const float a = action_out[i] + noise_std * static_cast<float>(explore_rng_.normal());
+    action_out[i] = std::clamp(a, -1.0f, 1.0f);
+  }
+}
+
+void DdpgAgent::store(const float* state, const float* action, float reward,
+                      const float* next_state, bool done) {
+  replay_.store(state, action, reward, next_state, done);
+}
+
+bool DdpgAgent::ready() const { return replay_.size() > options_.warmup; }
+
+bool DdpgAgent::update() {
+  if (!ready()) return false;
+  const Index s_dim = state_dim_, a_dim = action_dim_;
+  const bool td3 = options_.variant == Variant::kTd3;
+  replay_.sample(rng_, critic_in_.topRows(s_dim), critic_in_.bottomRows(a_dim), rewards_,
+                 target_in_.topRows(s_dim), dones_);
+
+  // Targets: a' = mu'(s') (TD3: + clip(N(0, sigma^2), -c, c), clipped to [-1, 1]), then
+  // y = r + gamma (1 - done) Q'(s', a') (TD3: the smaller of the two target critics).
+  const Matrix& a_next = forward(target_actor_, target_actor_ws_, target_in_.topRows(s_dim));
+  auto a_target = target_in_.bottomRows(a_dim);
+  if (td3) {
+    const float sigma = options_.target_noise_std, clip = options_.target_noise_clip;
+    for (Index j = 0; j < a_target.cols(); ++j)
+      for (Index i = 0; i < a_dim; ++i) {
+        const float noise =
+            std::clamp(sigma * static_cast<float>(rng_.normal()), -clip, clip);
+        a_target(i, j) = std::clamp(a_next(i, j) + noise, -1.0f, 1.0f);
+      }
+  } else {
+    a_target = a_next;
+  }
+  const float gamma = options_.gamma;
+  const Matrix& q1_next = forward(target_critics_[0], target_critic_ws_[0], target_in_);
+  if (td3) {
+    const Matrix& q2_next = forward(target_critics_[1], target_critic_ws_[1], target_in_);
+    y_.array() = rewards_.array() +
+                 gamma * (1.0f - dones_.array()) * q1_next.array().min(q2_next.array());
+  } else {
+    y_.array() = rewards_.array() + gamma * (1.0f - dones_.array()) * q1_next.array();
+  }
+
+  // Critic step(s).
+  float critic_loss = 0.0f;
+  for (int i = 0; i < num_critics(); ++i) {
+    critic_loss += critic_loss_and_grad(critics_[i], critic_ws_[i], critic_in_, y_, dq_);
+    critic_opts_[i].step(critics_[i].params(), critic_ws_[i].grads());
+  }
+  last_critic_loss_ = critic_loss;
+  ++updates_;
+
+  // Actor step and soft target updates (TD3: every policy_delay-th update).
+  if (!td3 || updates_ % options_.policy_delay == 0) {
+    last_actor_loss_ =
+        actor_loss_and_grad(actor_, actor_ws_, critics_[0], critic_ws_[0], critic_in_, dq_);
+    actor_opt_.step(actor_.params(), actor_ws_.grads());
+    target_actor_.soft_update_from(actor_, options_.tau);
+    for (int i = 0; i < num_critics(); ++i)
+      target_critics_[i].soft_update_from(critics_[i], options_.tau);
+    ++actor_updates_;
+  }
+  return true;
+}
+
+double DdpgAgent::flops_per_update() const {
+  const Index b = options_.batch_size;
+  const Mlp& c = critics_[0];
+  double f = actor_.forward_flops(b);                                         // mu'(s')
+  f += num_critics() * c.forward_flops(b);                                    // Q'(s', a')
+  f += num_critics() * (c.forward_flops(b) + c.backward_flops(b, true, 0));  // critic step
+  const double actor_step = actor_.forward_flops(b) + c.forward_flops(b) +
+                            c.backward_flops(b, false, action_dim_) +
+                            actor_.backward_flops(b, true, 0);
+  const int delay = options_.variant == Variant::kTd3 ? options_.policy_delay : 1;
+  return f + actor_step / delay;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checkpoints
+
+namespace {
+
+Index replay_floats_per_transition(const ReplayBuffer& r) {
+  return 2 * r.state_dim() + r.action_dim() + 2;
+}
+
+}  // namespace
+
+void DdpgAgent::save(std::ostream& out) const {
+  std::string payload;
+  Writer w(payload);
+  w.i64(updates_);
+  w.i64(actor_updates_);
+  w.pod(last_critic_loss_);
+  w.pod(last_actor_loss_);
+  w.rng(rng_);
+  w.rng(explore_rng_);
+  auto net = [&](const Mlp& m) { w.floats(m.params().data(), m.num_params()); };
+  auto opt = [&](const Adam& a) {
+    w.i64(a.step_count());
+    w.floats(a.first_moment().data(), a.num_params());
+    w.floats(a.second_moment().data(), a.num_params());
+  };
+  net(actor_);
+  net(target_actor_);
+  opt(actor_opt_);
+  for (int i = 0; i < num_critics(); ++i) {
+    net(critics_[i]);
+    net(target_critics_[i]);
+    opt(critic_opts_[i]);
+  }
+  const Index n = replay_.size();
+  w.u64(static_cast<std::uint64_t>(n));
+  w.u64(static_cast<std::uint64_t>(replay_.position()));
+  // The first n columns of each column-major matrix are contiguous.
+  w.floats(replay_.states().data(), state_dim_ * n);
+  w.floats(replay_.actions().data(), action_dim_ * n);
+  w.floats(replay_.rewards().data(), n);
+  w.floats(replay_.next_states().data(), state_dim_ * n);
+  w.floats(replay_.dones().data(), n);
+  write_file(out, kAgentMagic, agent_dims(options_, false), payload, "DdpgAgent::save");
+}
+
+void DdpgAgent::load(std::istream& in) {
+  const char* what = "DdpgAgent::load";
+  // Size of everything but the replay contents, then the replay's maximum.
+  // Networks: parameters, target parameters, Adam m and v for the actor and each critic.
+  const auto nets = static_cast<std::uint64_t>(4 * actor_.num_params() +
+                                               num_critics() * 4 * critics_[0].num_params());
+  // Counters, losses, two random streams, Adam step counts, networks, replay fill and position.
+  const std::uint64_t fixed = 2 * 8 + 2 * 4 + 6 * 8 + (1 + num_critics()) * 8 + nets * 4 + 2 * 8;
+  const std::uint64_t per_transition =
+      static_cast<std::uint64_t>(replay_floats_per_transition(replay_)) * 4;
+  const std::uint64_t max_payload =
+      fixed + per_transition * static_cast<std::uint64_t>(replay_.capacity());
+  const std::string payload = read_file(in, kAgentMagic, kActorMagic, agent_dims(options_, false),
+                                        options_.hidden.size(), false, max_payload, what);
+  if (payload.size() < fixed || (payload.size() - fixed) % per_transition != 0)
+    throw std::runtime_error(std::string(what) + ": payload size " +
+                             std::to_string(payload.size()) + " does not match the dimensions");
+  const Index n = static_cast<Index>((payload.size() - fixed) / per_transition);
+
+  // Everything is checked; read into the agent.
+  Reader r(payload, what);
+  const std::int64_t updates = r.i64();
+  const std::int64_t actor_updates = r.i64();
+  const float critic_loss = r.pod<float>();
+  const float actor_loss = r.pod<float>();
+  std::uint64_t rng_state[6];
+  for (auto& v : rng_state) v = r.u64();
+  // Replay fill and position sit right after the networks; check them before changing anything.
+  const std::size_t replay_at = fixed - 2 * 8;
+  std::uint64_t size = 0, position = 0;
+  std::memcpy(&size, payload.data() + replay_at, 8);
+  std::memcpy(&position, payload.data() + replay_at + 8, 8);
+  const auto cap = static_cast<std::uint64_t>(replay_.capacity());
+  if (size != static_cast<std::uint64_t>(n) || position >= cap || (size < cap && position != size))
+    throw std::runtime_error(std::string(what) + ": replay fill " + std::to_string(size) +
+                             " / position " + std::to_string(position) +
+                             " inconsistent with the payload (" + std::to_string(n) +
+                             " transitions, capacity " + std::to_string(cap) + ")");
+  if (updates < 0 || actor_updates < 0 || actor_updates > updates)
+    throw std::runtime_error(std::string(what) + ": inconsistent update counters");
+
+  auto net = [&](Mlp& m) { r.floats(m.params().data(), m.num_params()); };
+  auto opt = [&](Adam& a) {
+    a.set_step_count(r.i64());
+    r.floats(a.first_moment().data(), a.num_params());
+    r.floats(a.second_moment().data(), a.num_params());
+  };
+  net(actor_);
+  net(target_actor_);
+  opt(actor_opt_);
+  for (int i = 0; i < num_critics(); ++i) {
+    net(critics_[i]);
+    net(target_critics_[i]);
+    opt(critic_opts_[i]);
+  }
+  r.u64();
+  r.u64();
+  r.floats(replay_.mutable_states().data(), state_dim_ * n);
+  r.floats(replay_.mutable_actions().data(), action_dim_ * n);
+  r.floats(replay_.mutable_rewards().data(), n);
+  r.floats(replay_.mutable_next_states().data(), state_dim_ * n);
+  r.floats(replay_.mutable_dones().data(), n);
+  replay_.restore_fill(n, static_cast<Index>(position));
+  updates_ = updates;
+  actor_updates_ = actor_updates;
+  last_critic_loss_ = critic_loss;
+  last_actor_loss_ = actor_loss;
+  rng_ = util::Rng(rng_state[0], rng_state[1]);
+  rng_.set_counter(rng_state[2]);
+  explore_rng_ = util::Rng(rng_state[3], rng_state[4]);
+  explore_rng_.set_counter(rng_state[5]);
+}
+
+void DdpgAgent::save_actor(std::ostream& out) const {
+  std::string payload;
+  Writer w(payload);
+  w.floats(actor_.params().data(), actor_.num_params());
+  write_file(out, kActorMagic, agent_dims(options_, true), payload, "DdpgAgent::save_actor");
+}
+
+void DdpgAgent::load_actor(std::istream& in) {
+  const char* what = "DdpgAgent::load_actor";
+  const std::uint64_t bytes = static_cast<std::uint64_t>(actor_.num_params()) * 4;
+  const std::string payload = read_file(in, kActorMagic, kAgentMagic, agent_dims(options_, true),
+                                        options_.hidden.size(), true, bytes, what);
+  if (payload.size() != bytes)
+    throw std::runtime_error(std::string(what) + ": payload has " + std::to_string(payload.size()) +
+                             " bytes, the actor needs " + std::to_string(bytes));
+  Reader r(payload, what);
+  r.floats(actor_.params().data(), actor_.num_params());
+  target_actor_.copy_from(actor_);
+}
+
+}  // namespace tdctm::ddpg

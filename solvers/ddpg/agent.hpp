@@ -1,0 +1,164 @@
+// DDPG (Lillicrap et al. 2016; Algorithm 1 of the paper, SPEC section 7) and its TD3 variant
+// (Fujimoto et al. 2018) on the hand-written network module in nn.hpp. No environment code: the
+// caller acts, stores transitions and calls update() once per environment step.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ddpg/nn.hpp"
+#include "ddpg/replay.hpp"
+#include "tdctm/util/rng.hpp"
+
+namespace tdctm::ddpg {
+
+enum class Variant {
+  kDdpg,  // one critic; critic step, actor step and soft target update every update
+  kTd3,   // twin critics (min target), target policy smoothing, delayed actor and targets
+};
+const char* to_string(Variant v);
+
+struct AgentOptions {
+  // Length of the state vector (84 for K = 40 ground terminals). Must be set.
+  Index state_dim = 0;
+  // Length of the action vector; actions live in [-1, 1]^action_dim.
+  Index action_dim = 3;
+  // Hidden layer widths of both actor and critic (ReLU). Wider fits more, costs quadratically.
+  std::vector<Index> hidden = {200, 200};
+  // Transitions per update. Larger batches give smoother gradients and better GEMM efficiency
+  // but cost proportionally more per update.
+  Index batch_size = 256;
+  // Discount factor of the Bellman target.
+  float gamma = 0.99f;
+  // Polyak factor of the soft target update; smaller is more stable and slower to track.
+  float tau = 0.005f;
+  // Adam learning rates (the paper gives none; these are the usual DDPG values).
+  double actor_lr = 1e-4;
+  double critic_lr = 1e-3;
+  // Replay capacity in transitions; memory is about 4 * (2 state_dim + action_dim + 2) bytes
+  // per transition (87 MB for state_dim 84 and the default 125000), allocated up front.
+  Index replay_capacity = 125000;
+  // Updates start once the buffer holds MORE than this many transitions.
+  Index warmup = 2000;
+  Variant variant = Variant::kDdpg;
+  // TD3 only: target policy smoothing noise (std, and clip of the noise), and the number of
+  // critic updates per actor and target update.
+  float target_noise_std = 0.2f;
+  float target_noise_clip = 0.5f;
+  int policy_delay = 2;
+  // Seed of every random draw of the agent (initialisation, sampling, noise).
+  std::uint64_t seed = 0;
+
+  // True if usable; otherwise false with a message naming the field, its value and the bound.
+  bool is_valid(std::string* error) const;
+};
+
+// Critic regression for one batch: L = mean((Q(x) - y)^2), x = [s; a] (critic_in, one column per
+// sample), y the targets (1 x batch). Leaves dL/dtheta in ws.grads(); dq is 1 x batch scratch.
+float critic_loss_and_grad(const Mlp& critic, MlpWorkspace& ws, const ConstMatrixRef& critic_in,
+                           const ConstMatrixRef& y, Matrix& dq);
+
+// Actor objective for one batch: L = -mean Q(s, mu(s)). The top actor.in_dim() rows of
+// critic_in hold s; its bottom rows are overwritten with mu(s). Leaves dL/dphi in
+// actor_ws.grads() (back through the critic to its action inputs, then through the actor); the
+// critic's own parameter gradients are not computed. dq is 1 x batch scratch.
+float actor_loss_and_grad(const Mlp& actor, MlpWorkspace& actor_ws, const Mlp& critic,
+                          MlpWorkspace& critic_ws, MatrixRef critic_in, Matrix& dq);
+
+class DdpgAgent {
+ public:
+  // Builds the networks (targets as copies), optimisers, replay buffer and every buffer of the
+  // update. Throws std::invalid_argument if !options.is_valid().
+  explicit DdpgAgent(const AgentOptions& options);
+
+  // Deterministic policy mu(state): state_dim floats in, action_dim floats in [-1, 1] out.
+  void act(const float* state, float* action_out);
+  // mu(state) + N(0, noise_std^2) per component, clipped to [-1, 1] (the agent's noise stream).
+  void act_explore(const float* state, float noise_std, float* action_out);
+  // Adds a transition. done: next_state is a true terminal (mission complete), after which the
+  // target does not bootstrap; a time-limit truncation is NOT done.
+  void store(const float* state, const float* action, float reward, const float* next_state,
+             bool done);
+  // True once the buffer holds more than options().warmup transitions.
+  bool ready() const;
+  // If ready(): samples a batch, takes one critic step (both critics for TD3) towards
+  // y = r + gamma (1 - done) Q'(s', mu'(s')), then (every update for DDPG, every
+  // policy_delay-th for TD3) one actor step on -Q(s, mu(s)) and a soft update of all targets.
+  // Returns whether it updated. Allocates nothing.
+  bool update();
+
+  // Critic loss of the last update (for TD3 the sum over both critics) and the last actor loss
+  // (-mean Q); NaN before the first.
+  float last_critic_loss() const { return last_critic_loss_; }
+  float last_actor_loss() const { return last_actor_loss_; }
+  std::int64_t num_updates() const { return updates_; }
+  std::int64_t num_actor_updates() const { return actor_updates_; }
+  // Floating-point operations of the matrix products of one update (averaged over the TD3
+  // policy-delay cycle); element-wise work is not counted.
+  double flops_per_update() const;
+
+  // The complete training state (networks, targets, Adam moments and step counts, replay
+  // contents and position, random streams, counters) in a checksummed binary format; load()
+  // continues bit-for-bit. Hyperparameters that do not change shapes (gamma, tau, learning rates,
+  // warm-up, noise) are not stored: they are this agent's options. load() throws
+  // std::runtime_error, leaving the agent unchanged, if the stream is truncated, corrupted, of
+  // another format version, or of other dimensions (state_dim, action_dim, hidden, variant,
+  // batch_size, replay_capacity).
+  void save(std::ostream& out) const;
+  void load(std::istream& in);
+  // The actor's parameters alone (same header scheme, its own magic). load_actor() also sets the
+  // target actor to the loaded actor, as at construction.
+  void save_actor(std::ostream& out) const;
+  void load_actor(std::istream& in);
+
+  const AgentOptions& options() const { return options_; }
+  int num_critics() const { return options_.variant == Variant::kTd3 ? 2 : 1; }
+  const Mlp& actor() const { return actor_; }
+  const Mlp& target_actor() const { return target_actor_; }
+  const Mlp& critic(int i = 0) const { return critics_[i]; }
+  const Mlp& target_critic(int i = 0) const { return target_critics_[i]; }
+  const Adam& actor_optimizer() const { return actor_opt_; }
+  const Adam& critic_optimizer(int i = 0) const { return critic_opts_[i]; }
+  const ReplayBuffer& replay() const { return replay_; }
+  // Stream of replay sampling and TD3 target noise, and stream of exploration noise.
+  const util::Rng& update_rng() const { return rng_; }
+  const util::Rng& explore_rng() const { return explore_rng_; }
+
+ private:
+  AgentOptions options_;
+  Index state_dim_;
+  Index action_dim_;
+  std::shared_ptr<GemmScratch> scratch_;
+  Mlp actor_;
+  Mlp target_actor_;
+  std::vector<Mlp> critics_;
+  std::vector<Mlp> target_critics_;
+  Adam actor_opt_;
+  std::vector<Adam> critic_opts_;
+  ReplayBuffer replay_;
+  util::Rng rng_;
+  util::Rng explore_rng_;
+  // Workspaces, one per network and batch size.
+  MlpWorkspace actor_ws_;
+  MlpWorkspace target_actor_ws_;
+  std::vector<MlpWorkspace> critic_ws_;
+  std::vector<MlpWorkspace> target_critic_ws_;
+  MlpWorkspace act_ws_;  // batch of one, for act()
+  // Batch buffers: [s; a] for the critic step (then [s; mu(s)] for the actor step), [s'; a'].
+  Matrix critic_in_;
+  Matrix target_in_;
+  Matrix rewards_;
+  Matrix dones_;
+  Matrix y_;
+  Matrix dq_;
+  std::int64_t updates_ = 0;
+  std::int64_t actor_updates_ = 0;
+  float last_critic_loss_;
+  float last_actor_loss_;
+};
+
+}  // namespace tdctm::ddpg

@@ -1,0 +1,300 @@
+// The files of a comparison. Every file is written to a temporary name in the same folder and
+// renamed, so a reader never sees a half-written file.
+#include <sqlite3.h>
+
+#include <Eigen/Core>
+#include <boost/version.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/version_info.hpp"
+
+namespace tdctm::harness {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void write_atomic(const fs::path& path, const std::string& content) {
+  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error("cannot write " + tmp.string());
+    out << content;
+    out.flush();
+    if (!out) throw std::runtime_error("error writing " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+// Doubles in CSV: 17 significant digits round-trip; NaN as an empty field (pandas: NaN).
+std::string num(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string safe_name(std::string s) {
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.' && c != '+')
+      c = '_';
+  return s;
+}
+
+std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
+  std::ostringstream os;
+  os << "scenario,scenario_hash,K,solver,realization,start_x,start_y,start_z,fading_seed,status,"
+        "error,success,mission_time_s,steps,flight_distance_m,hover_time_s,served,gts,"
+        "violations,prepare_s,plan_s,act_s,decision_us\n";
+  for (const auto& x : r.runs) {
+    const auto& sr = r.solvers[x.scenario][x.solver];
+    const auto& p = cfg.scenarios[x.scenario];
+    os << csv_field(cfg.scenario_labels[x.scenario]) << ',' << r.scenario_hashes[x.scenario] << ','
+       << p.gts.count << ',' << csv_field(sr.spec.label()) << ',' << x.realization << ','
+       << num(x.start.x) << ',' << num(x.start.y) << ',' << num(x.start.z) << ',' << x.fading_seed
+       << ',' << x.status << ',' << csv_field(x.error) << ',' << (x.success() ? 1 : 0) << ','
+       << num(x.metrics.mission_time_s) << ',' << x.metrics.steps << ','
+       << num(x.metrics.flight_distance_m) << ',' << num(x.metrics.hover_time_s) << ','
+       << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
+       << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
+       << num(x.decision_us) << '\n';
+  }
+  return os.str();
+}
+
+std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
+  std::ostringstream os;
+  os << "scenario,scenario_hash,K,solver,status,runs,successes,success_rate,success_ci_lo,"
+        "success_ci_hi,mission_time_mean_s,mission_time_ci_lo_s,mission_time_ci_hi_s,"
+        "mission_time_median_s,mission_time_q1_s,mission_time_q3_s,flight_distance_mean_m,"
+        "hover_time_mean_s,steps_mean,violations_mean,prepare_s,plan_s_mean,decision_us_mean\n";
+  for (const auto& s : r.summary) {
+    const auto& sr = r.solvers[s.scenario][s.solver];
+    os << csv_field(cfg.scenario_labels[s.scenario]) << ',' << r.scenario_hashes[s.scenario] << ','
+       << cfg.scenarios[s.scenario].gts.count << ',' << csv_field(sr.spec.label()) << ','
+       << to_string(sr.summary.status) << ',' << s.runs << ',' << s.successes << ','
+       << num(s.success_rate) << ',' << num(s.success_lo) << ',' << num(s.success_hi) << ','
+       << num(s.time_mean) << ',' << num(s.time_lo) << ',' << num(s.time_hi) << ','
+       << num(s.time_median) << ',' << num(s.time_q1) << ',' << num(s.time_q3) << ','
+       << num(s.distance_mean) << ',' << num(s.hover_mean) << ',' << num(s.steps_mean) << ','
+       << num(s.violations_mean) << ',' << num(s.prepare_s) << ',' << num(s.plan_s_mean) << ','
+       << num(s.decision_us_mean) << '\n';
+  }
+  return os.str();
+}
+
+// SQLite, in the spirit of OMPL's benchmark database: experiments, scenarios, solver
+// configurations, preparations, runs and progress curves.
+class Db {
+ public:
+  explicit Db(const std::string& path) {
+    if (sqlite3_open(path.c_str(), &db_) != SQLITE_OK)
+      throw std::runtime_error("cannot create " + path + ": " + sqlite3_errmsg(db_));
+  }
+  ~Db() { sqlite3_close(db_); }
+  void exec(const std::string& sql) {
+    char* err = nullptr;
+    if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+      std::string m = err ? err : "?";
+      sqlite3_free(err);
+      throw std::runtime_error("sqlite: " + m + " in: " + sql.substr(0, 80));
+    }
+  }
+  // Inserts one row; values are bound as text, integers or doubles.
+  using Value = std::variant<std::nullptr_t, long long, double, std::string>;
+  void insert(const std::string& table, const std::vector<Value>& vals) {
+    std::string sql = "INSERT INTO " + table + " VALUES (";
+    for (size_t i = 0; i < vals.size(); ++i) sql += i ? ",?" : "?";
+    sql += ")";
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &st, nullptr) != SQLITE_OK)
+      throw std::runtime_error(std::string("sqlite: ") + sqlite3_errmsg(db_));
+    for (size_t i = 0; i < vals.size(); ++i) {
+      const int c = static_cast<int>(i + 1);
+      std::visit(
+          [&](const auto& v) {
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, std::nullptr_t>) sqlite3_bind_null(st, c);
+            else if constexpr (std::is_same_v<T, long long>) sqlite3_bind_int64(st, c, v);
+            else if constexpr (std::is_same_v<T, double>) {
+              if (std::isfinite(v)) sqlite3_bind_double(st, c, v);
+              else sqlite3_bind_null(st, c);
+            } else sqlite3_bind_text(st, c, v.c_str(), -1, SQLITE_TRANSIENT);
+          },
+          vals[i]);
+    }
+    const int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) throw std::runtime_error(std::string("sqlite: ") + sqlite3_errmsg(db_));
+  }
+
+ private:
+  sqlite3* db_ = nullptr;
+};
+
+void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareResult& r,
+                  const nlohmann::json& meta) {
+  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+  fs::remove(tmp);
+  {
+    Db db(tmp.string());
+    db.exec("PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF; BEGIN;");
+    db.exec("CREATE TABLE experiments (id INTEGER PRIMARY KEY, version TEXT, git_commit TEXT, "
+            "command TEXT, started TEXT, finished TEXT, threads INTEGER, realizations INTEGER, "
+            "meta_json TEXT)");
+    db.exec("CREATE TABLE scenarios (id INTEGER PRIMARY KEY, label TEXT, hash TEXT, world_hash "
+            "TEXT, K INTEGER, params_json TEXT)");
+    db.exec("CREATE TABLE solvers (id INTEGER PRIMARY KEY, name TEXT, label TEXT, "
+            "options_json TEXT, needs_training INTEGER, stochastic INTEGER, uses_city_map "
+            "INTEGER, handles_tall_buildings INTEGER)");
+    db.exec("CREATE TABLE preparations (scenario_id INTEGER, solver_id INTEGER, status TEXT, "
+            "message TEXT, wall_s REAL, iterations INTEGER, progress_label TEXT, extra_json TEXT)");
+    db.exec("CREATE TABLE runs (scenario_id INTEGER, solver_id INTEGER, realization INTEGER, "
+            "start_x REAL, start_y REAL, start_z REAL, fading_seed TEXT, status TEXT, error TEXT, "
+            "success INTEGER, mission_time_s REAL, steps INTEGER, flight_distance_m REAL, "
+            "hover_time_s REAL, served INTEGER, violations INTEGER, plan_s REAL, act_s REAL, "
+            "decision_us REAL)");
+    db.exec("CREATE TABLE progress (scenario_id INTEGER, solver_id INTEGER, time_s REAL, "
+            "iteration INTEGER, value REAL, label TEXT)");
+    db.insert("experiments", {1LL, std::string(TDCTM_VERSION), std::string(TDCTM_COMMIT),
+                              cfg.command_line, r.started, r.finished,
+                              static_cast<long long>(r.threads),
+                              static_cast<long long>(cfg.realizations), meta.dump()});
+    for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
+      db.insert("scenarios", {static_cast<long long>(sc), cfg.scenario_labels[sc],
+                              r.scenario_hashes[sc], r.world_hashes[sc],
+                              static_cast<long long>(cfg.scenarios[sc].gts.count),
+                              scenario::to_json(cfg.scenarios[sc]).dump()});
+    for (size_t so = 0; so < cfg.solvers.size(); ++so) {
+      const auto& s = r.solvers.at(0).at(so);
+      db.insert("solvers", {static_cast<long long>(so), s.spec.name, s.spec.label(),
+                            s.options.dump(), (long long)s.caps.needs_training,
+                            (long long)s.caps.stochastic, (long long)s.caps.uses_city_map,
+                            (long long)s.caps.handles_tall_buildings});
+    }
+    for (size_t sc = 0; sc < r.solvers.size(); ++sc)
+      for (size_t so = 0; so < r.solvers[sc].size(); ++so) {
+        const auto& s = r.solvers[sc][so].summary;
+        db.insert("preparations", {(long long)sc, (long long)so, std::string(to_string(s.status)),
+                                   s.message, s.wall_s, (long long)s.iterations, s.progress_label,
+                                   s.extra.dump()});
+        for (const auto& pt : s.progress)
+          db.insert("progress", {(long long)sc, (long long)so, pt.time_s, (long long)pt.iteration,
+                                 pt.value, s.progress_label});
+      }
+    for (const auto& x : r.runs)
+      db.insert("runs", {(long long)x.scenario, (long long)x.solver, (long long)x.realization,
+                         x.start.x, x.start.y, x.start.z, std::to_string(x.fading_seed), x.status,
+                         x.error, (long long)x.success(), x.metrics.mission_time_s,
+                         (long long)x.metrics.steps, x.metrics.flight_distance_m,
+                         x.metrics.hover_time_s, (long long)x.metrics.served,
+                         (long long)x.metrics.violations, x.plan_s, x.act_s, x.decision_us});
+    db.exec("COMMIT;");
+  }
+  fs::rename(tmp, path);
+}
+
+std::string cpu_model() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0) {
+      const auto c = line.find(':');
+      return c == std::string::npos ? line : line.substr(c + 2);
+    }
+  return "unknown";
+}
+
+}  // namespace
+
+nlohmann::json provenance() {
+  nlohmann::json j;
+  j["tdctm_version"] = TDCTM_VERSION;
+  j["git_commit"] = TDCTM_COMMIT;
+  j["compiler"] = TDCTM_CXX_COMPILER;
+  j["cpu"] = cpu_model();
+  j["hardware_threads"] = std::thread::hardware_concurrency();
+  auto& lib = j["libraries"];
+  lib["eigen"] = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
+                 "." + std::to_string(EIGEN_MINOR_VERSION);
+  lib["boost"] = BOOST_LIB_VERSION;
+  lib["sqlite"] = sqlite3_libversion();
+  for (const auto& [k, v] : solver_library_versions().items()) lib[k] = v;
+  return j;
+}
+
+void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
+  if (cfg.out_dir.empty()) return;
+  const fs::path dir(cfg.out_dir);
+  fs::create_directories(dir);
+  nlohmann::json meta = provenance();
+  meta["command"] = cfg.command_line;
+  meta["started"] = r.started;
+  meta["finished"] = r.finished;
+  meta["threads"] = r.threads;
+  meta["realizations"] = cfg.realizations;
+  auto& scs = meta["scenarios"] = nlohmann::json::array();
+  for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc) {
+    nlohmann::json s;
+    s["label"] = cfg.scenario_labels[sc];
+    s["scenario_hash"] = r.scenario_hashes[sc];
+    s["world_hash"] = r.world_hashes[sc];
+    s["params"] = scenario::to_json(cfg.scenarios[sc]);
+    auto& sol = s["solvers"] = nlohmann::json::array();
+    for (const auto& x : r.solvers[sc])
+      sol.push_back({{"label", x.spec.label()}, {"name", x.spec.name}, {"options", x.options},
+                     {"status", to_string(x.summary.status)}, {"message", x.summary.message},
+                     {"prepare_s", x.summary.wall_s}, {"iterations", x.summary.iterations},
+                     {"extra", x.summary.extra}});
+    scs.push_back(s);
+  }
+  write_atomic(dir / "runs.csv", runs_csv(cfg, r));
+  write_atomic(dir / "summary.csv", summary_csv(cfg, r));
+  std::string md = "# tdctm compare\n\n`" + cfg.command_line + "`\n\n";
+  md += "tdctm " + std::string(TDCTM_VERSION) + ", commit " + TDCTM_COMMIT + "; scenarios: ";
+  for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
+    md += (sc ? ", " : "") + cfg.scenario_labels[sc] + " (" + r.scenario_hashes[sc] + ")";
+  md += "; " + std::to_string(cfg.realizations) + " realizations each.\n\n" +
+        summary_markdown(cfg, r) +
+        "\nSuccess: every GT served within N_max steps; failures and errors count as failures. "
+        "Mission time, distance, hover, steps and violations: over successful runs.\n";
+  write_atomic(dir / "summary.md", md);
+  if (cfg.write_trajectories) {
+    fs::create_directories(dir / "trajectories");
+    for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
+      for (size_t so = 0; so < cfg.solvers.size(); ++so) {
+        std::ostringstream os;
+        os << "realization,step,x,y,z,served,hover_s,time_s\n";
+        for (const auto& x : r.runs) {
+          if (x.scenario != static_cast<int>(sc) || x.solver != static_cast<int>(so)) continue;
+          for (const auto& t : x.trajectory)
+            os << x.realization << ',' << t.n << ',' << num(t.position.x) << ','
+               << num(t.position.y) << ',' << num(t.position.z) << ',' << t.served << ','
+               << num(t.hover_s) << ',' << num(t.time_s) << '\n';
+        }
+        const std::string name = safe_name(cfg.scenario_labels[sc]) + "__" +
+                                 safe_name(r.solvers[sc][so].spec.label()) + ".csv";
+        write_atomic(dir / "trajectories" / name, os.str());
+      }
+  }
+  write_sqlite(dir / "results.sqlite", cfg, r, meta);
+  write_atomic(dir / "meta.json", meta.dump(2) + "\n");
+}
+
+}  // namespace tdctm::harness

@@ -1,0 +1,98 @@
+#include "tdctm/plan/follower.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+namespace tdctm::plan {
+
+env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target) {
+  const auto& p = e.params();
+  const double D = p.city.area_m;
+  target.x = std::clamp(target.x, 0.0, D);
+  target.y = std::clamp(target.y, 0.0, D);
+  target.z = std::clamp(target.z, p.uav.z_min_m, p.uav.z_max_m);
+  const Vec3 d = target - q;
+  const double len = norm(d);
+  if (len < 1e-9) return {0.0, 0.0, 0.0};
+  const double v = std::min(p.uav.max_speed_mps, len / p.uav.flight_time_s);
+  const double phi = std::acos(std::clamp(d.z / len, -1.0, 1.0));
+  double theta = std::atan2(d.y, d.x);
+  if (theta <= 0) theta += 2 * 3.14159265358979323846;
+  return {v, phi, theta};
+}
+
+namespace {
+// Where an action takes the UAV from q (the environment's kinematics, SPEC 6).
+Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a) {
+  const double m = e.params().uav.flight_time_s * a.v;
+  return {q.x + m * std::sin(a.phi) * std::cos(a.theta), q.y + m * std::sin(a.phi) * std::sin(a.theta),
+          q.z + m * std::cos(a.phi)};
+}
+
+// The action toward target; if its landing point is inside a building (possible only where
+// roofs reach the flight band), the first admissible of: climb, then headings turned by
+// +-30, +-60, ... degrees. A planner that avoids buildings never needs this.
+env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target) {
+  const env::Action a = step_toward(e, q, target);
+  if (a.v == 0 || e.admissible(landing(e, q, a))) return a;
+  const double vmax = e.params().uav.max_speed_mps;
+  const env::Action up{vmax, 0.0, a.theta};
+  if (e.admissible(landing(e, q, up))) return up;
+  for (int t = 1; t <= 6; ++t)
+    for (int sgn : {1, -1}) {
+      env::Action b{vmax, 3.14159265358979323846 / 2, a.theta + sgn * t * 0.5235987755982988};
+      if (e.admissible(landing(e, q, b))) return b;
+    }
+  return a;
+}
+
+struct FollowerState {
+  Route route;
+  size_t next = 0;
+};
+}  // namespace
+
+env::Policy follow_route(Route route) {
+  auto st = std::make_shared<FollowerState>();
+  st->route = std::move(route);
+  return [st](const env::Env& e) -> env::Action {
+    const Vec3 q = e.position();
+    auto& r = st->route;
+    while (st->next < r.size()) {
+      const auto& w = r[st->next];
+      const bool all_served =
+          !w.gts.empty() && std::all_of(w.gts.begin(), w.gts.end(), [&](int k) { return e.served(k); });
+      if (all_served || dist(q, w.position) < 1e-6) {
+        ++st->next;
+        continue;
+      }
+      break;
+    }
+    if (st->next < r.size()) return safe_step(e, q, r[st->next].position);
+    // Route done: the nearest unserved GT, at the current altitude.
+    double best = std::numeric_limits<double>::infinity();
+    Vec3 target = q;
+    for (int k = 0; k < e.gt_count(); ++k) {
+      if (e.served(k)) continue;
+      const Vec3 g = e.city().gt(k);
+      const Vec3 above{g.x, g.y, q.z};
+      const double d2 = dist2(q, above);
+      if (d2 < best) best = d2, target = above;
+    }
+    return safe_step(e, q, target);
+  };
+}
+
+double route_length(const Vec3& start, const Route& route) {
+  double len = 0;
+  Vec3 prev = start;
+  for (const auto& w : route) {
+    len += dist(prev, w.position);
+    prev = w.position;
+  }
+  return len;
+}
+
+}  // namespace tdctm::plan
