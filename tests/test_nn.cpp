@@ -167,9 +167,9 @@ TEST(Gemm, MatchesReferenceForAllTranspositions) {
   struct Shape {
     Index m, n, k;
   };
-  const Shape shapes[] = {{1, 1, 1},   {3, 5, 2},    {1, 37, 20},  {20, 1, 37},  {17, 1, 1},
-                          {64, 48, 1}, {200, 256, 3}, {3, 256, 200}, {200, 256, 87}, {200, 200, 256},
-                          {87, 256, 200}, {1, 256, 200}};
+  const Shape shapes[] = {{1, 1, 1},      {3, 5, 2},       {1, 37, 20},    {20, 1, 37},
+                          {17, 1, 1},     {64, 48, 1},     {200, 256, 3},  {3, 256, 200},
+                          {200, 256, 87}, {200, 200, 256}, {87, 256, 200}, {1, 256, 200}};
   for (const Shape& s : shapes) {
     for (int t = 0; t < 4; ++t) {
       const bool ta = t & 1, tb = t & 2;
@@ -210,8 +210,11 @@ TEST(Gemm, BitIdenticalForAnyThreadCount) {
   util::Rng rng(3);
   GemmScratch scratch(2);
   const int saved = Eigen::nbThreads();
-  for (auto [m, n, k] : {std::array<Index, 3>{200, 256, 200}, {200, 200, 256}, {200, 256, 87},
-                         {87, 256, 200}, {200, 84, 256}}) {
+  for (auto [m, n, k] : {std::array<Index, 3>{200, 256, 200},
+                         {200, 200, 256},
+                         {200, 256, 87},
+                         {87, 256, 200},
+                         {200, 84, 256}}) {
     const Matrix a = random_matrix(rng, m, k), b = random_matrix(rng, k, n);
     scratch.reserve(gemm_scratch_floats(m, n, k));
     Matrix c1 = Matrix::Zero(m, n), c2 = Matrix::Zero(m, n);
@@ -443,6 +446,13 @@ TEST(Mlp, NoAllocationInForwardBackwardAdam) {
     forward(trained, one, x1);
   };
   pass();
+  // The counter itself works.
+  g_allocations = 0;
+  g_counting = true;
+  std::vector<float>* probe = new std::vector<float>(100);
+  g_counting = false;
+  delete probe;
+  ASSERT_GE(g_allocations.load(), 2);
   g_allocations = 0;
   g_counting = true;
   for (int i = 0; i < 5; ++i) pass();

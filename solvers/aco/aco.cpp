@@ -18,6 +18,10 @@ class Aco final : public Solver {
  public:
   Aco() : set_("aco") {
     auto& c = o_;
+    // Well-tuned defaults: ACS with 2-opt on each iteration's best ant (as Dorigo and
+    // Gambardella ran it). The paper's authors: ants=5, iterations=50, beta=0,
+    // local_search=false.
+    c.local_search = true;
     set_.add("variant", &c.variant, {"acs", "mmas"}, "Ant Colony System or MAX-MIN Ant System");
     set_.add("ants", &c.ants, 1, 100000, "tours built per iteration");
     set_.add("iterations", &c.iterations, 0, 100000000, "colony iterations");

@@ -24,7 +24,8 @@ namespace {
 // Binary format helpers. Files are little-endian, as written by this machine; a byte-order mark
 // makes a file from a big-endian machine fail loudly instead of loading garbage.
 
-static_assert(std::endian::native == std::endian::little, "checkpoint format assumes little-endian");
+static_assert(std::endian::native == std::endian::little,
+              "checkpoint format assumes little-endian");
 
 constexpr std::uint32_t kFormatVersion = 1;
 constexpr std::uint32_t kByteOrderMark = 0x01020304u;
@@ -159,9 +160,9 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
   read_exact(in, head.data(), 16, what, "magic");
   if (std::memcmp(head.data(), magic, 16) != 0) {
     if (std::memcmp(head.data(), other_magic, 16) == 0)
-      throw std::runtime_error(std::string(what) + ": this is a " +
-                               (actor_only ? "full agent checkpoint; use load()"
-                                           : "actor-only file; use load_actor()"));
+      throw std::runtime_error(
+          std::string(what) + ": this is a " +
+          (actor_only ? "full agent checkpoint; use load()" : "actor-only file; use load_actor()"));
     throw std::runtime_error(std::string(what) + ": bad magic, not a tdctm DDPG " +
                              (actor_only ? "actor file" : "agent checkpoint"));
   }
@@ -179,7 +180,8 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
                              std::to_string(kFormatVersion) + ")");
   read_pod(bom, "header");
   if (bom != kByteOrderMark)
-    throw std::runtime_error(std::string(what) + ": byte order mark mismatch (written on a "
+    throw std::runtime_error(std::string(what) +
+                             ": byte order mark mismatch (written on a "
                              "machine of another byte order, or corrupted)");
   for (std::size_t i = 0; i < expected.size(); ++i) {
     std::uint64_t d = 0;
@@ -188,10 +190,10 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
       if (i == 2 && d > kMaxHiddenLayers)
         throw std::runtime_error(std::string(what) + ": implausible number of hidden layers " +
                                  std::to_string(d) + " (corrupted)");
-      throw std::runtime_error(std::string(what) + ": dimension mismatch: " +
-                               dims_name(i, n_hidden, actor_only) + " is " + std::to_string(d) +
-                               " in the stream but " + std::to_string(expected[i]) +
-                               " in this agent");
+      throw std::runtime_error(std::string(what) +
+                               ": dimension mismatch: " + dims_name(i, n_hidden, actor_only) +
+                               " is " + std::to_string(d) + " in the stream but " +
+                               std::to_string(expected[i]) + " in this agent");
     }
   }
   std::uint64_t payload_bytes = 0;
@@ -212,8 +214,8 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
       fnv1a64(payload.data(), payload.size(), fnv1a64(head.data(), head.size()));
   if (stored != computed) {
     std::ostringstream msg;
-    msg << what << ": checksum mismatch (stored " << std::hex << stored << ", computed "
-        << computed << "): the stream is corrupted";
+    msg << what << ": checksum mismatch (stored " << std::hex << stored << ", computed " << computed
+        << "): the stream is corrupted";
     throw std::runtime_error(msg.str());
   }
   return payload;
@@ -273,7 +275,8 @@ bool AgentOptions::is_valid(std::string* error) const {
   for (std::size_t i = 0; i < hidden.size(); ++i)
     if (hidden[i] <= 0) return fail("hidden[" + num(i) + "] = " + num(hidden[i]) + ", must be > 0");
   if (batch_size <= 0) return fail("batch_size = " + num(batch_size) + ", must be > 0");
-  if (!(gamma >= 0.0f && gamma <= 1.0f)) return fail("gamma = " + num(gamma) + ", must be in [0, 1]");
+  if (!(gamma >= 0.0f && gamma <= 1.0f))
+    return fail("gamma = " + num(gamma) + ", must be in [0, 1]");
   if (!(tau > 0.0f && tau <= 1.0f)) return fail("tau = " + num(tau) + ", must be in (0, 1]");
   if (!(actor_lr > 0.0 && std::isfinite(actor_lr)))
     return fail("actor_lr = " + num(actor_lr) + ", must be > 0");
@@ -396,8 +399,7 @@ bool DdpgAgent::update() {
     const float sigma = options_.target_noise_std, clip = options_.target_noise_clip;
     for (Index j = 0; j < a_target.cols(); ++j)
       for (Index i = 0; i < a_dim; ++i) {
-        const float noise =
-            std::clamp(sigma * static_cast<float>(rng_.normal()), -clip, clip);
+        const float noise = std::clamp(sigma * static_cast<float>(rng_.normal()), -clip, clip);
         a_target(i, j) = std::clamp(a_next(i, j) + noise, -1.0f, 1.0f);
       }
   } else {
@@ -407,8 +409,8 @@ bool DdpgAgent::update() {
   const Matrix& q1_next = forward(target_critics_[0], target_critic_ws_[0], target_in_);
   if (td3) {
     const Matrix& q2_next = forward(target_critics_[1], target_critic_ws_[1], target_in_);
-    y_.array() = rewards_.array() +
-                 gamma * (1.0f - dones_.array()) * q1_next.array().min(q2_next.array());
+    y_.array() =
+        rewards_.array() + gamma * (1.0f - dones_.array()) * q1_next.array().min(q2_next.array());
   } else {
     y_.array() = rewards_.array() + gamma * (1.0f - dones_.array()) * q1_next.array();
   }
@@ -438,8 +440,8 @@ bool DdpgAgent::update() {
 double DdpgAgent::flops_per_update() const {
   const Index b = options_.batch_size;
   const Mlp& c = critics_[0];
-  double f = actor_.forward_flops(b);                                         // mu'(s')
-  f += num_critics() * c.forward_flops(b);                                    // Q'(s', a')
+  double f = actor_.forward_flops(b);                                        // mu'(s')
+  f += num_critics() * c.forward_flops(b);                                   // Q'(s', a')
   f += num_critics() * (c.forward_flops(b) + c.backward_flops(b, true, 0));  // critic step
   const double actor_step = actor_.forward_flops(b) + c.forward_flops(b) +
                             c.backward_flops(b, false, action_dim_) +

@@ -69,11 +69,17 @@ float critic_loss_and_grad(const Mlp& critic, MlpWorkspace& ws, const ConstMatri
 float actor_loss_and_grad(const Mlp& actor, MlpWorkspace& actor_ws, const Mlp& critic,
                           MlpWorkspace& critic_ws, MatrixRef critic_in, Matrix& dq);
 
+// One agent is used by one thread at a time (its networks share one GEMM scratch). With OpenMP
+// its matrix products use Eigen::nbThreads() threads; results do not depend on that number.
 class DdpgAgent {
  public:
   // Builds the networks (targets as copies), optimisers, replay buffer and every buffer of the
   // update. Throws std::invalid_argument if !options.is_valid().
   explicit DdpgAgent(const AgentOptions& options);
+  DdpgAgent(const DdpgAgent&) = delete;  // would share the scratch; save()/load() to clone
+  DdpgAgent& operator=(const DdpgAgent&) = delete;
+  DdpgAgent(DdpgAgent&&) = default;
+  DdpgAgent& operator=(DdpgAgent&&) = default;
 
   // Deterministic policy mu(state): state_dim floats in, action_dim floats in [-1, 1] out.
   void act(const float* state, float* action_out);

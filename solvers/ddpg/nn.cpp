@@ -72,8 +72,7 @@ void gemm_serial(Index m, Index n, Index k, const float* a, Index lda, bool ta, 
         y.noalias() += ConstMap(a, m, k, Eigen::OuterStride<>(lda)) * x;
     } else {
       const ConstStridedVec x(a, k, Eigen::InnerStride<>(ta ? 1 : lda));
-      Eigen::Map<Vector, Eigen::Unaligned, Eigen::InnerStride<>> y(c, n,
-                                                                   Eigen::InnerStride<>(ldc));
+      Eigen::Map<Vector, Eigen::Unaligned, Eigen::InnerStride<>> y(c, n, Eigen::InnerStride<>(ldc));
       if (tb)
         y.noalias() += ConstMap(b, n, k, Eigen::OuterStride<>(ldb)) * x;
       else
@@ -116,7 +115,8 @@ void for_column_chunks(Index n, int chunks, F&& f) {
   }
 #ifdef _OPENMP
 #pragma omp parallel for num_threads(chunks) schedule(static, 1)
-  for (int c = 0; c < chunks; ++c) f(omp_get_thread_num(), chunk_begin(n, chunks, c), chunk_begin(n, chunks, c + 1));
+  for (int c = 0; c < chunks; ++c)
+    f(omp_get_thread_num(), chunk_begin(n, chunks, c), chunk_begin(n, chunks, c + 1));
 #else
   for (int c = 0; c < chunks; ++c) f(0, chunk_begin(n, chunks, c), chunk_begin(n, chunks, c + 1));
 #endif
@@ -305,9 +305,9 @@ MlpWorkspace::MlpWorkspace(const Mlp& net, Index batch, std::shared_ptr<GemmScra
     const Index in = net.layer_in(l), out = net.layer_out(l);
     outputs_.emplace_back(Matrix::Zero(out, batch));
     deltas_.emplace_back(Matrix::Zero(out, batch));
-    need = std::max({need, gemm_scratch_floats(out, batch, in),   // forward
-                     gemm_scratch_floats(out, in, batch),         // weight gradient
-                     gemm_scratch_floats(in, batch, out)});       // input gradient
+    need = std::max({need, gemm_scratch_floats(out, batch, in),  // forward
+                     gemm_scratch_floats(out, in, batch),        // weight gradient
+                     gemm_scratch_floats(in, batch, out)});      // input gradient
   }
   scratch_->reserve(need);
   input_grad_ = Matrix::Zero(net.in_dim(), batch);
@@ -329,7 +329,8 @@ Eigen::Map<const Vector> MlpWorkspace::bias_grad(int l) const {
 }
 
 const Matrix& forward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& x) {
-  if (net.sizes() != ws.sizes_) throw std::invalid_argument("forward: workspace built for another shape");
+  if (net.sizes() != ws.sizes_)
+    throw std::invalid_argument("forward: workspace built for another shape");
   if (x.rows() != net.in_dim() || x.cols() != ws.batch_)
     throw std::invalid_argument("forward: input is " + std::to_string(x.rows()) + "x" +
                                 std::to_string(x.cols()) + ", expected " +
@@ -349,7 +350,7 @@ const Matrix& forward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& x)
     const Blocking full(rows, n, depth);
     // Per column chunk: y = b, y += W x, y = act(y) (bias as the accumulator's start value).
     for_column_chunks(n, threads_for(scratch, rows, n, depth), [&](int slot, Index c0, Index c1) {
-      y.middleCols(c0, c1 - c0).colwise() = b;
+      for (Index j = c0; j < c1; ++j) y.col(j) = b;  // (colwise() = b is not vectorised)
       gemm_serial(rows, c1 - c0, depth, w, rows, false, in + c0 * ld_in, ld_in, false,
                   y.data() + c0 * rows, rows, full, scratch.block(slot));
       apply_activation(act, y.data() + c0 * rows, rows * (c1 - c0));
@@ -362,7 +363,8 @@ const Matrix& forward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& x)
 
 void backward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& dy,
               const BackwardRequest& request) {
-  if (net.sizes() != ws.sizes_) throw std::invalid_argument("backward: workspace built for another shape");
+  if (net.sizes() != ws.sizes_)
+    throw std::invalid_argument("backward: workspace built for another shape");
   if (ws.input_ == nullptr) throw std::logic_error("backward: no forward pass to go back through");
   if (dy.rows() != net.out_dim() || dy.cols() != ws.batch_)
     throw std::invalid_argument("backward: dL/dy has the wrong shape");
@@ -419,8 +421,8 @@ void backward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& dy,
 }
 
 float mse_loss(const ConstMatrixRef& pred, const ConstMatrixRef& target, MatrixRef grad) {
-  if (pred.rows() != target.rows() || pred.cols() != target.cols() ||
-      grad.rows() != pred.rows() || grad.cols() != pred.cols())
+  if (pred.rows() != target.rows() || pred.cols() != target.cols() || grad.rows() != pred.rows() ||
+      grad.cols() != pred.cols())
     throw std::invalid_argument("mse_loss: shapes differ");
   const float scale = 2.0f / static_cast<float>(pred.size());
   grad = pred - target;

@@ -1,9 +1,20 @@
 #include "ddpg/replay.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
 namespace tdctm::ddpg {
+
+namespace {
+// Prefetches the cache lines of n floats from p.
+void prefetch(const float* p, Index n) {
+  const char* c = reinterpret_cast<const char*>(p);
+  const char* end = reinterpret_cast<const char*>(p + n);
+  for (; c < end; c += 64) __builtin_prefetch(c);
+  __builtin_prefetch(end - 1);
+}
+}  // namespace
 
 ReplayBatch::ReplayBatch(Index state_dim, Index action_dim, Index batch_size)
     : states(Matrix::Zero(state_dim, batch_size)),
@@ -42,13 +53,28 @@ void ReplayBuffer::sample(util::Rng& rng, MatrixRef states, MatrixRef actions, M
       actions.rows() != action_dim() || rewards.rows() != 1 || dones.rows() != 1 ||
       actions.cols() != n || rewards.cols() != n || next_states.cols() != n || dones.cols() != n)
     throw std::invalid_argument("ReplayBuffer::sample: output shapes do not match");
-  for (Index j = 0; j < n; ++j) {
-    const Index i = static_cast<Index>(rng.below(static_cast<std::uint64_t>(size_)));
-    states.col(j) = states_.col(i);
-    actions.col(j) = actions_.col(i);
-    rewards(0, j) = rewards_(0, i);
-    next_states.col(j) = next_states_.col(i);
-    dones(0, j) = dones_(0, i);
+  // Draw a group of indices and prefetch their columns before copying: the columns are random
+  // rows of a large buffer, so each is a cache miss; in groups the misses overlap.
+  constexpr Index kGroup = 16;
+  Index idx[kGroup];
+  for (Index j0 = 0; j0 < n; j0 += kGroup) {
+    const Index count = std::min(kGroup, n - j0);
+    for (Index c = 0; c < count; ++c) {
+      idx[c] = static_cast<Index>(rng.below(static_cast<std::uint64_t>(size_)));
+      prefetch(states_.col(idx[c]).data(), state_dim());
+      prefetch(next_states_.col(idx[c]).data(), state_dim());
+      prefetch(actions_.col(idx[c]).data(), action_dim());
+      prefetch(rewards_.data() + idx[c], 1);
+      prefetch(dones_.data() + idx[c], 1);
+    }
+    for (Index c = 0; c < count; ++c) {
+      const Index i = idx[c], j = j0 + c;
+      states.col(j) = states_.col(i);
+      actions.col(j) = actions_.col(i);
+      rewards(0, j) = rewards_(0, i);
+      next_states.col(j) = next_states_.col(i);
+      dones(0, j) = dones_(0, i);
+    }
   }
 }
 

@@ -4,9 +4,12 @@
 //
 // Lane spacing (auto): twice the los_only coverage radius at the altitude,
 //   r(z) = sqrt(d_los^2 - z^2),  d_los = the LoS distance at which rho1 = rho_th,
-// times `coverage` (default 0.5). With coverage 1 only GTs with line of sight at the lane's
-// full radius would be covered; in the paper's city the roofs (up to 50 m) hide a GT seen at
-// a shallow angle, so the default halves the spacing (see README: "Scan lane spacing").
+// times `coverage` (default 0.7). With coverage 1 only GTs with line of sight at the lane's
+// full radius are covered; in the paper's city roofs (up to 50 m) hide GTs seen at shallow
+// angles: measured over 10 seeds x 40 GTs, coverage 1 leaves 43 of 400 GTs out of reach of
+// every lane point, 0.8 leaves 14, and 0.3 to 0.7 leave 2 to 5 (GTs in street canyons,
+// visible only from a narrow cone). 0.7 is the widest spacing at that floor; the shared
+// follower reaches the rest after the sweep.
 #include <cmath>
 
 #include "tdctm/harness/solver.hpp"
@@ -23,7 +26,7 @@ struct ScanOptions {
   // Lane spacing (m); 0 = derived from the coverage radius (see above).
   double spacing = 0;
   // Fraction of the coverage radius used for the auto spacing: 1 = geometric coverage only.
-  double coverage = 0.5;
+  double coverage = 0.7;
   // Lanes along x ("x") or along y ("y").
   std::string orientation = "x";
 };

@@ -18,4 +18,13 @@ World::World(const scenario::Params& p)
       hash(scenario::scenario_hash(p)),
       world_hash(scenario::world_hash(p)) {}
 
+World::World(const scenario::Params& p, city::City c)
+    : params(p),
+      city(std::move(c)),
+      model(params, city),
+      los_params(los_of(p)),
+      los_model(los_params, city),
+      hash(scenario::scenario_hash(p)),
+      world_hash(scenario::world_hash(p)) {}
+
 }  // namespace tdctm::env

@@ -63,6 +63,7 @@ void run_one(const env::World& w, const Solver& solver, env::Env& e, RunRecord& 
   const auto real = env::make_realization(w.params, w.city, rec.realization);
   rec.start = real.start;
   rec.fading_seed = real.fading_seed;
+  e.reset(real);  // a failure before the first step reports this episode's zeros
   try {
     const auto t0 = Clock::now();
     Episode ep = solver.episode(w, real);

@@ -235,7 +235,8 @@ nlohmann::json provenance() {
                  "." + std::to_string(EIGEN_MINOR_VERSION);
   lib["boost"] = BOOST_LIB_VERSION;
   lib["sqlite"] = sqlite3_libversion();
-  for (const auto& [k, v] : solver_library_versions().items()) lib[k] = v;
+  const nlohmann::json more = solver_library_versions();
+  for (const auto& [k, v] : more.items()) lib[k] = v;
   return j;
 }
 

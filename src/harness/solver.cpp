@@ -179,8 +179,8 @@ const std::string& Registry::description(const std::string& name) const {
   return entries_.at(name).description;
 }
 
-const Registry& registry() {
-  static const Registry r = [] {
+Registry& registry() {
+  static Registry r = [] {
     Registry x;
     register_builtin_solvers(x);
     return x;

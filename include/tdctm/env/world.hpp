@@ -11,6 +11,8 @@ namespace tdctm::env {
 
 struct World {
   explicit World(const scenario::Params& p);
+  // A world with a given city (tests, imported maps); p.gts.count should match its GTs.
+  World(const scenario::Params& p, city::City c);
   World(const World&) = delete;
   World& operator=(const World&) = delete;
 

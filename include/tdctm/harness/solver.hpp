@@ -128,7 +128,7 @@ class Registry {
 };
 
 // The registry with every built-in solver (solvers/list.cmake).
-const Registry& registry();
+Registry& registry();
 void register_builtin_solvers(Registry& r);
 
 }  // namespace tdctm::harness

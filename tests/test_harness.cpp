@@ -1,0 +1,238 @@
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/stats.hpp"
+#include "tdctm/plan/follower.hpp"
+#include "tdctm/scenario/load.hpp"
+#include "test_util.hpp"
+
+using namespace tdctm;
+using namespace tdctm::harness;
+
+TEST(Stats, WilsonKnownValues) {
+  const auto w = wilson(8, 10);
+  EXPECT_NEAR(w.lo, 0.49016247153664183, 1e-12);
+  EXPECT_NEAR(w.hi, 0.9433178485456247, 1e-12);
+  const auto all = wilson(25, 25);
+  EXPECT_NEAR(all.hi, 1.0, 1e-12);
+  EXPECT_NEAR(all.lo, 25.0 / (25 + 1.959963984540054 * 1.959963984540054), 1e-12);
+  EXPECT_EQ(wilson(0, 0).lo, 0.0);
+  EXPECT_EQ(wilson(0, 0).hi, 1.0);
+}
+
+TEST(Stats, StudentTIntervalKnownValues) {
+  EXPECT_NEAR(student_t_quantile(0.975, 4), 2.7764451051977987, 1e-12);
+  EXPECT_NEAR(student_t_quantile(0.975, 24), 2.0638985616280205, 1e-12);
+  const auto m = mean_ci({1, 2, 3, 4, 5});
+  EXPECT_DOUBLE_EQ(m.mean, 3.0);
+  EXPECT_NEAR(m.ci.lo, 1.0367568385224393, 1e-12);
+  EXPECT_NEAR(m.ci.hi, 4.9632431614775605, 1e-12);
+  EXPECT_TRUE(std::isnan(mean_ci({}).mean));
+  EXPECT_EQ(mean_ci({7}).ci.lo, 7.0);
+  EXPECT_DOUBLE_EQ(quantile({1, 2, 3, 4}, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(quantile({1, 2, 3, 4}, 0.25), 1.75);
+}
+
+TEST(Options, ByNameWithClearErrors) {
+  auto s = registry().create({"aco", {{"ants", "64"}, {"iterations", "5"}}});
+  EXPECT_EQ(s->options().to_json()["ants"], 64);
+  EXPECT_EQ(s->options().to_json()["iterations"], 5);
+  try {
+    registry().create({"aco", {{"ants", "0"}}});
+    FAIL();
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("option ants = \"0\": allowed: [1,"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(registry().create({"aco", {{"antz", "3"}}}), OptionError);
+  EXPECT_THROW(registry().create({"aco", {{"beta", "nan"}}}), OptionError);
+  EXPECT_THROW(registry().create({"nosuch", {}}), OptionError);
+  const auto specs = parse_solver_list("aco:ants=64:iterations=500,scan:altitude=100,ompl+ipopt");
+  ASSERT_EQ(specs.size(), 3u);
+  EXPECT_EQ(specs[0].options.size(), 2u);
+  EXPECT_EQ(specs[1].options[0].second, "100");
+  EXPECT_EQ(specs[2].name, "ompl+ipopt");
+  EXPECT_EQ(specs[0].label(), "aco:ants=64:iterations=500");
+  EXPECT_THROW(parse_solver_list("aco:ants"), OptionError);
+  EXPECT_THROW(parse_solver_list("aco,,scan"), OptionError);
+}
+
+TEST(Budget, CapsAndTime) {
+  Budget b(Budget::kNoTimeLimit, 10);
+  EXPECT_FALSE(b.should_stop(9));
+  EXPECT_TRUE(b.should_stop(10));
+  Budget t(0.0);
+  EXPECT_TRUE(t.should_stop());
+  bool flag = false;
+  Budget c;
+  c.also([&] { return flag; });
+  EXPECT_FALSE(c.should_stop());
+  flag = true;
+  EXPECT_TRUE(c.should_stop());
+}
+
+namespace {
+// A solver that throws in realization 2 and flies straight to GT 0 otherwise.
+class Thrower final : public Solver {
+ public:
+  Thrower() : set_("thrower") {}
+  Capabilities capabilities() const override { return {}; }
+  OptionSet& options() override { return set_; }
+  Summary prepare(const env::World&, const Budget&) override { return {}; }
+  Episode episode(const env::World& w, const env::Realization& r) const override {
+    if (r.index == 2) throw std::runtime_error("boom in realization 2");
+    Episode e;
+    e.policy = plan::follow_route({});
+    return e;
+  }
+
+ private:
+  OptionSet set_;
+};
+
+CompareConfig small_config(int jobs, const std::string& out) {
+  CompareConfig cfg;
+  auto p = scenario::load_scenario("");
+  p.gts.count = 8;
+  cfg.scenarios = {p};
+  cfg.scenario_labels = {"K=8"};
+  p.gts.count = 5;
+  cfg.scenarios.push_back(p);
+  cfg.scenario_labels.push_back("K=5");
+  cfg.solvers = parse_solver_list("scan,aco:iterations=30,thrower");
+  cfg.realizations = 6;
+  cfg.jobs = jobs;
+  cfg.out_dir = out;
+  cfg.progress = false;
+  return cfg;
+}
+
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(test::slurp(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::string cur;
+    bool q = false;
+    for (char c : line) {
+      if (c == '"') q = !q;
+      else if (c == ',' && !q) f.push_back(cur), cur.clear();
+      else cur += c;
+    }
+    f.push_back(cur);
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+// runs.csv without its wall-clock columns (prepare_s, plan_s, act_s, decision_us).
+std::vector<std::vector<std::string>> deterministic_part(std::vector<std::vector<std::string>> r) {
+  for (auto& row : r) row.resize(row.size() - 4);
+  return r;
+}
+}  // namespace
+
+class HarnessTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    if (!registry().has("thrower"))
+      registry().add("thrower", "test", [] { return std::make_unique<Thrower>(); });
+  }
+};
+
+TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
+  const auto dir = test::temp_dir();
+  const auto c1 = small_config(1, dir + "/j1"), c2 = small_config(2, dir + "/j2");
+  const auto r1 = run_compare(c1);
+  write_outputs(c1, r1);
+  const auto r2 = run_compare(c2);
+  write_outputs(c2, r2);
+  const auto a = read_csv(dir + "/j1/runs.csv"), b = read_csv(dir + "/j2/runs.csv");
+  // Header + scenarios x solvers x realizations rows.
+  ASSERT_EQ(a.size(), 1u + 2 * 3 * 6);
+  EXPECT_EQ(a[0].size(), 23u);
+  EXPECT_EQ(a[0][0], "scenario");
+  EXPECT_EQ(a[0][12], "mission_time_s");
+  EXPECT_EQ(deterministic_part(a), deterministic_part(b));
+  // The throwing solver: realization 2 failed with its message, the others ran.
+  int failed = 0, ok = 0;
+  for (const auto& row : a) {
+    if (row[3] != "thrower") continue;
+    if (row[4] == "2") {
+      EXPECT_EQ(row[9], "failed");
+      EXPECT_EQ(row[10], "boom in realization 2");
+      EXPECT_EQ(row[11], "0");
+      ++failed;
+    } else {
+      EXPECT_EQ(row[9], "ok");
+      ++ok;
+    }
+  }
+  EXPECT_EQ(failed, 2);
+  EXPECT_EQ(ok, 10);
+  // The summary counts the failure: 5 of 6 for the thrower.
+  const auto s = read_csv(dir + "/j1/summary.csv");
+  ASSERT_EQ(s.size(), 1u + 2 * 3);
+  for (const auto& row : s)
+    if (row[3] == "thrower") EXPECT_EQ(row[6], "5");
+  // Every file is there.
+  for (const char* f : {"runs.csv", "summary.csv", "summary.md", "results.sqlite", "meta.json",
+                        "trajectories/K_8__scan.csv"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/j1/" + f)) << f;
+  const auto meta = nlohmann::json::parse(test::slurp(dir + "/j1/meta.json"));
+  EXPECT_EQ(meta["scenarios"].size(), 2u);
+  EXPECT_EQ(meta["scenarios"][0]["solvers"][1]["options"]["iterations"], 30);
+  EXPECT_FALSE(meta["git_commit"].get<std::string>().empty());
+
+  // results.sqlite holds the same runs as runs.csv.
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2((dir + "/j1/results.sqlite").c_str(), &db, SQLITE_OPEN_READONLY,
+                            nullptr),
+            SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db,
+                               "SELECT sc.label, so.label, r.realization, r.success, "
+                               "r.mission_time_s, r.steps FROM runs r JOIN scenarios sc ON "
+                               "sc.id = r.scenario_id JOIN solvers so ON so.id = r.solver_id "
+                               "ORDER BY r.rowid",
+                               -1, &st, nullptr),
+            SQLITE_OK);
+  size_t i = 1;
+  while (sqlite3_step(st) == SQLITE_ROW) {
+    ASSERT_LT(i, a.size());
+    EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), a[i][0]);
+    EXPECT_EQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 1)), a[i][3]);
+    EXPECT_EQ(std::to_string(sqlite3_column_int(st, 2)), a[i][4]);
+    EXPECT_EQ(std::to_string(sqlite3_column_int(st, 3)), a[i][11]);
+    EXPECT_EQ(std::to_string(sqlite3_column_int(st, 5)), a[i][13]);
+    if (!a[i][12].empty()) EXPECT_DOUBLE_EQ(sqlite3_column_double(st, 4), std::stod(a[i][12]));
+    ++i;
+  }
+  EXPECT_EQ(i, a.size());
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+}
+
+TEST(CompareCli, RefusesBadSolversAndWritesTables) {
+  auto r = test::run_tdctm("compare --solvers scan,nosuch --quiet --out /tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("unknown solver \"nosuch\""), std::string::npos) << r.err;
+  r = test::run_tdctm("compare --solvers aco:ants=0 --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("option ants = \"0\""), std::string::npos) << r.err;
+  r = test::run_tdctm("compare --solvers scan --out /proc/nope --quiet");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("cannot create or write"), std::string::npos) << r.err;
+  const auto dir = test::temp_dir();
+  r = test::run_tdctm("compare --solvers scan,aco --K 5,7 --realizations 3 --out " + dir +
+                      " --quiet --sweep N_t=4,8");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("K=7,N_t=8"), std::string::npos) << r.out;
+  EXPECT_EQ(read_csv(dir + "/runs.csv").size(), 1u + 4 * 2 * 3);
+}
