@@ -166,7 +166,8 @@ class MlpWorkspace {
 };
 
 // Forward pass of net on x (net.in_dim() x ws.batch()). Keeps the layer outputs and the address
-// of x in ws for backward(): x must stay unchanged until then. Returns ws.output().
+// of x in ws for backward(): x must stay alive and unchanged until then, so pass a Matrix, Map or
+// block, not an expression that Eigen would evaluate into a temporary. Returns ws.output().
 const Matrix& forward(const Mlp& net, MlpWorkspace& ws, const ConstMatrixRef& x);
 
 // Back-propagates dL/dy (net.out_dim() x ws.batch()) through the last forward pass in ws.
