@@ -1,7 +1,7 @@
 find_package(benchmark REQUIRED)
 # One program per bench/bench_*.cpp; built by default, never run by the tests.
 file(GLOB TDCTM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
-set(TDCTM_BENCH_PENDING bench_ddpg_update)
+set(TDCTM_BENCH_PENDING)
 foreach(src IN LISTS TDCTM_BENCH_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   if(name IN_LIST TDCTM_BENCH_PENDING)

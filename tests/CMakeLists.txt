@@ -3,7 +3,7 @@ include(GoogleTest)
 # One executable per tests/test_*.cpp, each test discovered by ctest.
 file(GLOB TDCTM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # Tests of solver folders not yet in solvers/list.cmake are skipped until their folder is.
-set(TDCTM_TESTS_PENDING test_nn test_ddpg_agent)
+set(TDCTM_TESTS_PENDING)
 foreach(src IN LISTS TDCTM_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   if(name IN_LIST TDCTM_TESTS_PENDING)

@@ -353,6 +353,11 @@ DdpgAgent::DdpgAgent(const AgentOptions& options)
   util::Rng init_rng(options_.seed, 0);
   actor_.init_uniform_fan_in(init_rng);
   target_actor_.copy_from(actor_);
+  critics_.reserve(num_critics());
+  target_critics_.reserve(num_critics());
+  critic_opts_.reserve(num_critics());
+  critic_ws_.reserve(num_critics());
+  target_critic_ws_.reserve(num_critics());
   for (int i = 0; i < num_critics(); ++i) {
     critics_.push_back(make_critic(options_));
     critics_.back().init_uniform_fan_in(init_rng);
@@ -501,9 +506,10 @@ void DdpgAgent::load(std::istream& in) {
   // Size of everything but the replay contents, then the replay's maximum.
   // Networks: parameters, target parameters, Adam m and v for the actor and each critic.
   const auto nets = static_cast<std::uint64_t>(4 * actor_.num_params() +
-                                               num_critics() * 4 * critics_[0].num_params());
+                                               Index{num_critics()} * 4 * critics_[0].num_params());
   // Counters, losses, two random streams, Adam step counts, networks, replay fill and position.
-  const std::uint64_t fixed = 2 * 8 + 2 * 4 + 6 * 8 + (1 + num_critics()) * 8 + nets * 4 + 2 * 8;
+  const std::uint64_t fixed =
+      2 * 8 + 2 * 4 + 6 * 8 + std::uint64_t{1} * (1 + num_critics()) * 8 + nets * 4 + 2 * 8;
   const std::uint64_t per_transition =
       static_cast<std::uint64_t>(replay_floats_per_transition(replay_)) * 4;
   const std::uint64_t max_payload =

@@ -1,0 +1,180 @@
+// The paper's DRL-TDCTM as a solver: its preparation trains DDPG (or loads a matching actor:
+// a given file, one shipped under results/models/, or one cached by an earlier run), and its
+// policy is the actor without noise.
+#include <filesystem>
+#include <iostream>
+
+#include "ddpg/trainer.hpp"
+#include "tdctm/harness/solver.hpp"
+
+#ifndef TDCTM_SOURCE_DIR_STR
+#define TDCTM_SOURCE_DIR_STR "."
+#endif
+
+namespace tdctm::harness {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct DdpgSolverOptions {
+  ddpg::TrainOptions train;
+  std::string variant = "ddpg";
+  int hidden = 200;
+  long seed = 1;
+  std::string out;         // training folder (train.csv, checkpoints); "" = none
+  bool resume = false;     // continue from out/checkpoint.bin
+  std::string checkpoint;  // an actor or checkpoint file to use instead of training
+  std::string models_dir = TDCTM_SOURCE_DIR_STR "/results/models";
+  std::string cache_dir = "out/cache";
+  bool progress = true;
+};
+
+class Ddpg final : public Solver {
+ public:
+  Ddpg() : set_("ddpg") {
+    auto& t = o_.train;
+    auto& a = t.agent;
+    set_.add("episodes", &t.episodes, 0, 100000000, "training episodes M (paper: 8000)");
+    set_.add("variant", &o_.variant, {"ddpg", "td3"}, "DDPG (the paper's) or TD3 (twin critics, delayed actor)");
+    set_.add("noise", &t.noise_std, 0, 10, "exploration noise std on u (paper: 0.6)");
+    set_.add("noise_decay", &t.noise_decay, 0, 1, "noise factor per episode (paper: 0.999)");
+    set_.add("actor_lr", &a.actor_lr, 1e-12, 1, "actor learning rate (Adam)");
+    set_.add("critic_lr", &a.critic_lr, 1e-12, 1, "critic learning rate (Adam)");
+    set_.add("batch", &batch_, 1, 1 << 20, "minibatch size");
+    set_.add("gamma", &gamma_, 0, 1, "discount factor");
+    set_.add("tau", &tau_, 1e-9, 1, "soft target update rate");
+    set_.add("replay", &replay_, 1, 100000000, "replay capacity (transitions)");
+    set_.add("warmup", &warmup_, 0, 100000000, "updates start once the replay holds more than this");
+    set_.add("hidden", &o_.hidden, 1, 100000, "width of both hidden layers");
+    set_.add("seed", &o_.seed, 0, std::numeric_limits<long>::max(), "training seed");
+    set_.add("eval_every", &t.eval_every, 0, 100000000, "episodes between evaluations (0 = none)");
+    set_.add("eval_realizations", &t.eval_realizations, 0, 100000, "starts per evaluation");
+    set_.add("checkpoint_every", &t.checkpoint_every, 1, 100000000, "episodes between checkpoints");
+    set_.add("out", &o_.out, {}, "training folder: train.csv, eval.csv, checkpoint.bin, actor.bin");
+    set_.add("resume", &o_.resume, "continue from OUT/checkpoint.bin");
+    set_.add("checkpoint", &o_.checkpoint, {}, "actor or checkpoint file to use instead of training");
+    set_.add("models_dir", &o_.models_dir, {}, "folder of shipped actors (by world hash)");
+    set_.add("cache_dir", &o_.cache_dir, {}, "folder where trained actors are kept and reused; '' = off");
+    set_.add("progress", &o_.progress, "progress bar on stderr");
+  }
+  Capabilities capabilities() const override { return {true, true, false, false}; }
+  OptionSet& options() override { return set_; }
+  std::string validate_options() const override {
+    if (o_.resume && o_.out.empty()) return "resume needs out=FOLDER (where checkpoint.bin is)";
+    if (warmup_ >= replay_) return "warmup (" + std::to_string(warmup_) + ") must be < replay (" + std::to_string(replay_) + ")";
+    return "";
+  }
+
+  Summary prepare(const env::World& w, const Budget& budget) override {
+    resolve();
+    Summary s;
+    s.progress_label = "episode_return";
+    ddpg::Trainer trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed));
+    const auto id = trainer.identity();
+    const std::string key = w.world_hash + "-" + options_key(id) + ".actor";
+    auto use = [&](const std::string& path, const std::string& what) {
+      const auto h = ddpg::load_actor_or_checkpoint(path, trainer);
+      if (h.value("world_hash", "") != w.world_hash)
+        throw std::runtime_error(path + ": trained for world " + h.value("world_hash", "?") +
+                                 ", this scenario's world is " + w.world_hash +
+                                 " (another city, GT layout, channel or MDP)");
+      actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+      s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
+      s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)}};
+      if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
+      return s;
+    };
+    if (!o_.checkpoint.empty()) return use(o_.checkpoint, "the given actor");
+    if (!o_.resume) {
+      if (const auto p = fs::path(o_.models_dir) / key; fs::exists(p)) return use(p.string(), "shipped actor");
+      if (const auto p = fs::path(o_.cache_dir) / key; !o_.cache_dir.empty() && fs::exists(p))
+        return use(p.string(), "cached actor");
+    }
+    if (o_.resume) {
+      trainer.load_checkpoint(o_.out + "/checkpoint.bin");
+      if (o_.progress)
+        std::cerr << "ddpg: resuming at episode " << trainer.episodes_done() << " from "
+                  << o_.out << "/checkpoint.bin\n";
+    } else if (o_.progress) {
+      std::cerr << "ddpg: no shipped or cached actor for world " << w.world_hash
+                << " with these options; training " << o_.train.episodes << " episodes\n";
+    }
+    const int done = trainer.run(budget, o_.out, o_.progress);
+    actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+    if (done >= o_.train.episodes && !o_.cache_dir.empty())
+      ddpg::save_actor_file((fs::path(o_.cache_dir) / key).string(), trainer.agent(), id);
+    s.status = done >= o_.train.episodes ? Status::kSolved : Status::kTimeout;
+    s.iterations = done;
+    s.message = std::to_string(done) + " episodes" +
+                (done < o_.train.episodes ? " (stopped: " + budget.reason(done) + ")" : "") +
+                ", " + std::to_string(static_cast<long>(trainer.env_steps_per_s())) + " env steps/s";
+    for (const auto& r : trainer.log()) s.progress.push_back({r.wall_s, r.episode, r.reward});
+    s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()}};
+    if (!trainer.evals().empty()) {
+      s.extra["last_eval_success_rate"] = trainer.evals().back().success_rate;
+      s.extra["last_eval_mission_time_s"] = trainer.evals().back().mission_time_mean_s;
+    }
+    return s;
+  }
+
+  Episode episode(const env::World& w, const env::Realization&) const override {
+    if (!actor_) throw std::runtime_error("ddpg: prepare() has not produced an actor");
+    struct State {
+      std::shared_ptr<const ddpg::Mlp> actor;
+      ddpg::MlpWorkspace ws;
+      ddpg::Matrix x;
+      double vmax;
+    };
+    auto st = std::make_shared<State>(State{actor_, ddpg::MlpWorkspace(*actor_, 1),
+                                            ddpg::Matrix(actor_->in_dim(), 1),
+                                            w.params.uav.max_speed_mps});
+    Episode ep;
+    ep.policy = [st](const env::Env& e) {
+      const auto obs = e.observation();
+      for (Eigen::Index i = 0; i < st->x.rows(); ++i) st->x(i, 0) = obs[i];
+      const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
+      return ddpg::action_of(y.data(), st->vmax);
+    };
+    return ep;
+  }
+
+ private:
+  void resolve() {
+    auto& a = o_.train.agent;
+    a.variant = o_.variant == "td3" ? ddpg::Variant::kTd3 : ddpg::Variant::kDdpg;
+    a.hidden = {o_.hidden, o_.hidden};
+    a.batch_size = batch_;
+    a.gamma = static_cast<float>(gamma_);
+    a.tau = static_cast<float>(tau_);
+    a.replay_capacity = replay_;
+    a.warmup = warmup_;
+  }
+  // A short hash of what shapes a trained actor besides the world (options and seed).
+  static std::string options_key(const nlohmann::json& id) {
+    nlohmann::json j = id;
+    j.erase("world_hash");
+    const std::string t = j.dump();
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (unsigned char c : t) h = (h ^ c) * 0x100000001b3ULL;
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+    return std::string(buf, 8);
+  }
+
+  DdpgSolverOptions o_;
+  long batch_ = 256, replay_ = 125000, warmup_ = 2000;
+  double gamma_ = 0.99, tau_ = 0.005;
+  OptionSet set_;
+  std::shared_ptr<const ddpg::Mlp> actor_;
+};
+
+}  // namespace
+
+void register_solver_ddpg(Registry& r) {
+  r.add("ddpg", "The paper's DRL-TDCTM: DDPG with pheromone reward shaping (trains, or loads a "
+                "matching actor)",
+        [] { return std::make_unique<Ddpg>(); });
+}
+
+}  // namespace tdctm::harness
