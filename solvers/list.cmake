@@ -3,3 +3,4 @@
 tdctm_solver(scan)
 tdctm_solver(aco)
 tdctm_solver(ddpg)
+tdctm_solver(random)

@@ -508,8 +508,9 @@ void DdpgAgent::load(std::istream& in) {
   const auto nets = static_cast<std::uint64_t>(4 * actor_.num_params() +
                                                Index{num_critics()} * 4 * critics_[0].num_params());
   // Counters, losses, two random streams, Adam step counts, networks, replay fill and position.
-  const std::uint64_t fixed =
-      2 * 8 + 2 * 4 + 6 * 8 + std::uint64_t{1} * (1 + num_critics()) * 8 + nets * 4 + 2 * 8;
+  constexpr std::uint64_t kWord = 8, kFloat = 4;
+  const std::uint64_t adam_steps = 1 + static_cast<std::uint64_t>(num_critics());
+  const std::uint64_t fixed = (2 + 6 + adam_steps + 2) * kWord + (2 + nets) * kFloat;
   const std::uint64_t per_transition =
       static_cast<std::uint64_t>(replay_floats_per_transition(replay_)) * 4;
   const std::uint64_t max_payload =
@@ -530,7 +531,7 @@ void DdpgAgent::load(std::istream& in) {
   std::uint64_t rng_state[6];
   for (auto& v : rng_state) v = r.u64();
   // Replay fill and position sit right after the networks; check them before changing anything.
-  const std::size_t replay_at = fixed - 2 * 8;
+  const std::size_t replay_at = fixed - 2 * kWord;
   std::uint64_t size = 0, position = 0;
   std::memcpy(&size, payload.data() + replay_at, 8);
   std::memcpy(&position, payload.data() + replay_at + 8, 8);

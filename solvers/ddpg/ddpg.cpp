@@ -74,11 +74,7 @@ class Ddpg final : public Solver {
     const auto id = trainer.identity();
     const std::string key = w.world_hash + "-" + options_key(id) + ".actor";
     auto use = [&](const std::string& path, const std::string& what) {
-      const auto h = ddpg::load_actor_or_checkpoint(path, trainer);
-      if (h.value("world_hash", "") != w.world_hash)
-        throw std::runtime_error(path + ": trained for world " + h.value("world_hash", "?") +
-                                 ", this scenario's world is " + w.world_hash +
-                                 " (another city, GT layout, channel or MDP)");
+      const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
       actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)}};
@@ -109,6 +105,7 @@ class Ddpg final : public Solver {
     s.message = std::to_string(done) + " episodes" +
                 (done < o_.train.episodes ? " (stopped: " + budget.reason(done) + ")" : "") +
                 ", " + std::to_string(static_cast<long>(trainer.env_steps_per_s())) + " env steps/s";
+    s.wall_s = budget.elapsed_s();
     for (const auto& r : trainer.log()) s.progress.push_back({r.wall_s, r.episode, r.reward});
     s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()}};
     if (!trainer.evals().empty()) {

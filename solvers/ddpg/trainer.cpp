@@ -329,17 +329,23 @@ nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent) {
   return h;
 }
 
-nlohmann::json load_actor_or_checkpoint(const std::string& path, Trainer& trainer) {
+nlohmann::json load_actor_or_checkpoint(const std::string& path, Trainer& trainer,
+                                        const std::string& world_hash) {
   std::ifstream in(path, std::ios::binary);
   char magic[8] = {};
   in.read(magic, 8);
-  if (in && std::memcmp(magic, kCheckpointMagic, 8) == 0) {
-    auto [h, blob] = unpack(path, kCheckpointMagic, "checkpoint");
-    std::istringstream b(blob);
-    trainer.agent().load(b);
-    return h;
-  }
-  return load_actor_file(path, trainer.agent());
+  const bool full = in && std::memcmp(magic, kCheckpointMagic, 8) == 0;
+  auto [h, blob] = full ? unpack(path, kCheckpointMagic, "checkpoint")
+                        : unpack(path, kActorMagic, "actor");
+  // The world comes first: a policy of another world is refused before its shapes are.
+  if (h.value("world_hash", std::string("?")) != world_hash)
+    throw std::runtime_error(path + ": trained for world " + h.value("world_hash", std::string("?")) +
+                             ", this scenario's world is " + world_hash +
+                             " (another city, GT layout, channel or MDP)");
+  std::istringstream b(blob);
+  if (full) trainer.agent().load(b);
+  else trainer.agent().load_actor(b);
+  return h;
 }
 
 }  // namespace tdctm::ddpg

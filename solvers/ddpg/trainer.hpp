@@ -94,8 +94,10 @@ void save_actor_file(const std::string& path, DdpgAgent& agent, const nlohmann::
 nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
 
 // Loads the actor of an actor file or of a full checkpoint into the trainer's agent; returns
-// the file's identity header. Throws std::runtime_error.
-nlohmann::json load_actor_or_checkpoint(const std::string& path, Trainer& trainer);
+// the file's identity header. Throws std::runtime_error, first of all when the file was
+// trained for another world than world_hash.
+nlohmann::json load_actor_or_checkpoint(const std::string& path, Trainer& trainer,
+                                        const std::string& world_hash);
 
 // Writes content to path through a temporary file and a rename (never half a file).
 void write_file_atomic(const std::string& path, const std::string& content);

@@ -43,5 +43,6 @@ void register_inspect(CLI::App& app);
 void register_rollout(CLI::App& app);
 void register_compare(CLI::App& app, const std::string& command_line);
 void register_solvers(CLI::App& app);
+void register_train(CLI::App& app, const std::string& command_line);
 
 }  // namespace tdctm::cli

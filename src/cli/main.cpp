@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   tdctm::cli::register_compare(app, command_line);
   tdctm::cli::register_solvers(app);
+  tdctm::cli::register_train(app, command_line);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {

@@ -1,0 +1,105 @@
+// tdctm train: train a learning solver (DDPG) with a progress bar, logs and checkpoints.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "common.hpp"
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/solver.hpp"
+
+namespace tdctm::cli {
+
+namespace {
+
+struct TrainArgs {
+  ScenarioArgs s;
+  std::string solver = "ddpg";
+  std::string episodes;
+  std::string out = "out/train";
+  bool resume = false;
+  double budget_s = 0;
+  std::vector<std::string> set;
+};
+
+void run_train(const TrainArgs& a, const std::string& command_line) {
+  const auto p = load(a.s);
+  harness::SolverSpec spec;
+  try {
+    auto specs = harness::parse_solver_list(a.solver);
+    if (specs.size() != 1) throw UsageError("--solver: give one solver");
+    spec = specs[0];
+  } catch (const harness::OptionError& e) {
+    throw UsageError(e.what());
+  }
+  for (const auto& kv : a.set) {
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw UsageError("--set \"" + kv + "\": write KEY=VALUE");
+    spec.options.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+  }
+  if (!a.episodes.empty())
+    spec.options.emplace_back("episodes",
+                              std::to_string(parse_int("--episodes", a.episodes, 0, 100000000)));
+  spec.options.emplace_back("out", a.out);
+  if (a.resume) spec.options.emplace_back("resume", "true");
+  spec.options.emplace_back("cache_dir", "");  // train for real, never reuse a cached actor
+  spec.options.emplace_back("models_dir", "/nonexistent");
+  std::unique_ptr<harness::Solver> solver;
+  try {
+    solver = harness::registry().create(spec);
+  } catch (const harness::OptionError& e) {
+    throw UsageError(e.what());
+  }
+  if (!solver->capabilities().needs_training)
+    throw UsageError("--solver " + spec.name + ": this solver does not train");
+  if (a.resume && !std::filesystem::exists(a.out + "/checkpoint.bin"))
+    throw UsageError("--resume: no checkpoint at " + a.out + "/checkpoint.bin");
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) throw UsageError("--out " + a.out + ": cannot create this folder");
+  const env::World world(p);
+  harness::install_interrupt_handler();
+  harness::Budget budget(a.budget_s > 0 ? a.budget_s : harness::Budget::kNoTimeLimit);
+  harness::Summary s;
+  try {
+    s = solver->prepare(world, budget);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(e.what());
+  }
+  nlohmann::json meta = harness::provenance();
+  meta["command"] = command_line;
+  meta["scenario_hash"] = world.hash;
+  meta["world_hash"] = world.world_hash;
+  meta["params"] = scenario::to_json(p);
+  meta["solver"] = spec.label();
+  meta["options"] = solver->options().to_json();
+  meta["status"] = harness::to_string(s.status);
+  meta["message"] = s.message;
+  meta["summary"] = s.extra;
+  {
+    const auto tmp = a.out + "/.meta.json.tmp";
+    std::ofstream(tmp) << meta.dump(2) << "\n";
+    std::filesystem::rename(tmp, a.out + "/meta.json");
+  }
+  std::cout << spec.name << ": " << s.brief() << "\nwrote " << a.out
+            << "/{train.csv,eval.csv,checkpoint.bin,actor.bin,meta.json}\n";
+  if (harness::interrupted()) std::cerr << "interrupted: last checkpoint written; --resume continues\n";
+}
+
+}  // namespace
+
+void register_train(CLI::App& app, const std::string& command_line) {
+  auto a = std::make_shared<TrainArgs>();
+  auto* sub = app.add_subcommand("train", "Train a learning solver (DDPG) with checkpoints");
+  sub->add_option("--solver", a->solver, "Solver to train, with options (default ddpg)");
+  add_scenario_options(sub, a->s);
+  sub->add_option("--episodes", a->episodes, "Training episodes (paper: 8000)");
+  sub->add_option("--out", a->out, "Folder for train.csv, eval.csv, checkpoints (default out/train)");
+  sub->add_flag("--resume", a->resume, "Continue from OUT/checkpoint.bin");
+  sub->add_option("--budget", a->budget_s, "Wall-clock limit in seconds (0 = none)");
+  sub->add_option("--set", a->set, "Solver option KEY=VALUE (repeatable)");
+  sub->callback([a, command_line] { run_train(*a, command_line); });
+}
+
+}  // namespace tdctm::cli
