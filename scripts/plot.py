@@ -1,0 +1,223 @@
+#!/usr/bin/python3
+"""Figures from the files `tdctm compare` and `tdctm train` write (PNG and SVG).
+
+  scripts/plot.py compare DIR [--city CITY.json] [--scenario LABEL] [--realization N]
+      DIR/fig_trajectories_2d.{png,svg}: the city from above (buildings shaded by height),
+          GTs, and each solver's path coloured by time
+      DIR/fig_trajectories_3d.{png,svg}: the same in 3D
+      DIR/fig_mission_time.{png,svg}: mean mission time against K with 95 % confidence bars
+      DIR/fig_success.{png,svg}: success rate with its Wilson 95 % interval
+  scripts/plot.py train DIR [DIR ...] [--labels a,b] [--out PREFIX]
+      accumulated reward per episode with a moving average
+
+CITY.json is `tdctm city --json` of the same scenario (buildings and GTs).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import cm, colors  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def fnum(s):
+    return float(s) if s not in ("", None) else math.nan
+
+
+def caption(fig, meta):
+    cmd = meta.get("command", "")
+    commit = meta.get("git_commit", "?")
+    hashes = ", ".join(s.get("scenario_hash", "") for s in meta.get("scenarios", [])[:4])
+    fig.text(0.01, 0.005, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}",
+             fontsize=6, color="0.4", ha="left", va="bottom")
+
+
+def save(fig, path_noext):
+    for ext in ("png", "svg"):
+        fig.savefig(f"{path_noext}.{ext}", dpi=150)
+    plt.close(fig)
+    print(f"wrote {path_noext}.png/.svg")
+
+
+def draw_city(ax, city):
+    hmax = max([b[4] for b in city["buildings"]] + [1.0])
+    norm = colors.Normalize(0, hmax)
+    for x0, y0, x1, y1, h in city["buildings"]:
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=cm.Greys(0.25 + 0.6 * norm(h)), lw=0))
+    D = city["area_m"]
+    ax.set_xlim(0, D)
+    ax.set_ylim(0, D)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    sm = cm.ScalarMappable(norm=norm, cmap=cm.Greys)
+    return sm
+
+
+def plot_compare(args):
+    d = args.dir
+    meta = json.load(open(os.path.join(d, "meta.json")))
+    summary = read_csv(os.path.join(d, "summary.csv"))
+    runs = read_csv(os.path.join(d, "runs.csv"))
+    solvers = list(dict.fromkeys(r["solver"] for r in summary))
+    scen = list(dict.fromkeys(r["scenario"] for r in summary))
+
+    # Mission time against K (or against the scenario label).
+    fig, ax = plt.subplots(figsize=(6, 4))
+    xs_are_k = all(s.startswith("K=") and "," not in s for s in scen)
+    for so in solvers:
+        rows = [r for r in summary if r["solver"] == so]
+        rows = [r for r in rows if not math.isnan(fnum(r["mission_time_mean_s"]))]
+        if not rows:
+            continue
+        x = [int(r["K"]) if xs_are_k else scen.index(r["scenario"]) for r in rows]
+        y = [fnum(r["mission_time_mean_s"]) for r in rows]
+        lo = [fnum(r["mission_time_ci_lo_s"]) for r in rows]
+        hi = [fnum(r["mission_time_ci_hi_s"]) for r in rows]
+        err = [[max(0, a - b) if not math.isnan(b) else 0 for a, b in zip(y, lo)],
+               [max(0, b - a) if not math.isnan(b) else 0 for a, b in zip(y, hi)]]
+        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=so)
+    ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
+    if not xs_are_k:
+        ax.set_xticks(range(len(scen)))
+        ax.set_xticklabels(scen, rotation=30, fontsize=7)
+    ax.set_ylabel("mean mission time (s), 95 % CI")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Mission completion time (successful runs)")
+    caption(fig, meta)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, os.path.join(d, "fig_mission_time"))
+
+    # Success rates.
+    fig, ax = plt.subplots(figsize=(6, 4))
+    width = 0.8 / max(1, len(solvers))
+    for i, so in enumerate(solvers):
+        rows = [r for r in summary if r["solver"] == so]
+        y = [fnum(r["success_rate"]) for r in rows]
+        lo = [fnum(r["success_ci_lo"]) for r in rows]
+        hi = [fnum(r["success_ci_hi"]) for r in rows]
+        xs = [j + i * width for j in range(len(rows))]
+        ax.bar(xs, y, width, yerr=[[max(0, a - b) for a, b in zip(y, lo)], [max(0, b - a) for a, b in zip(y, hi)]],
+               capsize=2, label=so)
+    ax.set_xticks([j + 0.4 - width / 2 for j in range(len(scen))])
+    ax.set_xticklabels(scen, fontsize=7)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate (Wilson 95 % CI)")
+    ax.legend(fontsize=7)
+    caption(fig, meta)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, os.path.join(d, "fig_success"))
+
+    if not args.city:
+        return
+    city = json.load(open(args.city))
+    label = args.scenario or scen[-1]
+    tdir = os.path.join(d, "trajectories")
+    safe = lambda s: "".join(c if c.isalnum() or c in "-_.+" else "_" for c in s)
+    fig, ax = plt.subplots(figsize=(7, 6.5))
+    sm = draw_city(ax, city)
+    fig.colorbar(sm, ax=ax, fraction=0.04, label="building height (m)")
+    gts = city["gts"]
+    ax.scatter([g[0] for g in gts], [g[1] for g in gts], marker="^", c="tab:red", s=25, zorder=5,
+               label="GT")
+    styles = ["-", "--", "-.", ":"]
+    fig3 = plt.figure(figsize=(7, 6))
+    ax3 = fig3.add_subplot(projection="3d")
+    tmax = 1.0
+    paths = {}
+    for so in solvers:
+        f = os.path.join(tdir, f"{safe(label)}__{safe(so)}.csv")
+        if not os.path.exists(f):
+            continue
+        pts = [r for r in read_csv(f) if int(r["realization"]) == args.realization]
+        if pts:
+            paths[so] = pts
+            tmax = max(tmax, fnum(pts[-1]["time_s"]))
+    norm = colors.Normalize(0, tmax)
+    for i, (so, pts) in enumerate(paths.items()):
+        x = [fnum(p["x"]) for p in pts]
+        y = [fnum(p["y"]) for p in pts]
+        z = [fnum(p["z"]) for p in pts]
+        t = [fnum(p["time_s"]) for p in pts]
+        for j in range(len(x) - 1):
+            ax.plot(x[j:j + 2], y[j:j + 2], styles[i % 4], color=cm.viridis(norm(t[j])), lw=1.6)
+        ax.plot([], [], styles[i % 4], color="k", label=f"{so} ({t[-1]:.0f} s)")
+        ax3.plot(x, y, z, styles[i % 4], label=f"{so} ({t[-1]:.0f} s)")
+        ax.plot(x[0], y[0], "ko", ms=5)
+    ax3.scatter([g[0] for g in gts], [g[1] for g in gts], [0] * len(gts), marker="^", c="tab:red")
+    fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cm.viridis), ax=ax, fraction=0.04, label="mission time (s)")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(f"Trajectories, {label}, realization {args.realization} (start: black dot)")
+    caption(fig, meta)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, os.path.join(d, "fig_trajectories_2d"))
+    ax3.set_xlabel("x (m)")
+    ax3.set_ylabel("y (m)")
+    ax3.set_zlabel("z (m)")
+    ax3.legend(fontsize=7)
+    caption(fig3, meta)
+    save(fig3, os.path.join(d, "fig_trajectories_3d"))
+
+
+def plot_train(args):
+    labels = args.labels.split(",") if args.labels else [os.path.basename(os.path.normpath(x)) for x in args.dirs]
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    meta = {}
+    for d, lab in zip(args.dirs, labels):
+        rows = read_csv(os.path.join(d, "train.csv"))
+        if os.path.exists(os.path.join(d, "meta.json")):
+            meta = json.load(open(os.path.join(d, "meta.json")))
+        ep = [int(r["episode"]) for r in rows]
+        rw = [fnum(r["reward"]) for r in rows]
+        w = max(1, min(100, len(rw) // 10))
+        ma = [sum(rw[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1)) for i in range(len(rw))]
+        line, = ax.plot(ep, rw, alpha=0.2, lw=0.6)
+        ax.plot(ep, ma, color=line.get_color(), lw=1.6, label=f"{lab} (moving average of {w})")
+    ax.set_xlabel("episode")
+    ax.set_ylabel("accumulated reward")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("DDPG training: accumulated reward per episode")
+    if meta:
+        fig.text(0.01, 0.005, f"tdctm commit {meta.get('git_commit', '?')}; world {meta.get('world_hash', '?')}; "
+                 f"{meta.get('command', '')}", fontsize=6, color="0.4")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    save(fig, args.out or os.path.join(args.dirs[0], "fig_training"))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("compare")
+    c.add_argument("dir")
+    c.add_argument("--city")
+    c.add_argument("--scenario")
+    c.add_argument("--realization", type=int, default=0)
+    t = sub.add_parser("train")
+    t.add_argument("dirs", nargs="+")
+    t.add_argument("--labels")
+    t.add_argument("--out")
+    a = p.parse_args()
+    try:
+        plot_compare(a) if a.cmd == "compare" else plot_train(a)
+    except FileNotFoundError as e:
+        print(f"plot.py: error: {e.filename}: no such file (is this a tdctm output folder?)", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
