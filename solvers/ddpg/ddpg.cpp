@@ -77,7 +77,8 @@ class Ddpg final : public Solver {
       const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
       actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
-      s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)}};
+      s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
+                 {"model_key", key}};
       if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
       return s;
     };
@@ -107,7 +108,8 @@ class Ddpg final : public Solver {
                 ", " + std::to_string(static_cast<long>(trainer.env_steps_per_s())) + " env steps/s";
     s.wall_s = budget.elapsed_s();
     for (const auto& r : trainer.log()) s.progress.push_back({r.wall_s, r.episode, r.reward});
-    s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()}};
+    s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()},
+               {"model_key", key}};
     if (!trainer.evals().empty()) {
       s.extra["last_eval_success_rate"] = trainer.evals().back().success_rate;
       s.extra["last_eval_mission_time_s"] = trainer.evals().back().mission_time_mean_s;

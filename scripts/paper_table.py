@@ -1,0 +1,64 @@
+#!/usr/bin/python3
+"""The paper's numbers beside ours, from a reproduce output folder (Markdown on stdout).
+
+usage: paper_table.py OUT EPISODES
+"""
+import csv
+import math
+import os
+import sys
+
+
+def read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def num(s):
+    return float(s) if s not in ("", None) else math.nan
+
+
+def settle_episode(train_csv, window=200, frac=0.95):
+    """First episode where the moving average of the reward reaches frac of its final value
+    (measured from the first window's average)."""
+    r = [num(x["reward"]) for x in read(train_csv)]
+    if len(r) < 2 * window:
+        return None
+    ma = [sum(r[i - window:i]) / window for i in range(window, len(r) + 1)]
+    lo, hi = ma[0], ma[-1]
+    if hi <= lo:
+        return None
+    for i, v in enumerate(ma):
+        if v >= lo + frac * (hi - lo):
+            return i + window
+    return None
+
+
+def main():
+    out, episodes = sys.argv[1], int(sys.argv[2])
+    rows = read(os.path.join(out, "compare", "summary.csv"))
+    by = {(r["K"], r["solver"].split(":")[0]): r for r in rows}
+    t = lambda k, s: num(by[(k, s)]["mission_time_mean_s"]) if (k, s) in by else math.nan
+    k = "25"
+    d_aco = t(k, "aco") - t(k, "ddpg")
+    d_scan = t(k, "scan") - t(k, "ddpg")
+    print(f"DDPG trained {episodes} episodes per K (the paper: 8000).\n")
+    print("| claim (K = 25 unless stated) | paper | ours |")
+    print("| --- | --- | --- |")
+    print(f"| DRL-TDCTM saves against ACO (s) | 80.3 | {d_aco:.1f} |")
+    print(f"| DRL-TDCTM saves against Scan (s) | 291.5 | {d_scan:.1f} |")
+    print(f"| mean mission time, DDPG / ACO / Scan (s) | not given | {t(k, 'ddpg'):.1f} / {t(k, 'aco'):.1f} / {t(k, 'scan'):.1f} |")
+    for extra in ("ompl", "ompl+ipopt"):
+        if (k, extra) in by:
+            print(f"| mean mission time, {extra} (s) | (not in the paper) | {t(k, extra):.1f} |")
+    tr = os.path.join(out, "train", "K25", "train.csv")
+    s = settle_episode(tr) if os.path.exists(tr) else None
+    print(f"| training settles after (episodes) | about 6000 | {s if s is not None else 'n/a'} |")
+    sr = by.get((k, "ddpg"))
+    if sr:
+        print(f"| DDPG success rate over {sr['runs']} realizations | all GTs served (Fig. 2) | "
+              f"{num(sr['success_rate']):.2f} [{num(sr['success_ci_lo']):.2f}, {num(sr['success_ci_hi']):.2f}] |")
+
+
+if __name__ == "__main__":
+    main()
