@@ -13,6 +13,7 @@ foreach(src IN LISTS TDCTM_TEST_SOURCES)
   target_link_libraries(${name} PRIVATE tdctm_solvers tdctm_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE TDCTM_BINARY="$<TARGET_FILE:tdctm>"
                              TDCTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} tdctm)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()

@@ -47,13 +47,8 @@ std::string pack(const char (&magic)[8], const nlohmann::json& header, const std
   return out;
 }
 
-std::pair<nlohmann::json, std::string> unpack(const std::string& path, const char (&magic)[8],
-                                              const char* kind) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open the " + std::string(kind));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string d = ss.str();
+std::pair<nlohmann::json, std::string> unpack_bytes(const std::string& d, const std::string& path,
+                                                    const char (&magic)[8], const char* kind) {
   const std::string where = path + ": ";
   if (d.size() < 8 + 4 + 8 + 8 + 8)
     throw std::runtime_error(where + "truncated (" + std::to_string(d.size()) + " bytes)");
@@ -89,6 +84,15 @@ std::pair<nlohmann::json, std::string> unpack(const std::string& path, const cha
   return {header, d.substr(pos, bl)};
 }
 
+std::pair<nlohmann::json, std::string> unpack(const std::string& path, const char (&magic)[8],
+                                              const char* kind) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open the " + std::string(kind));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return unpack_bytes(ss.str(), path, magic, kind);
+}
+
 std::string num(double v) {
   if (!std::isfinite(v)) return "";
   char b[40];
@@ -99,6 +103,13 @@ std::string num(double v) {
 using Clock = std::chrono::steady_clock;
 
 }  // namespace
+
+std::pair<nlohmann::json, std::string> parse_file_bytes(const std::string& bytes,
+                                                        const std::string& where,
+                                                        bool checkpoint) {
+  return checkpoint ? unpack_bytes(bytes, where, kCheckpointMagic, "checkpoint")
+                    : unpack_bytes(bytes, where, kActorMagic, "actor");
+}
 
 void write_file_atomic(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;

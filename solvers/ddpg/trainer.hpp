@@ -99,6 +99,11 @@ nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
 nlohmann::json load_actor_or_checkpoint(const std::string& path, Trainer& trainer,
                                         const std::string& world_hash);
 
+// Checks a checkpoint (or actor) file given as bytes: magic, format version, checksum,
+// lengths and header JSON; returns {header, payload}. Throws std::runtime_error.
+std::pair<nlohmann::json, std::string> parse_file_bytes(const std::string& bytes,
+                                                        const std::string& where, bool checkpoint);
+
 // Writes content to path through a temporary file and a rename (never half a file).
 void write_file_atomic(const std::string& path, const std::string& content);
 

@@ -9,7 +9,7 @@
 #include "common.hpp"
 #include "tdctm/channel/channel.hpp"
 #include "tdctm/city/city.hpp"
-#include "tdctm/env/env.hpp"
+#include "tdctm/env/actions.hpp"
 
 namespace tdctm::cli {
 
@@ -108,47 +108,15 @@ struct RolloutArgs {
   bool json = false;
 };
 
-std::vector<env::Action> read_actions(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw UsageError("--actions " + path + ": cannot open the file for reading");
-  std::vector<env::Action> out;
-  std::string line;
-  int no = 0;
-  while (std::getline(in, line)) {
-    ++no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    const auto first = line.find_first_not_of(" \t");
-    if (first == std::string::npos || line[first] == '#') continue;
-    if (no == 1 && line.find_first_of("0123456789") == std::string::npos) continue;  // header
-    std::stringstream ss(line);
-    std::string item;
-    std::vector<double> v;
-    const std::string where = path + ":" + std::to_string(no);
-    while (std::getline(ss, item, ',')) {
-      const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
-      item = b == std::string::npos ? "" : item.substr(b, e - b + 1);
-      errno = 0;
-      char* end = nullptr;
-      const double x = std::strtod(item.c_str(), &end);
-      if (item.empty() || *end != '\0' || errno == ERANGE)
-        throw UsageError(where + ": \"" + item + "\" is not a number; each line is v,phi,theta");
-      if (!std::isfinite(x))
-        throw UsageError(where + ": \"" + item + "\": NaN and infinity are not allowed");
-      v.push_back(x);
-    }
-    if (v.size() != 3)
-      throw UsageError(where + ": " + std::to_string(v.size()) +
-                       " values; each line is v,phi,theta (m/s, radians, radians)");
-    out.push_back({v[0], v[1], v[2]});
-  }
-  if (in.bad()) throw UsageError("--actions " + path + ": read error");
-  return out;
-}
-
 void run_rollout(const RolloutArgs& a) {
   const auto p = load(a.s);
   if (a.realization < 0) throw UsageError("--realization must be >= 0");
-  const auto actions = read_actions(a.actions);
+  std::vector<env::Action> actions;
+  try {
+    actions = env::read_actions(a.actions);
+  } catch (const env::ActionsError& e) {
+    throw UsageError(e.what());
+  }
   const city::City c(p);
   const channel::ChannelModel m(p, c);
   env::Env e(p, c, m);
