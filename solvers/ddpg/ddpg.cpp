@@ -2,6 +2,8 @@
 // a given file, one shipped under results/models/, or one cached by an earlier run), and its
 // policy is the actor without noise.
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <iostream>
 
 #include "ddpg/trainer.hpp"
@@ -63,6 +65,26 @@ class Ddpg final : public Solver {
   std::string validate_options() const override {
     if (o_.resume && o_.out.empty()) return "resume needs out=FOLDER (where checkpoint.bin is)";
     if (warmup_ >= replay_) return "warmup (" + std::to_string(warmup_) + ") must be < replay (" + std::to_string(replay_) + ")";
+    return "";
+  }
+
+  std::string preflight(const env::World& w) const override {
+    if (o_.checkpoint.empty()) return "";
+    std::ifstream in(o_.checkpoint, std::ios::binary);
+    if (!in) return "checkpoint " + o_.checkpoint + ": cannot open the file";
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const std::string bytes = ss.str();
+    try {
+      const bool full = bytes.rfind("TDCTMCKP", 0) == 0;
+      const auto h = ddpg::parse_file_bytes(bytes, o_.checkpoint, full).first;
+      if (h.value("world_hash", std::string("?")) != w.world_hash)
+        return "checkpoint " + o_.checkpoint + ": trained for world " +
+               h.value("world_hash", std::string("?")) + ", this scenario's world is " +
+               w.world_hash + " (another city, GT layout, channel or MDP)";
+    } catch (const std::runtime_error& e) {
+      return e.what();
+    }
     return "";
   }
 

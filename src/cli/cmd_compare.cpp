@@ -120,6 +120,13 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
       cfg.scenarios.push_back(p);
       cfg.scenario_labels.push_back(name);
     }
+  // Each solver checks what it would load against each scenario, before any work.
+  for (const auto& p : cfg.scenarios) {
+    const env::World w(p);
+    for (const auto& spec : cfg.solvers)
+      if (auto err = harness::registry().create(spec)->preflight(w); !err.empty())
+        throw UsageError("solver " + spec.label() + ": " + err);
+  }
   // The output folder must be writable before any work starts.
   if (!cfg.out_dir.empty()) {
     std::error_code ec;

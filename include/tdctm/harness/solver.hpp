@@ -93,6 +93,9 @@ class Solver {
   virtual OptionSet& options() = 0;
   // Cross-field checks after every option is set; "" = valid.
   virtual std::string validate_options() const { return ""; }
+  // Before any work: can this solver run on this world with its options (files it would
+  // load exist and match)? "" = yes, else the message. Cheap; the CLI exits 2 on a refusal.
+  virtual std::string preflight(const env::World& world) const { return ""; }
   // Once per scenario: plan, or train, within the budget.
   virtual Summary prepare(const env::World& world, const Budget& budget) = 0;
   // One realization's policy. Must be safe to call from several threads at once (const);
