@@ -197,6 +197,7 @@ void Trainer::episode() {
   row.steps = m.steps;
   row.success = m.success;
   row.mission_time_s = m.mission_time_s;
+  row.served = m.served;
   row.critic_loss = updates ? loss_sum / updates : std::numeric_limits<double>::quiet_NaN();
   log_.push_back(row);
   ++episode_;
@@ -225,10 +226,12 @@ void Trainer::evaluate() {
 }
 
 void Trainer::write_logs(const std::string& dir) const {
-  std::string t = "episode,reward,steps,success,mission_time_s,noise_std,critic_loss,wall_s\n";
+  std::string t =
+      "episode,reward,steps,success,served,mission_time_s,noise_std,critic_loss,wall_s\n";
   for (const auto& r : log_)
     t += std::to_string(r.episode) + "," + num(r.reward) + "," + std::to_string(r.steps) + "," +
-         (r.success ? "1" : "0") + "," + num(r.mission_time_s) + "," + num(r.noise_std) + "," +
+         (r.success ? "1" : "0") + "," + std::to_string(r.served) + "," + num(r.mission_time_s) +
+         "," + num(r.noise_std) + "," +
          num(r.critic_loss) + "," + num(r.wall_s) + "\n";
   write_file_atomic(dir + "/train.csv", t);
   std::string e = "episode,success_rate,mission_time_mean_s,reward_mean\n";
@@ -290,7 +293,7 @@ void Trainer::save_checkpoint(const std::string& path) const {
   auto& lg = h["log"] = nlohmann::json::array();
   for (const auto& r : log_)
     lg.push_back({r.episode, r.reward, r.steps, r.success, r.mission_time_s, r.noise_std,
-                  std::isfinite(r.critic_loss) ? r.critic_loss : -1.0, r.wall_s});
+                  std::isfinite(r.critic_loss) ? r.critic_loss : -1.0, r.wall_s, r.served});
   auto& ev = h["evals"] = nlohmann::json::array();
   for (const auto& e : evals_)
     ev.push_back({e.episode, e.success_rate,
@@ -313,7 +316,16 @@ void Trainer::load_checkpoint(const std::string& path) {
   wall_offset_ = h["wall_s"];
   log_.clear();
   for (const auto& r : h["log"]) {
-    EpisodeLog e{r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7]};
+    EpisodeLog e;
+    e.episode = r[0];
+    e.reward = r[1];
+    e.steps = r[2];
+    e.success = r[3];
+    e.mission_time_s = r[4];
+    e.noise_std = r[5];
+    e.critic_loss = r[6];
+    e.wall_s = r[7];
+    e.served = r.size() > 8 ? r[8].get<int>() : 0;
     if (e.critic_loss < 0) e.critic_loss = std::numeric_limits<double>::quiet_NaN();
     log_.push_back(e);
   }

@@ -33,6 +33,7 @@ struct EpisodeLog {
   int steps = 0;
   bool success = false;
   double mission_time_s = 0;
+  int served = 0;  // GTs served by the end of the episode
   double noise_std = 0;
   double critic_loss = 0;  // mean over the episode's updates (NaN if none)
   double wall_s = 0;       // since the start of training (this process)
