@@ -30,3 +30,9 @@ add_library(tdctm_solvers STATIC ${TDCTM_SOLVER_SOURCES} ${CMAKE_CURRENT_SOURCE_
 target_include_directories(tdctm_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tdctm_solvers PUBLIC tdctm_core tdctm_ompl NLopt::nlopt_cxx Ceres::ceres PkgConfig::IPOPT)
 target_compile_definitions(tdctm_solvers PRIVATE TDCTM_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}")
+# OpenMP lets the network products of a DDPG update use ddpg:threads cores (fixed column
+# splits: results identical for any thread count). Off by default at run time (1 thread).
+find_package(OpenMP)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(tdctm_solvers PUBLIC OpenMP::OpenMP_CXX)
+endif()

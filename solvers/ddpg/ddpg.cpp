@@ -1,6 +1,7 @@
 // The paper's DRL-TDCTM as a solver: its preparation trains DDPG (or loads a matching actor:
 // a given file, one shipped under results/models/, or one cached by an earlier run), and its
 // policy is the actor without noise.
+#include <Eigen/Core>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -59,6 +60,7 @@ class Ddpg final : public Solver {
     set_.add("models_dir", &o_.models_dir, {}, "folder of shipped actors (by world hash)");
     set_.add("cache_dir", &o_.cache_dir, {}, "folder where trained actors are kept and reused; '' = off");
     set_.add("progress", &o_.progress, "progress bar on stderr");
+    set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
   }
   Capabilities capabilities() const override { return {true, true, false, false}; }
   OptionSet& options() override { return set_; }
@@ -90,6 +92,10 @@ class Ddpg final : public Solver {
 
   Summary prepare(const env::World& w, const Budget& budget) override {
     resolve();
+    Eigen::setNbThreads(threads_);
+    struct Restore {
+      ~Restore() { Eigen::setNbThreads(1); }
+    } restore;
     Summary s;
     s.progress_label = "episode_return";
     ddpg::Trainer trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed));
@@ -185,6 +191,7 @@ class Ddpg final : public Solver {
 
   DdpgSolverOptions o_;
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
+  int threads_ = 1;
   double gamma_ = 0.99, tau_ = 0.005;
   OptionSet set_;
   std::shared_ptr<const ddpg::Mlp> actor_;

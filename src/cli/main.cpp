@@ -1,5 +1,7 @@
 // The tdctm command: one subcommand per job; every error is one line on stderr, exit code 2.
+#include <Eigen/Core>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include <toml.hpp>
@@ -8,6 +10,10 @@
 #include "tdctm/version_info.hpp"
 
 int main(int argc, char** argv) {
+  // One thread per Eigen product unless a solver asks for more (ddpg:threads): the harness
+  // already runs realizations in parallel. (With ddpg:threads=2 on a shared machine, set
+  // OMP_WAIT_POLICY=passive in the environment: spinning OpenMP threads collapse under load.)
+  Eigen::setNbThreads(1);
   CLI::App app{"tdctm: 3D trajectory design for a multi-antenna UAV serving ground terminals.\n"
                "Runs the paper's DRL-TDCTM and classical planners on one simulator."};
   app.set_version_flag("--version", std::string("tdctm ") + TDCTM_VERSION + " (commit " +
