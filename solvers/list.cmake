@@ -2,3 +2,5 @@
 # and one line here.
 tdctm_solver(scan)
 tdctm_solver(aco)
+# Libraries used by solvers, without a registration of their own.
+tdctm_solver_lib(refine)
