@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <thread>
 
 #include "refine/problem.hpp"
 #include "refine/refine.hpp"
@@ -375,5 +376,28 @@ TEST(Refine, GuardKeepsTheResultNoWorseUnderTinyBudgets) {
     EXPECT_LE(res.cost_after_s, res.cost_before_s);
     EXPECT_LE(res.stepped_cost_after_s, res.stepped_cost_before_s);
     EXPECT_NE(res.status, "converged") << res.message;
+  }
+}
+
+// Refinements may run in parallel threads (the harness does): Ipopt solves are serialised
+// (MUMPS is not thread-safe), the other backends share nothing; results equal serial ones.
+TEST(Refine, ParallelCallsGiveTheSerialResults) {
+  const auto p = test::los_scenario(25, 2);
+  const env::World w(p);
+  const Vec3 start = env::make_realization(p, w.city, 0).start;
+  const RefineInput in = test::clusters(w, start, 110, 150, 4, 1.0);
+  for (const std::string b : {"ipopt", "ceres"}) {
+    RefineOptions o;
+    o.backend = b;
+    const auto serial = refine::refine(w, in, o);
+    std::vector<RefineResult> par(4);
+    std::vector<std::thread> threads;
+    for (auto& r : par) threads.emplace_back([&] { r = refine::refine(w, in, o); });
+    for (auto& t : threads) t.join();
+    for (const auto& r : par) {
+      ASSERT_EQ(r.points.size(), serial.points.size());
+      for (size_t k = 0; k < r.points.size(); ++k) EXPECT_EQ(r.points[k], serial.points[k]) << b;
+      EXPECT_EQ(r.cost_after_s, serial.cost_after_s) << b;
+    }
   }
 }

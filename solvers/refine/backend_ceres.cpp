@@ -9,9 +9,10 @@
 // - Group g: residual r = sqrt(2 hover_g(q)), so 1/2 r^2 = hover_g; Jacobian grad / r.
 // - Range constraint: quadratic hinge penalty r = sqrt(mu) max(0, |q - w|^2 / R^2 - 1),
 //   with mu raised by 100x per round (1e2 .. 1e10, warm-started) until the largest
-//   violation is below 1e-9 (about 1e-7 m): a penalty, not a parametrisation, because a
-//   point is held by the intersection of several discs, which has no simple chart. The
-//   final violation is far below the range slack of the repair (1e-6 R).
+//   violation is below 1e-6 (about 1e-4 m, half the repair's range slack of 1e-6 R; the
+//   violation falls about 100x per round, 1e-7 after mu = 1e8): a penalty, not a
+//   parametrisation, because a point is held by the intersection of several discs, which has
+//   no simple chart.
 // - Flight box: Ceres parameter bounds (projected Levenberg-Marquardt steps).
 #include <ceres/ceres.h>
 
@@ -158,7 +159,9 @@ BackendReport solve_ceres(const Problem& p, std::vector<double>& x, const Refine
     if (r.status == "failed" || r.status == "time_limit") break;
     p.constraint_values(x.data(), c.data(), nullptr);
     const double viol = c.empty() ? 0.0 : *std::max_element(c.begin(), c.end());
-    if (viol <= 1e-9) break;
+    // Half the repair's range slack (c ~ 2 dR / R, slack dR = 1e-6 R): further rounds would
+    // stop on the parameter tolerance anyway (a 1e-5 m step is 1e-9 of |x|).
+    if (viol <= 1e-6) break;
   }
   r.message += " (" + std::to_string(rounds) + " penalty round" + (rounds > 1 ? "s" : "") + ")";
   return r;

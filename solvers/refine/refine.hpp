@@ -83,7 +83,8 @@ struct RefineOptions {
   // gradient: Newton steps, few iterations) or "limited-memory" (L-BFGS: cheaper iterations,
   // many more of them, and at each one Ipopt 3.11's fixed MUMPS cost of about 3 ms).
   std::string ipopt_hessian = "exact";
-  // Wall-clock limit of one solve (s); 0 = none.
+  // Time limit of one solve (s); 0 = none. Wall clock for NLopt and Ceres; CPU time for Ipopt
+  // (3.11 has no wall-clock limit).
   double time_limit_s = 0;
 
   std::string validate() const;  // empty = ok, else names the option, its value and the bound
@@ -119,7 +120,8 @@ struct RefineResult {
   double objective_s = 0;
   int violations_before = 0, violations_after = 0;
   int iterations = 0;   // backend iterations over all solves (NLopt: evaluations)
-  int evaluations = 0;  // objective evaluations over all solves
+  int evaluations = 0;  // objective calls (value, or value and gradient) over all solves;
+                        // Ceres: residual evaluations
   int solves = 0;       // rounds actually solved
   double wall_s = 0;    // whole call: grouping, solves, repair, guard
   std::string backend;
