@@ -50,6 +50,7 @@ void BM_Refine(benchmark::State& st) {
   st.counters["iterations"] = r.iterations;
   st.counters["evaluations"] = r.evaluations;
   st.counters["solves"] = r.solves;
+  st.counters["solve_ms"] = 1e3 * r.solve_s;
   st.counters["cost_before_s"] = r.cost_before_s;
   st.counters["cost_after_s"] = r.cost_after_s;
   st.counters["stepped_before_s"] = r.stepped_cost_before_s;

@@ -189,7 +189,8 @@ TEST(Refine, EveryBackendFindsTheNearestPointOfOneDisc) {
           << res.points[0].z << " (" << res.message << ")";
       EXPECT_LT(res.cost_after_s, res.cost_before_s);
       EXPECT_GT(res.iterations, 0);
-      EXPECT_GT(res.wall_s, 0);
+      EXPECT_GT(res.solve_s, 0);
+      EXPECT_GE(res.wall_s, res.solve_s);
       EXPECT_EQ(res.kept_fraction, 1.0);
       EXPECT_EQ(res.repaired, 0);
     }
@@ -297,6 +298,8 @@ TEST(Refine, EmptyRouteAndPointsWithoutGts) {
   const auto empty = refine::refine(*w, RefineInput{{0, 0, 100}, {}, {}}, RefineOptions{});
   EXPECT_TRUE(empty.points.empty());
   EXPECT_EQ(empty.cost_after_s, 0);
+  EXPECT_EQ(empty.kept_fraction, 1);
+  EXPECT_EQ(empty.message, "");
   // A waypoint that serves nobody moves onto the straight line between its neighbours.
   for (const auto& b : kBackends) {
     RefineOptions o;

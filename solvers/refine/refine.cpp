@@ -248,7 +248,7 @@ RefineResult refine(const env::World& w, const RefineInput& in, const RefineOpti
   std::vector<std::string> messages;
   res.status = "converged";
   res.points = in.points;
-  res.kept_fraction = 0;
+  res.kept_fraction = in.points.empty() ? 1 : 0;  // nothing to move: trivially all of it
   RouteCost after = before;
   // A candidate replaces the best so far if it is no worse than the input and cheaper.
   auto consider = [&](std::vector<Vec3>& cand, double fraction) {
@@ -280,6 +280,7 @@ RefineResult refine(const env::World& w, const RefineInput& in, const RefineOpti
       }
       prob.evaluations = 0;
       detail::BackendReport rep;
+      const auto ts = std::chrono::steady_clock::now();
       if (o.backend == "ipopt")
         rep = detail::solve_ipopt(prob, x, o);
       else if (o.backend == "nlopt")
@@ -288,6 +289,7 @@ RefineResult refine(const env::World& w, const RefineInput& in, const RefineOpti
         rep = detail::solve_nlopt(prob, x, o, true);
       else
         rep = detail::solve_ceres(prob, x, o);
+      res.solve_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
       res.iterations += rep.iterations;
       res.evaluations += static_cast<int>(prob.evaluations);
       ++res.solves;

@@ -124,6 +124,7 @@ struct RefineResult {
                         // Ceres: residual evaluations
   int solves = 0;       // rounds actually solved
   double wall_s = 0;    // whole call: grouping, solves, repair, guard
+  double solve_s = 0;   // inside the backends only
   std::string backend;
   // "converged", "iteration_limit", "time_limit" or "failed" (of the last solve).
   std::string status;
