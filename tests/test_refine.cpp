@@ -9,6 +9,7 @@
 #include "refine/refine.hpp"
 #include "refine_instances.hpp"
 #include "tdctm/env/env.hpp"
+#include "tdctm/plan/follower.hpp"
 #include "tdctm/util/rng.hpp"
 
 using namespace tdctm;
@@ -403,4 +404,34 @@ TEST(Refine, ParallelCallsGiveTheSerialResults) {
       EXPECT_EQ(r.cost_after_s, serial.cost_after_s) << b;
     }
   }
+}
+
+// The refinement's model (waypoints only, los_only) leaves out what the environment does: it
+// serves every woken GT at every step, en route too, under Rician fading. Flown by the shared
+// follower through the scoring environment, the refined routes are still shorter on average
+// (measured: 0.91 of the input's mission time over these 12 routes; one of them is longer).
+TEST(Refine, RefinedRoutesFlyShorterMissionsInTheRicianEnvironment) {
+  double before = 0, after = 0;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    auto p = test::los_scenario(25, seed);
+    p.channel.fading = scenario::Fading::kRician;
+    const env::World w(p);
+    const auto real = env::make_realization(p, w.city, 0);
+    for (int kind = 0; kind < 2; ++kind) {
+      const RefineInput in = kind == 0 ? test::above_each_gt(w, real.start, 125)
+                                       : test::clusters(w, real.start, 110, 150, 4, 1.0);
+      const auto res = refine::refine(w, in, RefineOptions{});
+      auto fly = [&](const std::vector<Vec3>& pts) {
+        plan::Route route;
+        for (size_t k = 0; k < pts.size(); ++k) route.push_back({pts[k], in.gts[k]});
+        env::Env e(w.params, w.city, w.model);
+        const auto m = env::rollout(e, real, plan::follow_route(route)).metrics;
+        EXPECT_TRUE(m.success);
+        return m.mission_time_s;
+      };
+      before += fly(in.points);
+      after += fly(res.points);
+    }
+  }
+  EXPECT_LT(after, 0.95 * before);
 }
