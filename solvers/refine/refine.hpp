@@ -40,12 +40,16 @@ struct RefineInput {
 };
 
 struct RefineOptions {
-  // "ipopt": interior point (TNLP) with exact gradients, L-BFGS Hessian and the range
-  //   constraints as true constraints. The default: fast and exact on the constraints.
-  // "nlopt": SLSQP (sequential quadratic programming, exact gradients). Few evaluations on
-  //   small problems; dense O(n^3) subproblems grow quickly with the number of points.
+  // "ipopt": interior point (TNLP) with exact gradients, the Lagrangian's Hessian (see
+  //   ipopt_hessian) and the range constraints as true constraints. The default: about 50
+  //   Newton iterations per solve, exact on the constraints.
+  // "nlopt": SLSQP (sequential quadratic programming, exact gradients, BFGS). Reaches the
+  //   same optimum as Ipopt, but its dense O(n^3) subproblems make it about 10x slower at
+  //   75 variables (25 points).
   // "nlopt_cobyla": COBYLA, derivative-free (linear models of objective and constraints).
-  //   A check of the gradient-based results; needs many more evaluations.
+  //   A check of the gradient-based results: it needs 10-20x the evaluations of SLSQP and, at
+  //   75 variables, about 1 ms of its own work per evaluation; it usually stops on
+  //   max_evaluations.
   // "ceres": the same problem as robust least squares: leg residuals sqrt(w)(q_k - q_{k-1})
   //   under a SoftLOne loss (which turns the squared length back into the smoothed length),
   //   hover residuals sqrt(2 hover), range constraints as quadratic hinge penalties of rising
@@ -57,7 +61,7 @@ struct RefineOptions {
   // Iterations per solve for Ipopt and Ceres (per penalty round for Ceres).
   int max_iterations = 200;
   // Objective evaluations per solve for the NLopt backends (NLopt counts evaluations, not
-  // iterations). COBYLA needs about 100x the evaluations of SLSQP.
+  // iterations). SLSQP converges in about 300-700 per solve at 25 points; COBYLA does not.
   int max_evaluations = 5000;
   // Convergence tolerance: Ipopt's tol (scaled KKT error); for NLopt and Ceres the relative
   // change of the points (xtol_rel, parameter_tolerance), with 1e-4 of it as the relative
