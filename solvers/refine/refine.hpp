@@ -61,7 +61,7 @@ struct RefineOptions {
   // Iterations per solve for Ipopt and Ceres (per penalty round for Ceres).
   int max_iterations = 200;
   // Objective evaluations per solve for the NLopt backends (NLopt counts evaluations, not
-  // iterations). SLSQP converges in about 300-700 per solve at 25 points; COBYLA does not.
+  // iterations). SLSQP converges in about 250-450 per solve (15-25 points); COBYLA does not.
   int max_evaluations = 5000;
   // Convergence tolerance: Ipopt's tol (scaled KKT error); for NLopt and Ceres the relative
   // change of the points (xtol_rel, parameter_tolerance), with 1e-4 of it as the relative
