@@ -4,3 +4,5 @@ tdctm_solver(scan)
 tdctm_solver(aco)
 tdctm_solver(ddpg)
 tdctm_solver(random)
+# Libraries used by solvers, without a registration of their own.
+tdctm_solver_lib(refine)
