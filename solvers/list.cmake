@@ -2,3 +2,4 @@
 # and one line here.
 tdctm_solver(scan)
 tdctm_solver(aco)
+tdctm_solver(ompl)

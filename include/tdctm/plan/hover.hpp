@@ -1,0 +1,126 @@
+// Hover points: a small set of UAV positions that together serve every GT, ordered from the
+// start, chosen to make the mission short (flight time + hover time), not only few.
+//
+// 1. Candidates: every candidate_stride-th node of the coverage grid in x and in y, on every
+//    layer, that serves at least one GT, with its GT set.
+// 2. Cover (start-independent): greedy set cover, most newly served GTs first, ties to the
+//    least hover time for them (SPEC 5 service in the los_only model: greedy zero-forcing
+//    groups of at most N_t GTs, one group after another, so a point serving more than N_t GTs
+//    pays for several groups).
+// 3. Plan (per start), rounds of: order the points with the tour builder (solve_tour: exact DP
+//    up to 12 points, 2-opt + Or-opt beyond, never worse than the current order); give each GT
+//    to the first point of the order that serves it and drop points left with none; merge two
+//    consecutive points into one candidate serving both sets when that is cheaper; move each
+//    point to the candidate serving its GTs that minimises (flight in + flight out) / v_max +
+//    hover time. Until a round gains nothing.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "tdctm/channel/channel.hpp"
+#include "tdctm/env/env.hpp"
+#include "tdctm/env/world.hpp"
+#include "tdctm/plan/coverage.hpp"
+#include "tdctm/plan/follower.hpp"
+#include "tdctm/plan/tour.hpp"
+
+namespace tdctm::plan {
+
+struct HoverOptions {
+  // Candidate spacing in coverage nodes (x and y). 2 at 5 m cells = 10 m: ~0.1 M candidates
+  // on 1 km^2 x 11 layers; 1 doubles the choice at four times the cost of every search.
+  int candidate_stride = 2;
+  // Improvement rounds per plan (each: order, reassign, merge, relocate). Plans usually
+  // settle in 3 to 5; 0 = the greedy cover, ordered.
+  int improve_rounds = 10;
+  // Ordering of the points (exact up to tour.exact_max_points, local search beyond).
+  TourOptions tour;
+
+  std::string validate() const;  // empty = ok, else names the option, its value and range
+};
+
+struct HoverPoint {
+  Vec3 position;
+  std::vector<int> gts;  // GTs this point is for (the first point of the order serving them)
+  double hover_s = 0;    // los_only hover time for them here
+  int candidate = -1;    // index into the planner's candidates
+};
+
+struct HoverPlan {
+  std::vector<HoverPoint> points;  // in visiting order
+  std::vector<int> uncovered;      // GTs that no candidate serves
+  double flight_m = 0;             // length of start -> points
+  double flight_time_s = 0;        // flight_m / v_max
+  double hover_time_s = 0;         // sum of the points' hover_s
+  int rounds = 0;                  // improvement rounds done
+  double cost_s() const { return flight_time_s + hover_time_s; }
+  nlohmann::json to_json() const;
+};
+
+class HoverPlanner {
+ public:
+  // Throws std::invalid_argument on invalid options.
+  HoverPlanner(const env::World& world, const Coverage& coverage, const HoverOptions& o = {});
+
+  const Coverage& coverage() const { return *cov_; }
+  int candidate_count() const { return static_cast<int>(pos_.size()); }
+  const Vec3& candidate(int c) const { return pos_[c]; }
+  std::vector<int> candidate_gts(int c) const;
+  // Candidates that serve every GT of gts (all candidates for an empty list).
+  std::vector<int> candidates_serving(const std::vector<int>& gts) const;
+
+  // The greedy set cover (start-independent), in the order it was built.
+  const std::vector<HoverPoint>& cover() const { return cover_; }
+  const std::vector<int>& uncovered() const { return uncovered_; }
+  // The cover improved and ordered for this start. Thread-safe (const).
+  HoverPlan plan(const Vec3& start) const;
+  // The cover, ordered for this start by the tour builder, not improved.
+  HoverPlan ordered_cover(const Vec3& start) const;
+
+  // Hover time (s) to serve gts from q in the los_only model (SPEC 5: greedy ZF groups).
+  double hover_time_s(const Vec3& q, const std::vector<int>& gts) const;
+
+ private:
+  using Bits = std::vector<std::uint64_t>;
+  const std::uint64_t* bits(int c) const { return &bits_[static_cast<size_t>(c) * words_]; }
+  double hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
+                       const std::vector<int>& gts) const;
+  void order(const Vec3& start, std::vector<HoverPoint>& pts) const;
+  void fill_totals(const Vec3& start, HoverPlan& p) const;
+
+  const env::World* w_;
+  const Coverage* cov_;
+  HoverOptions o_;
+  int k_ = 0, words_ = 1;
+  double h_edge_ = 0;
+  std::vector<Vec3> pos_;
+  Bits bits_;                              // candidate GT sets, words_ per candidate
+  std::vector<std::vector<int>> by_gt_;    // candidates serving each GT
+  std::vector<HoverPoint> cover_;
+  std::vector<int> uncovered_;
+};
+
+// What a los_only rollout of a route with the shared follower does (the planners' model of
+// the environment): the UAV's position, GTs served, steps and times.
+struct LosFlight {
+  Vec3 position;
+  std::vector<char> served;  // by GT
+  int served_count = 0;
+  int steps = 0;
+  double mission_time_s = 0, flight_m = 0, hover_s = 0;
+  int violations = 0;
+  bool done = false;       // the episode ended (every GT served or N_max steps)
+  bool stopped = false;    // stopped because the follower passed waypoint stop_after
+};
+
+// Plays follow_route(route) from start in the los_only environment of the world. With
+// stop_after >= 0, stops at the first step at which the follower has passed waypoint
+// stop_after (its GTs served, or reached), i.e. where the next leg of a route begins; the
+// follower's skip rule is mirrored for that. -1 plays to the end of the episode.
+LosFlight fly_los_only(const env::World& world, const Vec3& start, const Route& route,
+                       int stop_after = -1);
+
+}  // namespace tdctm::plan

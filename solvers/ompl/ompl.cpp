@@ -1,0 +1,555 @@
+// ompl: a map-aware planner. Hover points that together serve every GT (plan/hover.hpp),
+// ordered from the start, joined by collision-free 3D legs. Each leg's goal is the service
+// region of its hover point's GTs (plan/coverage.hpp), so a leg ends at the first point that
+// serves them; the shared follower flies the route and skips a hover waypoint once its GTs are
+// served.
+//
+// A leg, from the position the UAV will have (a los_only rollout of the route so far):
+//   1. the straight segment to the hover point, if it clears every building by margin_m
+//      (always, in the paper's city: every roof is below z_min);
+//   2. else the straight segment to the nearest visible node of the goal region;
+//   3. else OMPL: RealVectorStateSpace(3) over the flight box, states valid outside every
+//      building box inflated by margin_m, motions checked exactly (segment against box, no
+//      sampling, so no corner is clipped), the goal an ompl::base::GoalSampleableRegion (in the
+//      region = serves every GT of the leg, exactly; distance = the coverage grid's lower
+//      bound), an optimising planner with a path-length objective under a per-leg time budget
+//      (stopping early once the path is within `satisfice` of the lower bound), then the
+//      PathSimplifier, an exact visibility pruning, and a cut at the path's first goal point.
+// After each hover waypoint a second one, deeper in the region (deep_margin_db), is flown only
+// if fading kept a GT asleep at the first. Where buildings reach the flight band, a hover
+// waypoint is only skippable if every segment the follower might fly from its incoming segment
+// to the next waypoint is clear; otherwise it is always flown.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/goals/GoalSampleableRegion.h>
+#include <ompl/base/objectives/PathLengthOptimizationObjective.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/informedtrees/BITstar.h>
+#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/util/Console.h>
+
+#include "tdctm/harness/solver.hpp"
+#include "tdctm/plan/coverage.hpp"
+#include "tdctm/plan/follower.hpp"
+#include "tdctm/plan/hover.hpp"
+#include "tdctm/plan/obstacles.hpp"
+
+namespace tdctm::harness {
+
+namespace {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+
+struct OmplOptions {
+  // Optimising planner of the legs that need one: RRT* (fast first solutions), Informed RRT*
+  // (RRT* sampling only where a shorter path can be, once it has one) or BIT* (batch informed
+  // trees: ordered search, good paths early, more set-up per leg).
+  std::string planner = "rrtstar";
+  // Wall time per OMPL leg (s). The first solution usually comes in milliseconds; the rest of
+  // the budget shortens it. A leg that finds nothing gets one retry with twice the budget.
+  double leg_time_s = 0.2;
+  // A leg stops early once its length is at most this times the lower bound (the distance to
+  // the goal region ignoring buildings). 1 = never stop early.
+  double satisfice = 1.05;
+  // Clearance from every building (m): states, motions and hover points keep this distance.
+  // The follower lands on the planned segments, so any positive margin is safe; 2 m leaves room
+  // for the fan test of skippable waypoints (sampled every margin / 2).
+  double margin_m = 2.0;
+  // SNR margin of the service regions (dB over rho_th); see CoverageOptions::margin_db.
+  double snr_margin_db = 1.0;
+  // Margin of the deeper fallback waypoint after each hover waypoint (dB); 0 = none. At 3 dB
+  // a GT wakes with probability 0.99 per step in the rician mode (measured at the edge).
+  double deep_margin_db = 3.0;
+  // Coverage grid (m): horizontal and vertical node spacing.
+  double cell_m = 5.0;
+  double layer_m = 5.0;
+  // Hover candidates: every n-th node in x and y; improvement rounds of the hover plan.
+  int candidate_stride = 2;
+  int improve_rounds = 10;
+  // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
+  // Informed RRT* build one informed set per sample, so a few dozen keep them fast).
+  int goal_samples = 32;
+  // RRT* / Informed RRT* extension length (m); 0 = OMPL's default (a fifth of the box).
+  double range_m = 0;
+  // Visible goal nodes tried (nearest first) before OMPL.
+  int visible_tries = 400;
+  bool simplify = true;
+  // Skip OMPL when a straight segment reaches the goal region clear of buildings.
+  bool straight = true;
+
+  std::string validate() const {
+    if (margin_m > 0 && leg_time_s <= 0) return "leg_time_s must be > 0";
+    return "";
+  }
+};
+
+// Goal of a leg: positions that serve every GT of `gts` (exact); distance = max over the GTs
+// of the coverage grid's lower bound; samples = the region's nodes nearest the leg's start.
+class RegionGoal final : public ob::GoalSampleableRegion {
+ public:
+  RegionGoal(const ob::SpaceInformationPtr& si, const plan::Coverage& cov, std::vector<int> gts,
+             std::vector<Vec3> samples)
+      : ob::GoalSampleableRegion(si), cov_(cov), gts_(std::move(gts)), samples_(std::move(samples)) {
+    setThreshold(0.0);
+  }
+  static Vec3 of(const ob::State* s) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    return {v->values[0], v->values[1], v->values[2]};
+  }
+  bool serves(const Vec3& q) const {
+    for (int k : gts_)
+      if (!cov_.serves(k, q)) return false;
+    return true;
+  }
+  bool isSatisfied(const ob::State* s) const override { return serves(of(s)); }
+  bool isSatisfied(const ob::State* s, double* distance) const override {
+    const bool in = serves(of(s));
+    if (distance) *distance = in ? 0.0 : distanceGoal(s);
+    return in;
+  }
+  double distanceGoal(const ob::State* s) const override {
+    const Vec3 q = of(s);
+    if (serves(q)) return 0.0;
+    double d = 1e-6;
+    for (int k : gts_) d = std::max(d, cov_.distance_lower_bound(k, q));
+    return d;
+  }
+  void sampleGoal(ob::State* s) const override {
+    const Vec3& q = samples_[next_++ % samples_.size()];
+    auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+    v->values[0] = q.x, v->values[1] = q.y, v->values[2] = q.z;
+  }
+  unsigned int maxSampleCount() const override { return static_cast<unsigned>(samples_.size()); }
+
+ private:
+  const plan::Coverage& cov_;
+  std::vector<int> gts_;
+  std::vector<Vec3> samples_;
+  mutable size_t next_ = 0;
+};
+
+// Exact motion check: the segment against every inflated box (no sampling resolution).
+class BoxMotionValidator final : public ob::MotionValidator {
+ public:
+  BoxMotionValidator(const ob::SpaceInformationPtr& si, const plan::Obstacles& obs)
+      : ob::MotionValidator(si), obs_(obs) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    const bool ok = si_->satisfiesBounds(s2) && obs_.segment_free(RegionGoal::of(s1), RegionGoal::of(s2));
+    ok ? ++valid_ : ++invalid_;
+    return ok;
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last_valid) const override {
+    if (checkMotion(s1, s2)) return true;
+    const double t = std::max(0.0, obs_.first_contact(RegionGoal::of(s1), RegionGoal::of(s2)) - 1e-6);
+    last_valid.second = t;
+    if (last_valid.first) si_->getStateSpace()->interpolate(s1, s2, t, last_valid.first);
+    return false;
+  }
+
+ private:
+  const plan::Obstacles& obs_;
+};
+
+struct Leg {
+  bool ok = false;
+  std::string method;         // straight | visible | ompl | failed
+  std::vector<Vec3> path;     // waypoints after the leg's start; the last serves the GTs
+  double plan_s = 0, length_m = 0, lower_bound_m = 0;
+  std::string ompl_status;
+};
+
+class Ompl final : public Solver {
+ public:
+  Ompl() : set_("ompl") {
+    ompl::msg::setLogLevel(ompl::msg::LOG_NONE);
+    auto& o = o_;
+    set_.add("planner", &o.planner, {"rrtstar", "informed_rrtstar", "bitstar"},
+             "optimising planner of the legs that need one");
+    set_.add("leg_time_s", &o.leg_time_s, 1e-3, 600, "wall time per OMPL leg, s");
+    set_.add("satisfice", &o.satisfice, 1, 100,
+             "stop a leg once its length <= this x the lower bound (1 = use the whole budget)");
+    set_.add("margin_m", &o.margin_m, 0, 50, "clearance from buildings, m");
+    set_.add("snr_margin_db", &o.snr_margin_db, -10, 30, "SNR margin of the service regions, dB");
+    set_.add("deep_margin_db", &o.deep_margin_db, 0, 30,
+             "margin of the fallback waypoint after each hover waypoint, dB; 0 = none");
+    set_.add("cell_m", &o.cell_m, 0.5, 100, "coverage grid: horizontal node spacing, m");
+    set_.add("layer_m", &o.layer_m, 0.5, 100, "coverage grid: vertical node spacing, m");
+    set_.add("candidate_stride", &o.candidate_stride, 1, 100, "hover candidates: every n-th node");
+    set_.add("improve_rounds", &o.improve_rounds, 0, 1000, "hover plan improvement rounds");
+    set_.add("goal_samples", &o.goal_samples, 1, 100000, "goal states the planners may sample");
+    set_.add("range_m", &o.range_m, 0, 1e5, "RRT* extension length, m; 0 = OMPL's default");
+    set_.add("visible_tries", &o.visible_tries, 0, 1000000,
+             "visible goal nodes tried before OMPL (nearest first)");
+    set_.add("simplify", &o.simplify, "PathSimplifier on OMPL's paths");
+    set_.add("straight", &o.straight, "skip OMPL when a straight segment reaches the goal");
+  }
+  Capabilities capabilities() const override { return {false, true, true, true}; }
+  OptionSet& options() override { return set_; }
+  std::string validate_options() const override { return o_.validate(); }
+
+  Summary prepare(const env::World& w, const Budget&) override {
+    const auto t0 = Clock::now();
+    plan::CoverageOptions co;
+    co.margin_db = o_.snr_margin_db;
+    co.cell_m = o_.cell_m;
+    co.layer_m = o_.layer_m;
+    co.clearance_m = o_.margin_m;
+    cov_ = std::make_unique<plan::Coverage>(w, co);
+    obs_ = std::make_unique<plan::Obstacles>(w.city, w.params.uav.z_min_m, o_.margin_m);
+    raw_ = std::make_unique<plan::Obstacles>(w.city, w.params.uav.z_min_m, 0.0);
+    plan::HoverOptions ho;
+    ho.candidate_stride = o_.candidate_stride;
+    ho.improve_rounds = o_.improve_rounds;
+    hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
+    los_model_ = &w.los_model;
+    Summary s;
+    s.iterations = 1;
+    nlohmann::json cover = nlohmann::json::array();
+    for (const auto& h : hover_->cover())
+      cover.push_back({{"position", vec(h.position)}, {"gts", h.gts}, {"hover_s", h.hover_s}});
+    s.extra = {{"coverage", cov_->stats()},
+               {"obstacles", obs_->boxes().size()},
+               {"candidates", hover_->candidate_count()},
+               {"cover", cover},
+               {"uncovered", hover_->uncovered()}};
+    const auto& un = hover_->uncovered();
+    s.message = std::to_string(hover_->cover().size()) + " hover points cover " +
+                std::to_string(w.city.gt_count() - static_cast<int>(un.size())) + " of " +
+                std::to_string(w.city.gt_count()) + " GTs; " +
+                std::to_string(obs_->boxes().size()) + " buildings reach the flight band";
+    if (!un.empty()) {
+      s.status = Status::kApproximate;
+      s.message += "; no service position clear of buildings for " + std::to_string(un.size()) +
+                   " GTs (the follower's fallback tries them)";
+    }
+    s.extra["prepare_s"] = since(t0);
+    return s;
+  }
+
+  Episode episode(const env::World& w, const env::Realization& r) const override {
+    const auto t0 = Clock::now();
+    const auto hp = hover_->plan(r.start);
+    const double hover_plan_s = since(t0);
+    plan::Route route;
+    std::vector<Leg> legs;
+    Vec3 pos = r.start;
+    std::vector<char> served(w.city.gt_count(), 0);
+    if (!obs_->point_free(pos)) {
+      if (auto e = escape(w, pos)) {
+        route.push_back({*e, {}});
+        pos = *e;
+      }
+    }
+    // The route's tail of the previous hover point: [first index, end) and whether it can be
+    // skipped (tagged), for the fan test against the next leg's first waypoint.
+    int prev_first = -1, prev_end = -1;
+    for (const auto& h : hp.points) {
+      std::vector<int> gts;
+      for (int k : h.gts)
+        if (!served[k]) gts.push_back(k);
+      if (gts.empty()) continue;
+      Leg leg = plan_leg(w, pos, gts, h.position);
+      if (!leg.ok) {
+        legs.push_back(std::move(leg));
+        continue;
+      }
+      // Where buildings reach the band: the previous hover waypoints stay skippable only if the
+      // follower can turn from anywhere on their incoming segments to this leg's first point.
+      if (!obs_->empty() && prev_first >= 0 && !tail_safe(route, prev_first, prev_end, r.start,
+                                                          leg.path.front())) {
+        route.resize(prev_first + 1);  // drop the deep waypoint, always fly the hover waypoint
+        route[prev_first].gts.clear();
+        const auto f = plan::fly_los_only(w, r.start, route, prev_first);
+        pos = f.position;
+        served = f.served;
+        gts.clear();
+        for (int k : h.gts)
+          if (!served[k]) gts.push_back(k);
+        if (gts.empty()) continue;
+        leg = plan_leg(w, pos, gts, h.position);
+        if (!leg.ok) {
+          legs.push_back(std::move(leg));
+          prev_first = -1;
+          continue;
+        }
+      }
+      for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
+      prev_first = static_cast<int>(route.size());
+      route.push_back({leg.path.back(), gts});
+      if (auto d = deep_point(gts, leg.path.back())) route.push_back({*d, gts});
+      prev_end = static_cast<int>(route.size());
+      legs.push_back(std::move(leg));
+      const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1);
+      pos = f.position;
+      served = f.served;
+      if (f.done) break;
+    }
+    const auto sim = plan::fly_los_only(w, r.start, route);
+    Episode ep;
+    ep.plan_s = since(t0);
+    int ompl_legs = 0, failed = 0;
+    nlohmann::json jl = nlohmann::json::array();
+    for (const auto& l : legs) {
+      ompl_legs += l.method == "ompl";
+      failed += !l.ok;
+      nlohmann::json x = {{"method", l.method}, {"plan_s", l.plan_s}, {"length_m", l.length_m},
+                          {"lower_bound_m", l.lower_bound_m}};
+      if (!l.ompl_status.empty()) x["ompl_status"] = l.ompl_status;
+      jl.push_back(x);
+    }
+    nlohmann::json jr = nlohmann::json::array();
+    for (const auto& wp : route) jr.push_back({{"position", vec(wp.position)}, {"gts", wp.gts}});
+    ep.info = {{"hover_plan", hp.to_json()},
+               {"hover_plan_s", hover_plan_s},
+               {"legs", jl},
+               {"ompl_legs", ompl_legs},
+               {"failed_legs", failed},
+               {"route", jr},
+               {"route_length_m", plan::route_length(r.start, route)},
+               {"planned", {{"served", sim.served_count}, {"steps", sim.steps},
+                            {"mission_time_s", sim.mission_time_s}, {"flight_m", sim.flight_m},
+                            {"violations", sim.violations}}},
+               {"plan_s", ep.plan_s}};
+    ep.policy = plan::follow_route(std::move(route));
+    return ep;
+  }
+
+ private:
+  // A point clear of the inflated boxes near a start that lies within margin_m of a building,
+  // reachable by a segment that clears the real buildings.
+  std::optional<Vec3> escape(const env::World& w, const Vec3& q) const {
+    const auto& u = w.params.uav;
+    const double D = w.params.city.area_m;
+    for (double r : {1.0, 2.0, 4.0, 8.0, 16.0, 32.0}) {
+      const double step = r * (o_.margin_m + 0.5);
+      std::vector<Vec3> dirs = {{0, 0, 1}, {0, 0, -1}};
+      for (int a = 0; a < 16; ++a)
+        dirs.push_back({std::cos(a * 0.39269908169872414), std::sin(a * 0.39269908169872414), 0});
+      for (const Vec3& d : dirs) {
+        Vec3 e = q + step * d;
+        e.x = std::clamp(e.x, 0.0, D), e.y = std::clamp(e.y, 0.0, D);
+        e.z = std::clamp(e.z, u.z_min_m, u.z_max_m);
+        if (obs_->point_free(e) && raw_->segment_free(q, e)) return e;
+      }
+    }
+    return std::nullopt;
+  }
+
+  // The follower may leave the hover waypoint route[first] (and its deep waypoint) toward
+  // `next` from any point of their incoming segments: all those segments must be clear.
+  bool tail_safe(const plan::Route& route, int first, int end, const Vec3& start,
+                 const Vec3& next) const {
+    const double step = std::max(0.25, o_.margin_m / 2);
+    const Vec3 a = first > 0 ? route[first - 1].position : start;
+    Vec3 prev = a;
+    for (int i = first; i < end; ++i) {
+      if (!obs_->fan_free(prev, route[i].position, next, step)) return false;
+      prev = route[i].position;
+    }
+    return true;
+  }
+
+  // After a hover waypoint c serving gts: the nearest candidate serving them with every GT
+  // deep_margin_db above the region's threshold, reachable from c in a clear segment; none if
+  // c already has that margin or no candidate does.
+  std::optional<Vec3> deep_point(const std::vector<int>& gts, const Vec3& c) const {
+    if (o_.deep_margin_db <= 0) return std::nullopt;
+    const double need = los_model_->threshold() * std::pow(10.0, o_.deep_margin_db / 10);
+    auto min_snr = [&](const Vec3& q) {
+      double s = std::numeric_limits<double>::infinity();
+      for (int k : gts) s = std::min(s, los_model_->rho1_los_only(q, k, true));
+      return s;
+    };
+    if (min_snr(c) >= need) return std::nullopt;
+    double best = std::numeric_limits<double>::infinity();
+    std::optional<Vec3> out;
+    for (int cand : hover_->candidates_serving(gts)) {
+      const Vec3& q = hover_->candidate(cand);
+      const double d2 = dist2(q, c);
+      if (d2 >= best || min_snr(q) < need || !obs_->segment_free(c, q)) continue;
+      best = d2;
+      out = q;
+    }
+    return out;
+  }
+
+  Leg plan_leg(const env::World& w, const Vec3& from, const std::vector<int>& gts,
+               const Vec3& target) const {
+    const auto t0 = Clock::now();
+    Leg leg;
+    auto serves_all = [&](const Vec3& q) {
+      return std::all_of(gts.begin(), gts.end(), [&](int k) { return cov_->serves(k, q); });
+    };
+    for (int k : gts) leg.lower_bound_m = std::max(leg.lower_bound_m, cov_->distance_lower_bound(k, from));
+    auto done = [&](std::string method) {
+      leg.ok = true;
+      leg.method = std::move(method);
+      leg.plan_s = since(t0);
+      Vec3 prev = from;
+      for (const auto& p : leg.path) leg.length_m += dist(prev, p), prev = p;
+      return leg;
+    };
+    if (o_.straight && obs_->segment_free(from, target) && serves_all(target)) {
+      leg.path = {target};
+      return done("straight");
+    }
+    // Goal nodes, nearest the leg's start first.
+    std::vector<std::pair<double, Vec3>> goal;
+    for (int c : hover_->candidates_serving(gts))
+      goal.emplace_back(dist(from, hover_->candidate(c)), hover_->candidate(c));
+    std::sort(goal.begin(), goal.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (o_.straight) {
+      const int n = std::min<int>(o_.visible_tries, static_cast<int>(goal.size()));
+      for (int i = 0; i < n; ++i)
+        if (obs_->segment_free(from, goal[i].second)) {
+          leg.path = {goal[i].second};
+          truncate_at_goal(from, leg.path, serves_all);
+          return done("visible");
+        }
+    }
+    if (goal.empty()) {
+      leg.method = "failed";
+      leg.plan_s = since(t0);
+      return leg;
+    }
+    std::vector<Vec3> samples;
+    for (int i = 0; i < std::min<int>(o_.goal_samples, static_cast<int>(goal.size())); ++i)
+      samples.push_back(goal[i].second);
+    for (int attempt = 0; attempt < 2 && !leg.ok; ++attempt) {
+      if (solve_ompl(w, from, gts, samples, o_.leg_time_s * (1 << attempt), leg)) {
+        truncate_at_goal(from, leg.path, serves_all);
+        return done("ompl");
+      }
+    }
+    leg.method = "failed";
+    leg.plan_s = since(t0);
+    return leg;
+  }
+
+  // Cuts the path at its first point (searched every metre, then refined) that serves the GTs.
+  template <class F>
+  static void truncate_at_goal(const Vec3& from, std::vector<Vec3>& path, F&& serves_all) {
+    Vec3 prev = from;
+    for (size_t i = 0; i < path.size(); ++i) {
+      const Vec3 b = path[i];
+      const double len = dist(prev, b);
+      const int n = std::max(1, static_cast<int>(std::ceil(len)));
+      for (int s = 1; s <= n; ++s) {
+        const double t = static_cast<double>(s) / n;
+        if (!serves_all(prev + t * (b - prev))) continue;
+        // Bisect between the last outside sample and this one.
+        double lo = static_cast<double>(s - 1) / n, hi = t;
+        for (int it = 0; it < 30; ++it) {
+          const double mid = 0.5 * (lo + hi);
+          (serves_all(prev + mid * (b - prev)) ? hi : lo) = mid;
+        }
+        path.resize(i + 1);
+        path[i] = prev + hi * (b - prev);
+        return;
+      }
+      prev = b;
+    }
+  }
+
+  bool solve_ompl(const env::World& w, const Vec3& from, const std::vector<int>& gts,
+                  const std::vector<Vec3>& samples, double time_s, Leg& leg) const {
+    const auto& u = w.params.uav;
+    const double D = w.params.city.area_m;
+    auto space = std::make_shared<ob::RealVectorStateSpace>(3);
+    ob::RealVectorBounds b(3);
+    b.setLow(0, 0), b.setHigh(0, D), b.setLow(1, 0), b.setHigh(1, D);
+    b.setLow(2, u.z_min_m), b.setHigh(2, u.z_max_m);
+    space->setBounds(b);
+    auto si = std::make_shared<ob::SpaceInformation>(space);
+    const plan::Obstacles* obs = obs_.get();
+    ob::SpaceInformation* sip = si.get();
+    si->setStateValidityChecker([obs, sip](const ob::State* s) {
+      return sip->satisfiesBounds(s) && obs->point_free(RegionGoal::of(s));
+    });
+    si->setMotionValidator(std::make_shared<BoxMotionValidator>(si, *obs_));
+    si->setup();
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+    ob::ScopedState<ob::RealVectorStateSpace> st(space);
+    st[0] = from.x, st[1] = from.y, st[2] = from.z;
+    pdef->addStartState(st);
+    auto goal = std::make_shared<RegionGoal>(si, *cov_, gts, samples);
+    pdef->setGoal(goal);
+    auto obj = std::make_shared<ob::PathLengthOptimizationObjective>(si);
+    if (o_.satisfice > 1) obj->setCostThreshold(ob::Cost(o_.satisfice * std::max(leg.lower_bound_m, 1.0)));
+    else obj->setCostThreshold(obj->infiniteCost());  // run the whole budget
+    pdef->setOptimizationObjective(obj);
+    ob::PlannerPtr planner;
+    if (o_.planner == "rrtstar") {
+      auto p = std::make_shared<og::RRTstar>(si);
+      if (o_.range_m > 0) p->setRange(o_.range_m);
+      planner = p;
+    } else if (o_.planner == "informed_rrtstar") {
+      auto p = std::make_shared<og::InformedRRTstar>(si);
+      if (o_.range_m > 0) p->setRange(o_.range_m);
+      planner = p;
+    } else {
+      planner = std::make_shared<og::BITstar>(si);
+    }
+    planner->setProblemDefinition(pdef);
+    planner->setup();
+    const auto ptc = ob::plannerOrTerminationCondition(
+        ob::timedPlannerTerminationCondition(time_s),
+        ob::PlannerTerminationCondition([] { return interrupted(); }));
+    const ob::PlannerStatus status = planner->solve(ptc);
+    leg.ompl_status = status.asString();
+    if (status != ob::PlannerStatus::EXACT_SOLUTION || !pdef->hasExactSolution()) return false;
+    og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
+    if (o_.simplify) {
+      og::PathSimplifier ps(si, pdef->getGoal());
+      ps.reduceVertices(path);
+      ps.shortcutPath(path);
+      ps.reduceVertices(path);
+    }
+    std::vector<Vec3> pts;
+    for (size_t i = 0; i < path.getStateCount(); ++i) pts.push_back(RegionGoal::of(path.getState(i)));
+    // Exact visibility pruning: from each kept point, jump to the farthest visible one.
+    std::vector<Vec3> out;
+    size_t i = 0;
+    while (i + 1 < pts.size()) {
+      size_t j = pts.size() - 1;
+      while (j > i + 1 && !obs_->segment_free(pts[i], pts[j])) --j;
+      out.push_back(pts[j]);
+      i = j;
+    }
+    if (out.empty()) return false;
+    leg.path = std::move(out);
+    return true;
+  }
+
+  OmplOptions o_;
+  OptionSet set_;
+  std::unique_ptr<plan::Coverage> cov_;
+  std::unique_ptr<plan::Obstacles> obs_, raw_;
+  std::unique_ptr<plan::HoverPlanner> hover_;
+  const channel::ChannelModel* los_model_ = nullptr;
+};
+
+}  // namespace
+
+void register_solver_ompl(Registry& r) {
+  r.add("ompl", "Hover points covering every GT, joined by OMPL legs around tall buildings",
+        [] { return std::make_unique<Ompl>(); });
+}
+
+}  // namespace tdctm::harness
