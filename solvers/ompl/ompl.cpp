@@ -170,7 +170,7 @@ struct Leg {
   bool ok = false;
   std::string method;         // straight | visible | ompl | failed
   std::vector<Vec3> path;     // waypoints after the leg's start; the last serves the GTs
-  double plan_s = 0, length_m = 0, lower_bound_m = 0;
+  double plan_s = 0, length_m = 0, lower_bound_m = 0, nearest_goal_m = 0;
   std::string ompl_status;
 };
 
@@ -309,7 +309,7 @@ class Ompl final : public Solver {
       ompl_legs += l.method == "ompl";
       failed += !l.ok;
       nlohmann::json x = {{"method", l.method}, {"plan_s", l.plan_s}, {"length_m", l.length_m},
-                          {"lower_bound_m", l.lower_bound_m}};
+                          {"lower_bound_m", l.lower_bound_m}, {"nearest_goal_m", l.nearest_goal_m}};
       if (!l.ompl_status.empty()) x["ompl_status"] = l.ompl_status;
       jl.push_back(x);
     }
@@ -409,11 +409,16 @@ class Ompl final : public Solver {
       leg.path = {target};
       return done("straight");
     }
-    // Goal nodes, nearest the leg's start first.
+    // Goal nodes, nearest the leg's start first. Ignoring buildings, no point of the goal
+    // region is nearer than the nearest node less the grid's error: a tighter lower bound.
     std::vector<std::pair<double, Vec3>> goal;
     for (int c : hover_->candidates_serving(gts))
       goal.emplace_back(dist(from, hover_->candidate(c)), hover_->candidate(c));
     std::sort(goal.begin(), goal.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (!goal.empty()) {
+      leg.nearest_goal_m = goal[0].first;
+      leg.lower_bound_m = std::max(leg.lower_bound_m, goal[0].first - cov_->node_error_m());
+    }
     if (o_.straight) {
       const int n = std::min<int>(o_.visible_tries, static_cast<int>(goal.size()));
       for (int i = 0; i < n; ++i)

@@ -261,8 +261,16 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
     return best;
   };
 
-  order(start, pts);
-  reassign();
+  // Order, then reassign; again while reassigning drops points (so the kept order is the tour
+  // builder's for exactly the points returned).
+  auto settle = [&] {
+    for (size_t n = 0; n != pts.size();) {
+      n = pts.size();
+      order(start, pts);
+      reassign();
+    }
+  };
+  settle();
   double best_cost = total();
   std::vector<HoverPoint> best_pts = pts;
   int rounds = 0;
@@ -304,8 +312,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
         pts[i].hover_s = h;
       }
     }
-    order(start, pts);
-    reassign();
+    settle();
     const double t = total();
     if (t < best_cost - 1e-9) {
       best_cost = t;

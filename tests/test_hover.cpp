@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "tdctm/env/env.hpp"
+#include "tdctm/plan/hover.hpp"
+#include "tdctm/scenario/load.hpp"
+
+using namespace tdctm;
+using namespace tdctm::plan;
+
+namespace {
+
+scenario::Params params(const char* preset = "paper", int K = 25, std::uint64_t seed = 1) {
+  auto p = scenario::load_scenario("");
+  scenario::apply_preset(p, preset);
+  p.gts.count = K;
+  p.gts.seed = seed;
+  p.city.seed = seed;
+  return p;
+}
+
+CoverageOptions coverage_options(double clearance = 0) {
+  CoverageOptions o;
+  o.margin_db = 1.0;
+  o.cell_m = 10.0;  // the tests' grid: coarser than the solver's 5 m, four times faster
+  o.clearance_m = clearance;
+  return o;
+}
+
+// Every GT appears in exactly one point's set, and that point serves it (exact query).
+void expect_covers(const Coverage& cov, const std::vector<HoverPoint>& pts, int K,
+                   const std::string& what) {
+  std::vector<int> owner(K, -1);
+  for (int i = 0; i < static_cast<int>(pts.size()); ++i)
+    for (int k : pts[i].gts) {
+      EXPECT_EQ(owner[k], -1) << what << ": GT " << k << " in two points";
+      owner[k] = i;
+      EXPECT_TRUE(cov.serves(k, pts[i].position)) << what << ": point " << i << ", GT " << k;
+    }
+  for (int k = 0; k < K; ++k) EXPECT_GE(owner[k], 0) << what << ": GT " << k << " not covered";
+}
+
+Route route_of(const HoverPlan& plan) {
+  Route r;
+  for (const auto& h : plan.points) r.push_back({h.position, h.gts});
+  return r;
+}
+
+double path_length(const Vec3& start, const std::vector<Vec3>& pts) {
+  double len = 0;
+  Vec3 prev = start;
+  for (const auto& q : pts) len += dist(prev, q), prev = q;
+  return len;
+}
+
+}  // namespace
+
+TEST(Hover, CoverServesEveryGt) {
+  for (const char* preset : {"paper", "high-rise"}) {
+    const auto p = params(preset);
+    const env::World w(p);
+    const Coverage cov(w, coverage_options(std::string(preset) == "paper" ? 0.0 : 2.0));
+    const HoverPlanner hp(w, cov);
+    ASSERT_TRUE(hp.uncovered().empty()) << preset;
+    expect_covers(cov, hp.cover(), p.gts.count, std::string(preset) + " cover");
+    EXPECT_LT(hp.cover().size(), 16u) << preset;
+    for (int r = 0; r < 4; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto plan = hp.plan(real.start);
+      expect_covers(cov, plan.points, p.gts.count, std::string(preset) + " plan");
+      EXPECT_LE(plan.cost_s(), hp.ordered_cover(real.start).cost_s() + 1e-9);
+    }
+  }
+}
+
+TEST(Hover, LosOnlyRolloutOfThePlanServesEveryGt) {
+  // The hover points flown by the shared follower through the real environment in the
+  // los_only mode: every GT is served before the route ends (no fallback needed), and
+  // fly_los_only reports exactly what the environment did.
+  for (std::uint64_t seed : {1, 2, 3}) {
+    auto p = params("paper", 25, seed);
+    p.channel.fading = scenario::Fading::kLosOnly;
+    const env::World w(p);
+    const Coverage cov(w, coverage_options());
+    const HoverPlanner hp(w, cov);
+    env::Env e(w.params, w.city, w.model);
+    for (int r = 0; r < 3; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto plan = hp.plan(real.start);
+      const Route route = route_of(plan);
+      const auto res = env::rollout(e, real, follow_route(route));
+      ASSERT_TRUE(res.metrics.success) << "seed " << seed << " realization " << r;
+      EXPECT_EQ(res.metrics.violations, 0);
+      // Served before the route's end: the flight is no longer than the route.
+      EXPECT_LE(res.metrics.flight_distance_m, plan::route_length(real.start, route) + 1e-6);
+      const auto f = fly_los_only(w, real.start, route);
+      EXPECT_EQ(f.steps, res.metrics.steps);
+      EXPECT_DOUBLE_EQ(f.mission_time_s, res.metrics.mission_time_s);
+      EXPECT_EQ(f.served_count, p.gts.count);
+    }
+  }
+}
+
+TEST(Hover, TourIsNeverWorseThanTheStartingOrderAndExactForFewPoints) {
+  int compared = 0;
+  for (int K = 3; K <= 9; ++K)
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const auto p = params("paper", K, 10 * K + seed);
+      const env::World w(p);
+      const Coverage cov(w, coverage_options());
+      const HoverPlanner hp(w, cov);
+      const auto real = env::make_realization(p, w.city, static_cast<int>(seed));
+      // The cover as built (greedy order) is the tour's starting order.
+      std::vector<Vec3> built;
+      for (const auto& h : hp.cover()) built.push_back(h.position);
+      const auto ordered = hp.ordered_cover(real.start);
+      EXPECT_LE(ordered.flight_m, path_length(real.start, built) + 1e-9);
+      // Brute force over every order of the ordered cover's points and of the plan's points.
+      for (const auto& plan : {ordered, hp.plan(real.start)}) {
+        std::vector<Vec3> pts;
+        for (const auto& h : plan.points) pts.push_back(h.position);
+        if (pts.size() > 8) continue;
+        std::vector<int> perm(pts.size());
+        std::iota(perm.begin(), perm.end(), 0);
+        double best = std::numeric_limits<double>::infinity();
+        do {
+          std::vector<Vec3> q;
+          for (int i : perm) q.push_back(pts[i]);
+          best = std::min(best, path_length(real.start, q));
+        } while (std::next_permutation(perm.begin(), perm.end()));
+        EXPECT_NEAR(plan.flight_m, best, 1e-6) << "K " << K << " seed " << seed;
+        ++compared;
+      }
+    }
+  EXPECT_GT(compared, 30);
+}
+
+TEST(Hover, HoverTimeIsTheEnvironmentsAndCountsGroups) {
+  // Five GTs close together and N_t = 2: one point serves all five, in at least three
+  // zero-forcing groups. The planner's hover time is what the environment charges there.
+  auto p = params("paper", 5);
+  p.channel.antennas = 2;
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p, city::City(1000.0, {}, {{500, 500}, {520, 505}, {490, 530}, {470, 480},
+                                                 {530, 470}}));
+  const Coverage cov(w, coverage_options());
+  const HoverPlanner hp(w, cov);
+  ASSERT_EQ(hp.cover().size(), 1u);
+  const auto& h = hp.cover()[0];
+  EXPECT_EQ(h.gts.size(), 5u);
+  env::Env e(w.params, w.city, w.model);
+  env::Realization real;
+  real.start = h.position;
+  e.reset(real);
+  const auto& s = e.step({0, 0, 0});
+  ASSERT_EQ(s.woken.size(), 5u);
+  EXPECT_GE(s.groups, 3);
+  EXPECT_NEAR(h.hover_s, s.hover_s, 1e-9 * s.hover_s);
+  EXPECT_NEAR(hp.hover_time_s(h.position, h.gts), s.hover_s, 1e-9 * s.hover_s);
+  // A lone GT: the closed form equals the environment's too.
+  real.start = {800, 800, 100};
+  auto p1 = params("paper", 1);
+  p1.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w1(p1, city::City(1000.0, {}, {{850, 760}}));
+  const Coverage cov1(w1, coverage_options());
+  const HoverPlanner hp1(w1, cov1);
+  env::Env e1(w1.params, w1.city, w1.model);
+  e1.reset(real);
+  const auto& s1 = e1.step({0, 0, 0});
+  ASSERT_EQ(s1.woken.size(), 1u);
+  EXPECT_NEAR(hp1.hover_time_s(real.start, {0}), s1.hover_s, 1e-9 * s1.hover_s);
+}
+
+TEST(Hover, PlanIsShorterThanTheOrderedCover) {
+  // The improvement rounds (merge, relocate, reorder) pay off on the default scenario.
+  const auto p = params();
+  const env::World w(p);
+  const Coverage cov(w, coverage_options());
+  const HoverPlanner hp(w, cov);
+  double before = 0, after = 0;
+  for (int r = 0; r < 5; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    before += hp.ordered_cover(real.start).cost_s();
+    after += hp.plan(real.start).cost_s();
+  }
+  EXPECT_LT(after, 0.95 * before);
+}

@@ -1,0 +1,186 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "tdctm/harness/solver.hpp"
+#include "tdctm/scenario/load.hpp"
+
+using namespace tdctm;
+using namespace tdctm::harness;
+
+namespace {
+
+std::vector<Vec3> route_points(const Episode& ep) {
+  std::vector<Vec3> out;
+  for (const auto& w : ep.info["route"]) {
+    const auto& p = w["position"];
+    out.push_back({p[0].get<double>(), p[1].get<double>(), p[2].get<double>()});
+  }
+  return out;
+}
+
+// Segments of start -> route that meet a building box (closed boxes, margin 0).
+int segments_hitting_buildings(const city::City& c, const Vec3& start,
+                               const std::vector<Vec3>& route) {
+  int hits = 0;
+  Vec3 prev = start;
+  for (const auto& q : route) {
+    for (const auto& b : c.buildings()) hits += city::segment_hits_box(prev, q, b);
+    prev = q;
+  }
+  return hits;
+}
+
+// A city cut in two by a 400 m wall (above the flight band) with one 40 m gap: no straight
+// segment reaches the north GTs from the south, so their legs need OMPL.
+std::unique_ptr<env::World> walled_world(scenario::Params& p) {
+  p.gts.count = 3;
+  p.channel.fading = scenario::Fading::kLosOnly;
+  std::vector<city::Building> b = {{0, 480, 600, 520, 400}, {640, 480, 1000, 520, 400}};
+  return std::make_unique<env::World>(p, city::City(1000.0, b, {{200, 200}, {200, 800}, {800, 800}}));
+}
+
+}  // namespace
+
+TEST(OmplSolver, OptionsAreSettableByNameAndChecked) {
+  auto s = registry().create({"ompl", {{"planner", "bitstar"}, {"leg_time_s", "0.05"},
+                                       {"margin_m", "3"}, {"snr_margin_db", "2"},
+                                       {"straight", "false"}}});
+  const auto j = s->options().to_json();
+  EXPECT_EQ(j["planner"], "bitstar");
+  EXPECT_DOUBLE_EQ(j["margin_m"].get<double>(), 3.0);
+  EXPECT_THROW(registry().create({"ompl", {{"planner", "prm"}}}), OptionError);
+  EXPECT_THROW(registry().create({"ompl", {{"leg_time_s", "0"}}}), OptionError);
+  EXPECT_THROW(registry().create({"ompl", {{"no_such", "1"}}}), OptionError);
+  const auto caps = s->capabilities();
+  EXPECT_TRUE(caps.uses_city_map);
+  EXPECT_TRUE(caps.handles_tall_buildings);
+}
+
+TEST(OmplSolver, LegsThroughAWallGapAvoidTheBuildings) {
+  for (const char* planner : {"rrtstar", "informed_rrtstar", "bitstar"}) {
+    auto p = scenario::load_scenario("");
+    const auto w = walled_world(p);
+    auto s = registry().create({"ompl", {{"planner", planner}}});
+    const auto sum = s->prepare(*w, Budget());
+    ASSERT_EQ(sum.status, Status::kSolved) << sum.message;
+    env::Realization real;
+    real.start = {200, 300, 100};
+    const auto ep = s->episode(*w, real);
+    EXPECT_GE(ep.info["ompl_legs"].get<int>(), 1) << planner;
+    EXPECT_EQ(ep.info["failed_legs"].get<int>(), 0) << planner;
+    const auto route = route_points(ep);
+    EXPECT_EQ(segments_hitting_buildings(w->city, real.start, route), 0) << planner;
+    // Through the gap, not over the wall (the wall is above the band).
+    bool through_gap = false;
+    Vec3 prev = real.start;
+    for (const auto& q : route) {
+      if ((prev.y - 500) * (q.y - 500) < 0) {
+        const double x = prev.x + (500 - prev.y) / (q.y - prev.y) * (q.x - prev.x);
+        through_gap = through_gap || (x > 600 && x < 640);
+      }
+      prev = q;
+    }
+    EXPECT_TRUE(through_gap) << planner;
+    env::Env e(w->params, w->city, w->model);
+    const auto res = env::rollout(e, real, ep.policy);
+    EXPECT_TRUE(res.metrics.success) << planner;
+    EXPECT_EQ(res.metrics.violations, 0) << planner;
+    std::printf("%s: route %.0f m, mission %.1f s, plan %.3f s\n", planner,
+                ep.info["route_length_m"].get<double>(), res.metrics.mission_time_s, ep.plan_s);
+  }
+}
+
+TEST(OmplSolver, AvoidsTheBuildingsOfTheHighRisePreset) {
+  auto p = scenario::load_scenario("");
+  scenario::apply_preset(p, "high-rise");
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  int tall = 0;
+  for (const auto& b : w.city.buildings()) tall += b.h >= p.uav.z_min_m;
+  ASSERT_GT(tall, 50);  // buildings do rise into the flight band
+  auto s = registry().create({"ompl", {}});
+  ASSERT_NE(s->prepare(w, Budget()).status, Status::kFailed);
+  env::Env e(w.params, w.city, w.model);
+  int ompl_legs = 0;
+  for (int r = 0; r < 4; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto ep = s->episode(w, real);
+    ompl_legs += ep.info["ompl_legs"].get<int>();
+    EXPECT_EQ(segments_hitting_buildings(w.city, real.start, route_points(ep)), 0) << r;
+    const auto res = env::rollout(e, real, ep.policy);
+    EXPECT_TRUE(res.metrics.success) << r;
+    EXPECT_EQ(res.metrics.violations, 0) << r;
+    EXPECT_EQ(ep.info["planned"]["served"].get<int>(), p.gts.count) << r;
+  }
+  EXPECT_GT(ompl_legs, 0);
+}
+
+TEST(OmplSolver, StraightInAnEmptyCity) {
+  auto p = scenario::load_scenario("");
+  p.gts.count = 12;
+  p.channel.fading = scenario::Fading::kLosOnly;
+  std::vector<Vec2> gts;
+  for (int k = 0; k < 12; ++k) gts.push_back({80.0 + 70 * k, 900.0 - 65 * k});
+  const env::World w(p, city::City(1000.0, {}, gts));
+  const auto real = env::make_realization(p, w.city, 0);
+  // With the shortcut: every leg is the straight segment to its hover point.
+  {
+    auto s = registry().create({"ompl", {}});
+    s->prepare(w, Budget());
+    const auto ep = s->episode(w, real);
+    for (const auto& l : ep.info["legs"]) EXPECT_EQ(l["method"], "straight");
+    EXPECT_EQ(ep.info["ompl_legs"].get<int>(), 0);
+  }
+  // Without it, OMPL plans every leg, and each comes out as one straight segment, about as
+  // long as the distance to the nearest node of the goal region.
+  {
+    auto s = registry().create({"ompl", {{"straight", "false"}}});
+    s->prepare(w, Budget());
+    const auto ep = s->episode(w, real);
+    EXPECT_GT(ep.info["ompl_legs"].get<int>(), 0);
+    for (const auto& l : ep.info["legs"]) {
+      EXPECT_EQ(l["method"], "ompl");
+      EXPECT_LE(l["length_m"].get<double>(), 1.1 * l["nearest_goal_m"].get<double>());
+    }
+    // Hover waypoints only: no intermediate corner in any leg.
+    size_t hover_wps = 0;
+    for (const auto& wp : ep.info["route"]) hover_wps += !wp["gts"].empty();
+    EXPECT_EQ(hover_wps, ep.info["route"].size());
+    env::Env e(w.params, w.city, w.model);
+    EXPECT_TRUE(env::rollout(e, real, ep.policy).metrics.success);
+  }
+}
+
+TEST(OmplSolver, ServesEveryGtAndBeatsAcoOnTheDefaultScenario) {
+  auto p = scenario::load_scenario("");
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  auto ompl = registry().create({"ompl", {}});
+  auto aco = registry().create({"aco", {}});
+  ompl->prepare(w, Budget());
+  aco->prepare(w, Budget());
+  env::Env e(w.params, w.city, w.model);
+  double t_ompl = 0, t_aco = 0, plan_ompl = 0, plan_aco = 0;
+  const int n = 8;
+  for (int r = 0; r < n; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto eo = ompl->episode(w, real);
+    const auto mo = env::rollout(e, real, eo.policy).metrics;
+    EXPECT_TRUE(mo.success) << r;
+    EXPECT_EQ(mo.served, p.gts.count) << r;
+    EXPECT_EQ(mo.violations, 0) << r;
+    // The planner's own los_only prediction is what the environment does.
+    EXPECT_NEAR(eo.info["planned"]["mission_time_s"].get<double>(), mo.mission_time_s, 1e-9);
+    const auto ea = aco->episode(w, real);
+    const auto ma = env::rollout(e, real, ea.policy).metrics;
+    EXPECT_TRUE(ma.success);
+    t_ompl += mo.mission_time_s / n, t_aco += ma.mission_time_s / n;
+    plan_ompl += eo.plan_s / n, plan_aco += ea.plan_s / n;
+  }
+  std::printf("los_only, %d realizations: mission time ompl %.1f s, aco %.1f s; planning "
+              "ompl %.3f s, aco %.3f s per realization\n", n, t_ompl, t_aco, plan_ompl, plan_aco);
+  EXPECT_LT(t_ompl, t_aco);
+}
