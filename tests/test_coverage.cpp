@@ -53,8 +53,8 @@ TEST(Coverage, MembershipAgreesWithTheLosOnlyComputation) {
       size_t pos = 0;
       for (int k = 0; k < w.city.gt_count(); ++k) {
         const bool want = inspect_wakes(w, k, q);
-        ASSERT_EQ(cov.serves(k, q), want) << preset << " GT " << k << " at " << q.x << "," << q.y
-                                          << "," << q.z;
+        ASSERT_EQ(cov.serves(k, q), want)
+            << preset << " GT " << k << " at " << q.x << "," << q.y << "," << q.z;
         const bool listed = pos < served.size() && served[pos] == k;
         pos += listed;
         EXPECT_EQ(listed, want);

@@ -145,8 +145,8 @@ TEST(Hover, HoverTimeIsTheEnvironmentsAndCountsGroups) {
   auto p = params("paper", 5);
   p.channel.antennas = 2;
   p.channel.fading = scenario::Fading::kLosOnly;
-  const env::World w(p, city::City(1000.0, {}, {{500, 500}, {520, 505}, {490, 530}, {470, 480},
-                                                 {530, 470}}));
+  const env::World w(
+      p, city::City(1000.0, {}, {{500, 500}, {520, 505}, {490, 530}, {470, 480}, {530, 470}}));
   const Coverage cov(w, coverage_options());
   const HoverPlanner hp(w, cov);
   ASSERT_EQ(hp.cover().size(), 1u);

@@ -39,15 +39,19 @@ std::unique_ptr<env::World> walled_world(scenario::Params& p) {
   p.gts.count = 3;
   p.channel.fading = scenario::Fading::kLosOnly;
   std::vector<city::Building> b = {{0, 480, 600, 520, 400}, {640, 480, 1000, 520, 400}};
-  return std::make_unique<env::World>(p, city::City(1000.0, b, {{200, 200}, {200, 800}, {800, 800}}));
+  return std::make_unique<env::World>(p,
+                                      city::City(1000.0, b, {{200, 200}, {200, 800}, {800, 800}}));
 }
 
 }  // namespace
 
 TEST(OmplSolver, OptionsAreSettableByNameAndChecked) {
-  auto s = registry().create({"ompl", {{"planner", "bitstar"}, {"leg_time_s", "0.05"},
-                                       {"margin_m", "3"}, {"snr_margin_db", "2"},
-                                       {"straight", "false"}}});
+  auto s = registry().create({"ompl",
+                              {{"planner", "bitstar"},
+                               {"leg_time_s", "0.05"},
+                               {"margin_m", "3"},
+                               {"snr_margin_db", "2"},
+                               {"straight", "false"}}});
   const auto j = s->options().to_json();
   EXPECT_EQ(j["planner"], "bitstar");
   EXPECT_DOUBLE_EQ(j["margin_m"].get<double>(), 3.0);
@@ -180,7 +184,9 @@ TEST(OmplSolver, ServesEveryGtAndBeatsAcoOnTheDefaultScenario) {
     t_ompl += mo.mission_time_s / n, t_aco += ma.mission_time_s / n;
     plan_ompl += eo.plan_s / n, plan_aco += ea.plan_s / n;
   }
-  std::printf("los_only, %d realizations: mission time ompl %.1f s, aco %.1f s; planning "
-              "ompl %.3f s, aco %.3f s per realization\n", n, t_ompl, t_aco, plan_ompl, plan_aco);
+  std::printf(
+      "los_only, %d realizations: mission time ompl %.1f s, aco %.1f s; planning "
+      "ompl %.3f s, aco %.3f s per realization\n",
+      n, t_ompl, t_aco, plan_ompl, plan_aco);
   EXPECT_LT(t_ompl, t_aco);
 }

@@ -19,12 +19,6 @@
 // if fading kept a GT asleep at the first. Where buildings reach the flight band, a hover
 // waypoint is only skippable if every segment the follower might fly from its incoming segment
 // to the next waypoint is clear; otherwise it is always flown.
-#include <algorithm>
-#include <chrono>
-#include <cmath>
-#include <limits>
-#include <memory>
-#include <optional>
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
@@ -37,6 +31,13 @@
 #include <ompl/geometric/planners/rrt/InformedRRTstar.h>
 #include <ompl/geometric/planners/rrt/RRTstar.h>
 #include <ompl/util/Console.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <optional>
 
 #include "tdctm/harness/solver.hpp"
 #include "tdctm/plan/coverage.hpp"
@@ -51,7 +52,9 @@ namespace {
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 
@@ -71,6 +74,9 @@ struct OmplOptions {
   // for the fan test of skippable waypoints (sampled every margin / 2).
   double margin_m = 2.0;
   // SNR margin of the service regions (dB over rho_th); see CoverageOptions::margin_db.
+  // Measured (default scenario, 25 realizations, rician, with deep waypoints): mean mission
+  // time 160.4 s at 0.05 dB, 155.6 s at 0.5, 141.4 s at 1, 140.6 s at 2, 142.1 s at 3; in
+  // los_only 141.6, 142.5, 137.9, 139.1, 142.0 s. 1 dB is at the bottom of both.
   double snr_margin_db = 1.0;
   // Margin of the deeper fallback waypoint after each hover waypoint (dB); 0 = none. At 3 dB
   // a GT wakes with probability 0.99 per step in the rician mode (measured at the edge).
@@ -92,8 +98,30 @@ struct OmplOptions {
   // Skip OMPL when a straight segment reaches the goal region clear of buildings.
   bool straight = true;
 
+  // Every field against its range, naming the field (the OptionSet checks the same ranges for
+  // values set by name; this also covers a struct filled in code).
   std::string validate() const {
-    if (margin_m > 0 && leg_time_s <= 0) return "leg_time_s must be > 0";
+    auto range = [](const char* name, double v, double lo, double hi) -> std::string {
+      if (v >= lo && v <= hi) return "";
+      return std::string("ompl option ") + name + " = " + std::to_string(v) +
+             " is out of range: must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+             "]";
+    };
+    if (planner != "rrtstar" && planner != "informed_rrtstar" && planner != "bitstar")
+      return "ompl option planner = " + planner + ": allowed: rrtstar, informed_rrtstar, bitstar";
+    for (const auto& e :
+         {range("leg_time_s", leg_time_s, 1e-3, 600), range("satisfice", satisfice, 1, 100),
+          range("margin_m", margin_m, 0, 50), range("snr_margin_db", snr_margin_db, -10, 30),
+          range("deep_margin_db", deep_margin_db, 0, 30), range("cell_m", cell_m, 0.5, 100),
+          range("layer_m", layer_m, 0.5, 100), range("candidate_stride", candidate_stride, 1, 100),
+          range("improve_rounds", improve_rounds, 0, 1000),
+          range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
+          range("visible_tries", visible_tries, 0, 1000000)})
+      if (!e.empty()) return e;
+    if (deep_margin_db > 0 && deep_margin_db <= snr_margin_db)
+      return "ompl option deep_margin_db = " + std::to_string(deep_margin_db) +
+             " must exceed snr_margin_db = " + std::to_string(snr_margin_db) +
+             " (every hover waypoint has that margin already), or be 0 for no deep waypoint";
     return "";
   }
 };
@@ -104,7 +132,10 @@ class RegionGoal final : public ob::GoalSampleableRegion {
  public:
   RegionGoal(const ob::SpaceInformationPtr& si, const plan::Coverage& cov, std::vector<int> gts,
              std::vector<Vec3> samples)
-      : ob::GoalSampleableRegion(si), cov_(cov), gts_(std::move(gts)), samples_(std::move(samples)) {
+      : ob::GoalSampleableRegion(si),
+        cov_(cov),
+        gts_(std::move(gts)),
+        samples_(std::move(samples)) {
     setThreshold(0.0);
   }
   static Vec3 of(const ob::State* s) {
@@ -149,14 +180,16 @@ class BoxMotionValidator final : public ob::MotionValidator {
   BoxMotionValidator(const ob::SpaceInformationPtr& si, const plan::Obstacles& obs)
       : ob::MotionValidator(si), obs_(obs) {}
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
-    const bool ok = si_->satisfiesBounds(s2) && obs_.segment_free(RegionGoal::of(s1), RegionGoal::of(s2));
+    const bool ok =
+        si_->satisfiesBounds(s2) && obs_.segment_free(RegionGoal::of(s1), RegionGoal::of(s2));
     ok ? ++valid_ : ++invalid_;
     return ok;
   }
   bool checkMotion(const ob::State* s1, const ob::State* s2,
                    std::pair<ob::State*, double>& last_valid) const override {
     if (checkMotion(s1, s2)) return true;
-    const double t = std::max(0.0, obs_.first_contact(RegionGoal::of(s1), RegionGoal::of(s2)) - 1e-6);
+    const double t =
+        std::max(0.0, obs_.first_contact(RegionGoal::of(s1), RegionGoal::of(s2)) - 1e-6);
     last_valid.second = t;
     if (last_valid.first) si_->getStateSpace()->interpolate(s1, s2, t, last_valid.first);
     return false;
@@ -168,8 +201,8 @@ class BoxMotionValidator final : public ob::MotionValidator {
 
 struct Leg {
   bool ok = false;
-  std::string method;         // straight | visible | ompl | failed
-  std::vector<Vec3> path;     // waypoints after the leg's start; the last serves the GTs
+  std::string method;      // straight | visible | ompl | failed
+  std::vector<Vec3> path;  // waypoints after the leg's start; the last serves the GTs
   double plan_s = 0, length_m = 0, lower_bound_m = 0, nearest_goal_m = 0;
   std::string ompl_status;
 };
@@ -258,7 +291,7 @@ class Ompl final : public Solver {
     }
     // The route's tail of the previous hover point: [first index, end) and whether it can be
     // skipped (tagged), for the fan test against the next leg's first waypoint.
-    int prev_first = -1, prev_end = -1;
+    int prev_first = -1, prev_end = -1, replanned = 0;
     for (const auto& h : hp.points) {
       std::vector<int> gts;
       for (int k : h.gts)
@@ -271,8 +304,8 @@ class Ompl final : public Solver {
       }
       // Where buildings reach the band: the previous hover waypoints stay skippable only if the
       // follower can turn from anywhere on their incoming segments to this leg's first point.
-      if (!obs_->empty() && prev_first >= 0 && !tail_safe(route, prev_first, prev_end, r.start,
-                                                          leg.path.front())) {
+      if (!obs_->empty() && prev_first >= 0 &&
+          !tail_safe(route, prev_first, prev_end, r.start, leg.path.front())) {
         route.resize(prev_first + 1);  // drop the deep waypoint, always fly the hover waypoint
         route[prev_first].gts.clear();
         const auto f = plan::fly_los_only(w, r.start, route, prev_first);
@@ -282,6 +315,7 @@ class Ompl final : public Solver {
         for (int k : h.gts)
           if (!served[k]) gts.push_back(k);
         if (gts.empty()) continue;
+        ++replanned;
         leg = plan_leg(w, pos, gts, h.position);
         if (!leg.ok) {
           legs.push_back(std::move(leg));
@@ -308,8 +342,11 @@ class Ompl final : public Solver {
     for (const auto& l : legs) {
       ompl_legs += l.method == "ompl";
       failed += !l.ok;
-      nlohmann::json x = {{"method", l.method}, {"plan_s", l.plan_s}, {"length_m", l.length_m},
-                          {"lower_bound_m", l.lower_bound_m}, {"nearest_goal_m", l.nearest_goal_m}};
+      nlohmann::json x = {{"method", l.method},
+                          {"plan_s", l.plan_s},
+                          {"length_m", l.length_m},
+                          {"lower_bound_m", l.lower_bound_m},
+                          {"nearest_goal_m", l.nearest_goal_m}};
       if (!l.ompl_status.empty()) x["ompl_status"] = l.ompl_status;
       jl.push_back(x);
     }
@@ -320,11 +357,15 @@ class Ompl final : public Solver {
                {"legs", jl},
                {"ompl_legs", ompl_legs},
                {"failed_legs", failed},
+               {"replanned_legs", replanned},
                {"route", jr},
                {"route_length_m", plan::route_length(r.start, route)},
-               {"planned", {{"served", sim.served_count}, {"steps", sim.steps},
-                            {"mission_time_s", sim.mission_time_s}, {"flight_m", sim.flight_m},
-                            {"violations", sim.violations}}},
+               {"planned",
+                {{"served", sim.served_count},
+                 {"steps", sim.steps},
+                 {"mission_time_s", sim.mission_time_s},
+                 {"flight_m", sim.flight_m},
+                 {"violations", sim.violations}}},
                {"plan_s", ep.plan_s}};
     ep.policy = plan::follow_route(std::move(route));
     return ep;
@@ -396,7 +437,8 @@ class Ompl final : public Solver {
     auto serves_all = [&](const Vec3& q) {
       return std::all_of(gts.begin(), gts.end(), [&](int k) { return cov_->serves(k, q); });
     };
-    for (int k : gts) leg.lower_bound_m = std::max(leg.lower_bound_m, cov_->distance_lower_bound(k, from));
+    for (int k : gts)
+      leg.lower_bound_m = std::max(leg.lower_bound_m, cov_->distance_lower_bound(k, from));
     auto done = [&](std::string method) {
       leg.ok = true;
       leg.method = std::move(method);
@@ -414,7 +456,8 @@ class Ompl final : public Solver {
     std::vector<std::pair<double, Vec3>> goal;
     for (int c : hover_->candidates_serving(gts))
       goal.emplace_back(dist(from, hover_->candidate(c)), hover_->candidate(c));
-    std::sort(goal.begin(), goal.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::sort(goal.begin(), goal.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
     if (!goal.empty()) {
       leg.nearest_goal_m = goal[0].first;
       leg.lower_bound_m = std::max(leg.lower_bound_m, goal[0].first - cov_->node_error_m());
@@ -496,8 +539,10 @@ class Ompl final : public Solver {
     auto goal = std::make_shared<RegionGoal>(si, *cov_, gts, samples);
     pdef->setGoal(goal);
     auto obj = std::make_shared<ob::PathLengthOptimizationObjective>(si);
-    if (o_.satisfice > 1) obj->setCostThreshold(ob::Cost(o_.satisfice * std::max(leg.lower_bound_m, 1.0)));
-    else obj->setCostThreshold(obj->infiniteCost());  // run the whole budget
+    if (o_.satisfice > 1)
+      obj->setCostThreshold(ob::Cost(o_.satisfice * std::max(leg.lower_bound_m, 1.0)));
+    else
+      obj->setCostThreshold(obj->infiniteCost());  // run the whole budget
     pdef->setOptimizationObjective(obj);
     ob::PlannerPtr planner;
     if (o_.planner == "rrtstar") {
@@ -527,7 +572,8 @@ class Ompl final : public Solver {
       ps.reduceVertices(path);
     }
     std::vector<Vec3> pts;
-    for (size_t i = 0; i < path.getStateCount(); ++i) pts.push_back(RegionGoal::of(path.getState(i)));
+    for (size_t i = 0; i < path.getStateCount(); ++i)
+      pts.push_back(RegionGoal::of(path.getState(i)));
     // Exact visibility pruning: from each kept point, jump to the farthest visible one.
     std::vector<Vec3> out;
     size_t i = 0;

@@ -49,7 +49,8 @@ Coverage::Coverage(const env::World& world, const CoverageOptions& options)
   z_max_ = world.params.uav.z_max_m;
   nx_ = ny_ = static_cast<int>(std::ceil(D_ / o_.cell_m - 1e-9)) + 1;
   dx_ = dy_ = D_ / (nx_ - 1);
-  nl_ = z_max_ > z_min_ ? static_cast<int>(std::ceil((z_max_ - z_min_) / o_.layer_m - 1e-9)) + 1 : 1;
+  nl_ =
+      z_max_ > z_min_ ? static_cast<int>(std::ceil((z_max_ - z_min_) / o_.layer_m - 1e-9)) + 1 : 1;
   dz_ = nl_ > 1 ? (z_max_ - z_min_) / (nl_ - 1) : 0.0;
   err_ = 0.5 * std::sqrt(dx_ * dx_ + dy_ * dy_ + dz_ * dz_);
 
@@ -171,8 +172,8 @@ nlohmann::json Coverage::stats() const {
   j["margin_db"] = o_.margin_db;
   j["clearance_m"] = o_.clearance_m;
   j["wake_range_m"] = range_los_;
-  j["grid"] = {{"nx", nx_}, {"ny", ny_}, {"layers", nl_}, {"dx_m", dx_}, {"dy_m", dy_},
-               {"dz_m", dz_}, {"nearest_error_m", err_}};
+  j["grid"] = {{"nx", nx_},   {"ny", ny_},   {"layers", nl_},          {"dx_m", dx_},
+               {"dy_m", dy_}, {"dz_m", dz_}, {"nearest_error_m", err_}};
   auto& nodes = j["region_nodes"] = nlohmann::json::array();
   auto& un = j["uncoverable"] = nlohmann::json::array();
   for (int k = 0; k < gt_count(); ++k) {

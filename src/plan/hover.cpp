@@ -80,8 +80,10 @@ HoverPlanner::HoverPlanner(const env::World& world, const Coverage& cov, const H
   // Greedy set cover: most new GTs, ties to the least hover time for them.
   Bits left(words_, 0);
   for (int k = 0; k < k_; ++k) {
-    if (by_gt_[k].empty()) uncovered_.push_back(k);
-    else left[k / 64] |= std::uint64_t{1} << (k % 64);
+    if (by_gt_[k].empty())
+      uncovered_.push_back(k);
+    else
+      left[k / 64] |= std::uint64_t{1} << (k % 64);
   }
   channel::ServiceWorkspace ws(k_, world.params.channel.antennas);
   auto any = [&] { return std::any_of(left.begin(), left.end(), [](auto x) { return x != 0; }); };
@@ -283,9 +285,9 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
       const bool has_next = i + 2 < static_cast<int>(pts.size());
       const Vec3 a = at(i - 1);
       const Vec3 b = has_next ? at(i + 2) : Vec3{};
-      const double now = (dist(a, at(i)) + dist(at(i), at(i + 1)) +
-                          (has_next ? dist(at(i + 1), b) : 0.0)) / v +
-                         pts[i].hover_s + pts[i + 1].hover_s;
+      const double now =
+          (dist(a, at(i)) + dist(at(i), at(i + 1)) + (has_next ? dist(at(i + 1), b) : 0.0)) / v +
+          pts[i].hover_s + pts[i + 1].hover_s;
       int c;
       double h;
       const double cand = best_for(both, a, has_next ? &b : nullptr, c, h);
@@ -301,8 +303,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
       const bool has_next = i + 1 < static_cast<int>(pts.size());
       const Vec3 a = at(i - 1);
       const Vec3 b = has_next ? at(i + 1) : Vec3{};
-      const double now =
-          (dist(a, at(i)) + (has_next ? dist(at(i), b) : 0.0)) / v + pts[i].hover_s;
+      const double now = (dist(a, at(i)) + (has_next ? dist(at(i), b) : 0.0)) / v + pts[i].hover_s;
       int c;
       double h;
       const double cand = best_for(pts[i].gts, a, has_next ? &b : nullptr, c, h);
@@ -329,8 +330,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
   return p;
 }
 
-LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route,
-                       int stop_after) {
+LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route, int stop_after) {
   env::Env e(w.los_params, w.city, w.los_model);
   env::Realization r;
   r.start = start;
@@ -345,8 +345,10 @@ LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& rout
         const auto& wp = route[next];
         const bool all = !wp.gts.empty() && std::all_of(wp.gts.begin(), wp.gts.end(),
                                                         [&](int k) { return e.served(k); });
-        if (all || dist(q, wp.position) < 1e-6) ++next;
-        else break;
+        if (all || dist(q, wp.position) < 1e-6)
+          ++next;
+        else
+          break;
       }
       if (next > static_cast<size_t>(stop_after)) {
         out.stopped = true;

@@ -14,8 +14,8 @@ Obstacles::Obstacles(const city::City& city, double z_min_m, double margin_m)
                                 " must be finite and >= 0");
   for (const auto& b : city.buildings())
     if (b.h + margin_m >= z_min_m)
-      boxes_.push_back({b.x0 - margin_m, b.y0 - margin_m, b.x1 + margin_m, b.y1 + margin_m,
-                        b.h + margin_m});
+      boxes_.push_back(
+          {b.x0 - margin_m, b.y0 - margin_m, b.x1 + margin_m, b.y1 + margin_m, b.h + margin_m});
 }
 
 bool Obstacles::point_free(const Vec3& q) const {

@@ -15,10 +15,9 @@
 // shared read-only by all threads.
 #pragma once
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tdctm/env/world.hpp"
 #include "tdctm/plan/obstacles.hpp"
@@ -27,14 +26,14 @@ namespace tdctm::plan {
 
 struct CoverageOptions {
   // SNR margin over rho_th (dB) that a service position must have in the los_only model.
-  // Why: the environment scores in the rician mode, where |g_0|^2 (K = 15 dB) varies by about
-  // +-1 dB (its standard deviation is 1.1 dB). Measured with the real Env (test
-  // Coverage.RicianWakeRateAtTheRegionEdge, 4000 draws per margin, default scenario): a GT
-  // wakes at the edge of the region with probability 0.50 at 0 dB margin, 0.79 at 1 dB, 0.93
-  // at 2 dB and 0.98 at 3 dB. The planners fly toward a point inside the region and keep going
-  // until the GT is served, so each further step is a new draw deeper inside; 1 dB costs 11 %
-  // of the wake range (187 m instead of 210 m) and four of five GTs wake at the first step
-  // inside. Larger margins make legs longer for little gain (see the ompl solver's figures).
+  // Why: the environment scores in the rician mode, where |g_0|^2 (G = 15 dB) has mean 1 and
+  // a standard deviation of about 1 dB. Measured with the real Env (test
+  // Coverage.RicianWakeRateAtTheRegionEdge: UAV parked on the region's edge, 4000 fading draws
+  // per margin, default scenario): a GT wakes there with probability 0.48 at 0 dB margin, 0.79
+  // at 1 dB, 0.95 at 2 dB and 0.99 at 3 dB. A planner that flies on into the region when a GT
+  // stays asleep gets a new draw at every step with more margin, so 1 dB (a wake range of
+  // 187 m instead of 210 m, -11 %) already makes plans survive; larger margins lengthen every
+  // leg (the ompl solver's measurements are by its snr_margin_db option).
   double margin_db = 1.0;
   // Horizontal node spacing (m). 5 m: about 0.45 M nodes over 1 km^2 x 11 layers, built in
   // about a second; the nearest-point error is at most half a cell diagonal (4.3 m at 5/5 m).
@@ -111,7 +110,7 @@ class Coverage {
     Window w;
     std::vector<std::uint8_t> bits;  // (l, j - j0, i - i0), row-major
     int members = 0;
-    std::vector<Vec3> boundary;      // member nodes with a non-member neighbour
+    std::vector<Vec3> boundary;  // member nodes with a non-member neighbour
   };
   void build_region(int k);
   bool member(const Region& r, int i, int j, int l) const;

@@ -15,10 +15,9 @@
 //    hover time. Until a round gains nothing.
 #pragma once
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "tdctm/channel/channel.hpp"
 #include "tdctm/env/env.hpp"
@@ -97,8 +96,8 @@ class HoverPlanner {
   int k_ = 0, words_ = 1;
   double h_edge_ = 0;
   std::vector<Vec3> pos_;
-  Bits bits_;                              // candidate GT sets, words_ per candidate
-  std::vector<std::vector<int>> by_gt_;    // candidates serving each GT
+  Bits bits_;                            // candidate GT sets, words_ per candidate
+  std::vector<std::vector<int>> by_gt_;  // candidates serving each GT
   std::vector<HoverPoint> cover_;
   std::vector<int> uncovered_;
 };
@@ -112,8 +111,8 @@ struct LosFlight {
   int steps = 0;
   double mission_time_s = 0, flight_m = 0, hover_s = 0;
   int violations = 0;
-  bool done = false;       // the episode ended (every GT served or N_max steps)
-  bool stopped = false;    // stopped because the follower passed waypoint stop_after
+  bool done = false;     // the episode ended (every GT served or N_max steps)
+  bool stopped = false;  // stopped because the follower passed waypoint stop_after
 };
 
 // Plays follow_route(route) from start in the los_only environment of the world. With
