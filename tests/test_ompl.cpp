@@ -190,3 +190,27 @@ TEST(OmplSolver, ServesEveryGtAndBeatsAcoOnTheDefaultScenario) {
       n, t_ompl, t_aco, plan_ompl, plan_aco);
   EXPECT_LT(t_ompl, t_aco);
 }
+
+TEST(OmplSolver, SurvivesRicianFading) {
+  // The environment scores with fading; the plan (made in the los_only model with a 1 dB
+  // margin and fallback waypoints) still serves everyone and stays close to its prediction.
+  auto p = scenario::load_scenario("");
+  const env::World w(p);
+  auto ompl = registry().create({"ompl", {}});
+  ompl->prepare(w, Budget());
+  env::Env e(w.params, w.city, w.model);
+  double planned = 0, flown = 0;
+  const int n = 8;
+  for (int r = 0; r < n; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto ep = ompl->episode(w, real);
+    const auto m = env::rollout(e, real, ep.policy).metrics;
+    EXPECT_TRUE(m.success) << r;
+    EXPECT_EQ(m.violations, 0) << r;
+    planned += ep.info["planned"]["mission_time_s"].get<double>() / n;
+    flown += m.mission_time_s / n;
+  }
+  std::printf("rician, %d realizations: planned (los_only) %.1f s, flown %.1f s\n", n, planned,
+              flown);
+  EXPECT_LT(flown, 1.1 * planned);
+}

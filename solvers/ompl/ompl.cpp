@@ -81,6 +81,10 @@ struct OmplOptions {
   // Margin of the deeper fallback waypoint after each hover waypoint (dB); 0 = none. At 3 dB
   // a GT wakes with probability 0.99 per step in the rician mode (measured at the edge).
   double deep_margin_db = 3.0;
+  // Further fallback hops (one candidate spacing each) after the deep waypoint, each a new
+  // fading draw for a GT still asleep; free in the los_only mode. Without them a GT that
+  // misses its two chances waits for the follower's end-of-route sweep (measured: 40 s).
+  int retries = 2;
   // Coverage grid (m): horizontal and vertical node spacing.
   double cell_m = 5.0;
   double layer_m = 5.0;
@@ -114,7 +118,7 @@ struct OmplOptions {
           range("margin_m", margin_m, 0, 50), range("snr_margin_db", snr_margin_db, -10, 30),
           range("deep_margin_db", deep_margin_db, 0, 30), range("cell_m", cell_m, 0.5, 100),
           range("layer_m", layer_m, 0.5, 100), range("candidate_stride", candidate_stride, 1, 100),
-          range("improve_rounds", improve_rounds, 0, 1000),
+          range("improve_rounds", improve_rounds, 0, 1000), range("retries", retries, 0, 100),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000)})
       if (!e.empty()) return e;
@@ -221,6 +225,7 @@ class Ompl final : public Solver {
     set_.add("snr_margin_db", &o.snr_margin_db, -10, 30, "SNR margin of the service regions, dB");
     set_.add("deep_margin_db", &o.deep_margin_db, 0, 30,
              "margin of the fallback waypoint after each hover waypoint, dB; 0 = none");
+    set_.add("retries", &o.retries, 0, 100, "fallback hops after the deep waypoint");
     set_.add("cell_m", &o.cell_m, 0.5, 100, "coverage grid: horizontal node spacing, m");
     set_.add("layer_m", &o.layer_m, 0.5, 100, "coverage grid: vertical node spacing, m");
     set_.add("candidate_stride", &o.candidate_stride, 1, 100, "hover candidates: every n-th node");
@@ -292,42 +297,62 @@ class Ompl final : public Solver {
     // The route's tail of the previous hover point: [first index, end) and whether it can be
     // skipped (tagged), for the fan test against the next leg's first waypoint.
     int prev_first = -1, prev_end = -1, replanned = 0;
-    for (const auto& h : hp.points) {
-      std::vector<int> gts;
+    bool prev_tagged = false;
+    Vec3 prev_from;  // where the UAV starts the previous hover waypoint's last segment
+    auto unserved = [&](const plan::HoverPoint& h) {
+      std::vector<int> out;
       for (int k : h.gts)
-        if (!served[k]) gts.push_back(k);
+        if (!served[k]) out.push_back(k);
+      return out;
+    };
+    for (const auto& h : hp.points) {
+      std::vector<int> gts = unserved(h);
       if (gts.empty()) continue;
       Leg leg = plan_leg(w, pos, gts, h.position);
       if (!leg.ok) {
         legs.push_back(std::move(leg));
         continue;
       }
-      // Where buildings reach the band: the previous hover waypoints stay skippable only if the
-      // follower can turn from anywhere on their incoming segments to this leg's first point.
-      if (!obs_->empty() && prev_first >= 0 &&
-          !tail_safe(route, prev_first, prev_end, r.start, leg.path.front())) {
-        route.resize(prev_first + 1);  // drop the deep waypoint, always fly the hover waypoint
-        route[prev_first].gts.clear();
-        const auto f = plan::fly_los_only(w, r.start, route, prev_first);
-        pos = f.position;
-        served = f.served;
-        gts.clear();
-        for (int k : h.gts)
-          if (!served[k]) gts.push_back(k);
-        if (gts.empty()) continue;
-        ++replanned;
-        leg = plan_leg(w, pos, gts, h.position);
-        if (!leg.ok) {
-          legs.push_back(std::move(leg));
-          prev_first = -1;
-          continue;
+      // Where buildings reach the band, check where the follower may leave the previous hover
+      // waypoint c for this leg's first point. Skippable c: from any point of its incoming
+      // segment and of its fallback hops; if that fails, c is always flown, the leg starts at c
+      // (re-planned unless c sees its first point), and the fallbacks return to c.
+      if (!obs_->empty() && prev_first >= 0) {
+        if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
+          route[prev_first].gts.clear();
+          prev_tagged = false;
+          const auto f = plan::fly_los_only(w, r.start, route, prev_first);
+          pos = f.position;
+          served = f.served;
+          gts = unserved(h);
+          if (gts.empty()) continue;
+          if (!obs_->segment_free(pos, leg.path.front())) {
+            ++replanned;
+            leg = plan_leg(w, pos, gts, h.position);
+            if (!leg.ok) {
+              legs.push_back(std::move(leg));
+              continue;
+            }
+          }
+        }
+        if (!prev_tagged && prev_end > prev_first + 1) {
+          // After the fallbacks (used only if a GT stayed asleep at c), back to c, whence the
+          // leg starts; a waypoint where the UAV already is costs no step.
+          const Vec3 c = route[prev_first].position;
+          int keep = prev_end;
+          while (keep > prev_first + 1 && !obs_->segment_free(route[keep - 1].position, c)) --keep;
+          route.erase(route.begin() + keep, route.begin() + prev_end);
+          if (keep > prev_first + 1) route.push_back({c, {}});
+          prev_end = static_cast<int>(route.size());
         }
       }
       for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
+      prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
       prev_first = static_cast<int>(route.size());
       route.push_back({leg.path.back(), gts});
-      if (auto d = deep_point(gts, leg.path.back())) route.push_back({*d, gts});
+      for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
       prev_end = static_cast<int>(route.size());
+      prev_tagged = true;
       legs.push_back(std::move(leg));
       const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1);
       pos = f.position;
@@ -392,13 +417,13 @@ class Ompl final : public Solver {
     return std::nullopt;
   }
 
-  // The follower may leave the hover waypoint route[first] (and its deep waypoint) toward
-  // `next` from any point of their incoming segments: all those segments must be clear.
-  bool tail_safe(const plan::Route& route, int first, int end, const Vec3& start,
+  // The follower may leave the hover waypoint route[first] (and its fallbacks, up to end)
+  // toward `next` from any point of their incoming segments, the first from `from` (where the
+  // los_only rollout starts that segment): all those segments must be clear.
+  bool tail_safe(const plan::Route& route, int first, int end, const Vec3& from,
                  const Vec3& next) const {
     const double step = std::max(0.25, o_.margin_m / 2);
-    const Vec3 a = first > 0 ? route[first - 1].position : start;
-    Vec3 prev = a;
+    Vec3 prev = from;
     for (int i = first; i < end; ++i) {
       if (!obs_->fan_free(prev, route[i].position, next, step)) return false;
       prev = route[i].position;
@@ -406,27 +431,53 @@ class Ompl final : public Solver {
     return true;
   }
 
-  // After a hover waypoint c serving gts: the nearest candidate serving them with every GT
-  // deep_margin_db above the region's threshold, reachable from c in a clear segment; none if
-  // c already has that margin or no candidate does.
-  std::optional<Vec3> deep_point(const std::vector<int>& gts, const Vec3& c) const {
-    if (o_.deep_margin_db <= 0) return std::nullopt;
+  // Fallback waypoints after a hover waypoint c serving gts, for when fading keeps a GT
+  // asleep there (the follower skips each once its GTs are served, so in the los_only mode they
+  // cost nothing): first the nearest candidate with every GT deep_margin_db above rho_th
+  // (unless c has that margin), then `retries` hops of about one candidate spacing to the
+  // nearest other such candidates, each a new fading draw. When no other candidate serves the
+  // whole set (a small intersection of regions), one deep point per GT instead, each tagged
+  // with its GT alone. Every hop is a clear segment.
+  plan::Route fallback_points(const std::vector<int>& gts, const Vec3& c) const {
+    plan::Route out;
     const double need = los_model_->threshold() * std::pow(10.0, o_.deep_margin_db / 10);
-    auto min_snr = [&](const Vec3& q) {
-      double s = std::numeric_limits<double>::infinity();
-      for (int k : gts) s = std::min(s, los_model_->rho1_los_only(q, k, true));
-      return s;
+    std::vector<Vec3> used = {c};
+    auto hop = [&](const std::vector<int>& set, const Vec3& from) -> std::optional<Vec3> {
+      auto min_snr = [&](const Vec3& q) {
+        double s = std::numeric_limits<double>::infinity();
+        for (int k : set) s = std::min(s, los_model_->rho1_los_only(q, k, true));
+        return s;
+      };
+      double best = std::numeric_limits<double>::infinity(), best_deep = best;
+      std::optional<Vec3> pick, pick_deep;
+      for (int cand : hover_->candidates_serving(set)) {
+        const Vec3& q = hover_->candidate(cand);
+        const double d2 = dist2(q, from);
+        if (d2 >= best && d2 >= best_deep) continue;
+        if (std::any_of(used.begin(), used.end(), [&](const Vec3& u) { return dist2(u, q) < 1; }))
+          continue;
+        if (!obs_->segment_free(from, q)) continue;
+        if (d2 < best) best = d2, pick = q;
+        if (d2 < best_deep && min_snr(q) >= need) best_deep = d2, pick_deep = q;
+      }
+      return pick_deep ? pick_deep : pick;
     };
-    if (min_snr(c) >= need) return std::nullopt;
-    double best = std::numeric_limits<double>::infinity();
-    std::optional<Vec3> out;
-    for (int cand : hover_->candidates_serving(gts)) {
-      const Vec3& q = hover_->candidate(cand);
-      const double d2 = dist2(q, c);
-      if (d2 >= best || min_snr(q) < need || !obs_->segment_free(c, q)) continue;
-      best = d2;
-      out = q;
+    auto c_snr = std::numeric_limits<double>::infinity();
+    for (int k : gts) c_snr = std::min(c_snr, los_model_->rho1_los_only(c, k, true));
+    const int hops = (o_.deep_margin_db > 0 && c_snr < need ? 1 : 0) + o_.retries;
+    Vec3 last = c;
+    for (int i = 0; i < hops; ++i) {
+      const auto d = hop(gts, last);
+      if (!d) break;
+      out.push_back({*d, gts});
+      used.push_back(*d), last = *d;
     }
+    if (out.empty() && gts.size() > 1 && hops > 0)
+      for (int k : gts)
+        if (const auto d = hop({k}, last)) {
+          out.push_back({*d, {k}});
+          used.push_back(*d), last = *d;
+        }
     return out;
   }
 
