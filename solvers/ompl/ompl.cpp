@@ -15,10 +15,14 @@
 //      bound), an optimising planner with a path-length objective under a per-leg time budget
 //      (stopping early once the path is within `satisfice` of the lower bound), then the
 //      PathSimplifier, an exact visibility pruning, and a cut at the path's first goal point.
-// After each hover waypoint a second one, deeper in the region (deep_margin_db), is flown only
-// if fading kept a GT asleep at the first. Where buildings reach the flight band, a hover
-// waypoint is only skippable if every segment the follower might fly from its incoming segment
-// to the next waypoint is clear; otherwise it is always flown.
+// After each hover waypoint come fallback waypoints with the same GTs (a deeper point with
+// deep_margin_db, then `retries` short hops), flown only if fading kept a GT asleep: in the
+// los_only mode they cost nothing. Where buildings reach the flight band, a hover waypoint is
+// skippable only if every segment the follower might fly from its incoming segment (and its
+// fallbacks) to the next leg's first point is clear; otherwise it is always flown, and its
+// fallbacks return to it before the next leg. Every segment of the route clears the buildings
+// by margin_m (but for a first hop out of that margin when the start lies within it). The hover
+// plan, the legs, the route and the los_only prediction go into Episode::info.
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
