@@ -101,6 +101,12 @@ TEST(Hover, LosOnlyRolloutOfThePlanServesEveryGt) {
       EXPECT_EQ(f.steps, res.metrics.steps);
       EXPECT_DOUBLE_EQ(f.mission_time_s, res.metrics.mission_time_s);
       EXPECT_EQ(f.served_count, p.gts.count);
+      // The greedy cover itself, ordered but not improved, serves everyone too.
+      const auto cover = hp.ordered_cover(real.start);
+      const Route cover_route = route_of(cover);
+      const auto rc = env::rollout(e, real, follow_route(cover_route));
+      EXPECT_TRUE(rc.metrics.success);
+      EXPECT_LE(rc.metrics.flight_distance_m, plan::route_length(real.start, cover_route) + 1e-6);
     }
   }
 }
