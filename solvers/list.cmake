@@ -4,5 +4,6 @@ tdctm_solver(scan)
 tdctm_solver(aco)
 tdctm_solver(ddpg)
 tdctm_solver(random)
+tdctm_solver(ompl)
 # Libraries used by solvers, without a registration of their own.
 tdctm_solver_lib(refine)
