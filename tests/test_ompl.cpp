@@ -214,3 +214,25 @@ TEST(OmplSolver, SurvivesRicianFading) {
               flown);
   EXPECT_LT(flown, 1.1 * planned);
 }
+
+TEST(OmplRefined, NeverSlowerThanOmplAndFasterThanAcoInLosOnly) {
+  auto p = scenario::load_scenario("");
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  auto run = [&](const std::string& name, int i) {
+    auto s = harness::registry().create({name, {}});
+    s->prepare(w, harness::Budget());
+    env::Env e(w.params, w.city, w.model);
+    const auto real = env::make_realization(p, w.city, i);
+    const auto ep = s->episode(w, real);
+    const auto m = env::rollout(e, real, ep.policy).metrics;
+    EXPECT_TRUE(m.success) << name << " " << i;
+    return m.mission_time_s;
+  };
+  for (const char* name : {"ompl+ipopt", "ompl+nlopt", "ompl+ceres"})
+    for (int i = 0; i < 4; ++i) {
+      const double refined = run(name, i), plain = run("ompl", i), aco = run("aco", i);
+      EXPECT_LE(refined, plain + 1e-9) << name << " realization " << i;
+      EXPECT_LT(refined, aco) << name << " realization " << i;
+    }
+}

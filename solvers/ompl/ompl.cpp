@@ -43,6 +43,7 @@
 #include <memory>
 #include <optional>
 
+#include "refine/refine.hpp"
 #include "tdctm/harness/solver.hpp"
 #include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/follower.hpp"
@@ -105,6 +106,10 @@ struct OmplOptions {
   bool simplify = true;
   // Skip OMPL when a straight segment reaches the goal region clear of buildings.
   bool straight = true;
+  // Move the hover points continuously before the legs are planned (solvers/refine):
+  // none | ipopt | nlopt | nlopt_cobyla | ceres. The solvers ompl+ipopt, ompl+nlopt and
+  // ompl+ceres are this solver with refine set.
+  std::string refine = "none";
 
   // Every field against its range, naming the field (the OptionSet checks the same ranges for
   // values set by name; this also covers a struct filled in code).
@@ -240,6 +245,8 @@ class Ompl final : public Solver {
              "visible goal nodes tried before OMPL (nearest first)");
     set_.add("simplify", &o.simplify, "PathSimplifier on OMPL's paths");
     set_.add("straight", &o.straight, "skip OMPL when a straight segment reaches the goal");
+    set_.add("refine", &o.refine, {"none", "ipopt", "nlopt", "nlopt_cobyla", "ceres"},
+             "refine the hover points with this backend before planning the legs");
   }
   Capabilities capabilities() const override { return {false, true, true, true}; }
   OptionSet& options() override { return set_; }
@@ -286,84 +293,135 @@ class Ompl final : public Solver {
 
   Episode episode(const env::World& w, const env::Realization& r) const override {
     const auto t0 = Clock::now();
-    const auto hp = hover_->plan(r.start);
+    auto hp = hover_->plan(r.start);
+    const plan::HoverPlan hp_plain = hp;
     const double hover_plan_s = since(t0);
-    plan::Route route;
-    std::vector<Leg> legs;
-    Vec3 pos = r.start;
-    std::vector<char> served(w.city.gt_count(), 0);
-    if (!obs_->point_free(pos)) {
-      if (auto e = escape(w, pos)) {
-        route.push_back({*e, {}});
-        pos = *e;
+    nlohmann::json refined = nullptr;
+    if (o_.refine != "none" && !hp.points.empty()) {
+      // Refinement moves the points to shorten flight + hover time with every GT kept in
+      // range and in line of sight; a point that lands too close to a tall building keeps
+      // its place.
+      refine::RefineInput in;
+      in.start = r.start;
+      for (const auto& h : hp.points) {
+        in.points.push_back(h.position);
+        in.gts.push_back(h.gts);
       }
+      refine::RefineOptions ro;
+      ro.backend = o_.refine;
+      ro.margin_db = o_.snr_margin_db;
+      const auto res = refine::refine(w, in, ro);
+      int kept = 0;
+      for (size_t i = 0; i < hp.points.size(); ++i) {
+        if (obs_->point_free(res.points[i])) hp.points[i].position = res.points[i];
+        else ++kept;
+      }
+      refined = {{"backend", res.backend},       {"status", res.status},
+                 {"iterations", res.iterations}, {"wall_s", res.wall_s},
+                 {"cost_before_s", res.cost_before_s}, {"cost_after_s", res.cost_after_s},
+                 {"repaired", res.repaired},     {"kept_near_buildings", kept}};
     }
-    // The route's tail of the previous hover point: [first index, end) and whether it can be
-    // skipped (tagged), for the fan test against the next leg's first waypoint.
-    int prev_first = -1, prev_end = -1, replanned = 0;
-    bool prev_tagged = false;
-    Vec3 prev_from;  // where the UAV starts the previous hover waypoint's last segment
-    auto unserved = [&](const plan::HoverPoint& h) {
-      std::vector<int> out;
-      for (int k : h.gts)
-        if (!served[k]) out.push_back(k);
-      return out;
+    struct Planned {
+      plan::Route route;
+      std::vector<Leg> legs;
+      int replanned = 0;
+      plan::LosFlight sim;
     };
-    for (const auto& h : hp.points) {
-      std::vector<int> gts = unserved(h);
-      if (gts.empty()) continue;
-      Leg leg = plan_leg(w, pos, gts, h.position);
-      if (!leg.ok) {
-        legs.push_back(std::move(leg));
-        continue;
+    auto plan_route = [&](const plan::HoverPlan& hp) {
+      plan::Route route;
+      std::vector<Leg> legs;
+      Vec3 pos = r.start;
+      std::vector<char> served(w.city.gt_count(), 0);
+      if (!obs_->point_free(pos)) {
+        if (auto e = escape(w, pos)) {
+          route.push_back({*e, {}});
+          pos = *e;
+        }
       }
-      // Where buildings reach the band, check where the follower may leave the previous hover
-      // waypoint c for this leg's first point. Skippable c: from any point of its incoming
-      // segment and of its fallback hops; if that fails, c is always flown, the leg starts at c
-      // (re-planned unless c sees its first point), and the fallbacks return to c.
-      if (!obs_->empty() && prev_first >= 0) {
-        if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
-          route[prev_first].gts.clear();
-          prev_tagged = false;
-          const auto f = plan::fly_los_only(w, r.start, route, prev_first);
-          pos = f.position;
-          served = f.served;
-          gts = unserved(h);
-          if (gts.empty()) continue;
-          if (!obs_->segment_free(pos, leg.path.front())) {
-            ++replanned;
-            leg = plan_leg(w, pos, gts, h.position);
-            if (!leg.ok) {
-              legs.push_back(std::move(leg));
-              continue;
+      // The route's tail of the previous hover point: [first index, end) and whether it can be
+      // skipped (tagged), for the fan test against the next leg's first waypoint.
+      int prev_first = -1, prev_end = -1, replanned = 0;
+      bool prev_tagged = false;
+      Vec3 prev_from;  // where the UAV starts the previous hover waypoint's last segment
+      auto unserved = [&](const plan::HoverPoint& h) {
+        std::vector<int> out;
+        for (int k : h.gts)
+          if (!served[k]) out.push_back(k);
+        return out;
+      };
+      for (const auto& h : hp.points) {
+        std::vector<int> gts = unserved(h);
+        if (gts.empty()) continue;
+        Leg leg = plan_leg(w, pos, gts, h.position);
+        if (!leg.ok) {
+          legs.push_back(std::move(leg));
+          continue;
+        }
+        // Where buildings reach the band, check where the follower may leave the previous hover
+        // waypoint c for this leg's first point. Skippable c: from any point of its incoming
+        // segment and of its fallback hops; if that fails, c is always flown, the leg starts at c
+        // (re-planned unless c sees its first point), and the fallbacks return to c.
+        if (!obs_->empty() && prev_first >= 0) {
+          if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
+            route[prev_first].gts.clear();
+            prev_tagged = false;
+            const auto f = plan::fly_los_only(w, r.start, route, prev_first);
+            pos = f.position;
+            served = f.served;
+            gts = unserved(h);
+            if (gts.empty()) continue;
+            if (!obs_->segment_free(pos, leg.path.front())) {
+              ++replanned;
+              leg = plan_leg(w, pos, gts, h.position);
+              if (!leg.ok) {
+                legs.push_back(std::move(leg));
+                continue;
+              }
             }
           }
+          if (!prev_tagged && prev_end > prev_first + 1) {
+            // After the fallbacks (used only if a GT stayed asleep at c), back to c, whence the
+            // leg starts; a waypoint where the UAV already is costs no step.
+            const Vec3 c = route[prev_first].position;
+            int keep = prev_end;
+            while (keep > prev_first + 1 && !obs_->segment_free(route[keep - 1].position, c)) --keep;
+            route.erase(route.begin() + keep, route.begin() + prev_end);
+            if (keep > prev_first + 1) route.push_back({c, {}});
+            prev_end = static_cast<int>(route.size());
+          }
         }
-        if (!prev_tagged && prev_end > prev_first + 1) {
-          // After the fallbacks (used only if a GT stayed asleep at c), back to c, whence the
-          // leg starts; a waypoint where the UAV already is costs no step.
-          const Vec3 c = route[prev_first].position;
-          int keep = prev_end;
-          while (keep > prev_first + 1 && !obs_->segment_free(route[keep - 1].position, c)) --keep;
-          route.erase(route.begin() + keep, route.begin() + prev_end);
-          if (keep > prev_first + 1) route.push_back({c, {}});
-          prev_end = static_cast<int>(route.size());
-        }
+        for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
+        prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
+        prev_first = static_cast<int>(route.size());
+        route.push_back({leg.path.back(), gts});
+        for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
+        prev_end = static_cast<int>(route.size());
+        prev_tagged = true;
+        legs.push_back(std::move(leg));
+        const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1);
+        pos = f.position;
+        served = f.served;
+        if (f.done) break;
       }
-      for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
-      prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
-      prev_first = static_cast<int>(route.size());
-      route.push_back({leg.path.back(), gts});
-      for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
-      prev_end = static_cast<int>(route.size());
-      prev_tagged = true;
-      legs.push_back(std::move(leg));
-      const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1);
-      pos = f.position;
-      served = f.served;
-      if (f.done) break;
+      const auto sim = plan::fly_los_only(w, r.start, route);
+      return Planned{std::move(route), std::move(legs), replanned, sim};
+    };
+    Planned best = plan_route(hp_plain);
+    nlohmann::json refined_info = refined;
+    if (!refined.is_null()) {
+      // Keep the refined plan only if the los_only flight of it is no slower: the refinement's
+      // model serves GTs at the points only, while the environment serves them en route.
+      Planned alt = plan_route(hp);
+      refined_info["flown_before_s"] = best.sim.mission_time_s;
+      refined_info["flown_after_s"] = alt.sim.mission_time_s;
+      refined_info["kept"] = alt.sim.served_count >= best.sim.served_count &&
+                             alt.sim.mission_time_s <= best.sim.mission_time_s;
+      if (refined_info["kept"].get<bool>()) best = std::move(alt);
     }
-    const auto sim = plan::fly_los_only(w, r.start, route);
+    auto& route = best.route;
+    const auto& legs = best.legs;
+    const int replanned = best.replanned;
+    const auto& sim = best.sim;
     Episode ep;
     ep.plan_s = since(t0);
     int ompl_legs = 0, failed = 0;
@@ -382,6 +440,7 @@ class Ompl final : public Solver {
     nlohmann::json jr = nlohmann::json::array();
     for (const auto& wp : route) jr.push_back({{"position", vec(wp.position)}, {"gts", wp.gts}});
     ep.info = {{"hover_plan", hp.to_json()},
+               {"refine", refined_info},
                {"hover_plan_s", hover_plan_s},
                {"legs", jl},
                {"ompl_legs", ompl_legs},
@@ -656,6 +715,14 @@ class Ompl final : public Solver {
 void register_solver_ompl(Registry& r) {
   r.add("ompl", "Hover points covering every GT, joined by OMPL legs around tall buildings",
         [] { return std::make_unique<Ompl>(); });
+  for (const char* b : {"ipopt", "nlopt", "ceres"})
+    r.add(std::string("ompl+") + b,
+          std::string("ompl with its hover points refined by ") + b + " (ompl:refine=" + b + ")",
+          [b] {
+            auto s = std::make_unique<Ompl>();
+            s->options().set("refine", b);
+            return s;
+          });
 }
 
 }  // namespace tdctm::harness
