@@ -153,7 +153,8 @@ void register_compare(CLI::App& app, const std::string& command_line) {
   auto a = std::make_shared<CompareArgs>();
   auto* sub = app.add_subcommand("compare", "Compare solvers on the same realizations");
   sub->add_option("--solvers", a->solvers,
-                  "Comma list of solvers, each with options: aco:ants=64:iterations=500,scan");
+                  "Comma list of solvers, each with options: aco:ants=64:iterations=500,scan")
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   add_scenario_options(sub, a->s, true);
   sub->add_option("--sweep", a->sweep, "Sweep one parameter: N_t=4,8,12 or channel.antennas=4,8");
   sub->add_option("--jobs", a->jobs, "Threads (0 = every core); results do not depend on it");
