@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tdctm/util/atomic_file.hpp"
 #include "tdctm/util/rng.hpp"
 
 namespace tdctm::ddpg {
@@ -112,18 +113,7 @@ std::pair<nlohmann::json, std::string> parse_file_bytes(const std::string& bytes
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
-  namespace fs = std::filesystem;
-  const fs::path p(path);
-  if (!p.parent_path().empty()) fs::create_directories(p.parent_path());
-  const fs::path tmp = p.parent_path() / ("." + p.filename().string() + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    out << content;
-    out.flush();
-    if (!out) throw std::runtime_error("error writing " + tmp.string());
-  }
-  fs::rename(tmp, p);
+  util::write_file_atomic(path, content);
 }
 
 env::Action action_of(const float* u, double v_max) {

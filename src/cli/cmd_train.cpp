@@ -7,6 +7,7 @@
 #include "common.hpp"
 #include "tdctm/harness/compare.hpp"
 #include "tdctm/harness/solver.hpp"
+#include "tdctm/util/atomic_file.hpp"
 
 namespace tdctm::cli {
 
@@ -77,11 +78,7 @@ void run_train(const TrainArgs& a, const std::string& command_line) {
   meta["status"] = harness::to_string(s.status);
   meta["message"] = s.message;
   meta["summary"] = s.extra;
-  {
-    const auto tmp = a.out + "/.meta.json.tmp";
-    std::ofstream(tmp) << meta.dump(2) << "\n";
-    std::filesystem::rename(tmp, a.out + "/meta.json");
-  }
+  util::write_file_atomic(a.out + "/meta.json", meta.dump(2) + "\n");
   std::cout << spec.name << ": " << s.brief() << "\nwrote " << a.out
             << "/{train.csv,eval.csv,checkpoint.bin,actor.bin,meta.json}\n";
   if (harness::interrupted()) std::cerr << "interrupted: last checkpoint written; --resume continues\n";

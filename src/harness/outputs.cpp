@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "tdctm/harness/compare.hpp"
+#include "tdctm/util/atomic_file.hpp"
 #include "tdctm/version_info.hpp"
 
 namespace tdctm::harness {
@@ -21,15 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 void write_atomic(const fs::path& path, const std::string& content) {
-  const fs::path tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error("cannot write " + tmp.string());
-    out << content;
-    out.flush();
-    if (!out) throw std::runtime_error("error writing " + tmp.string());
-  }
-  fs::rename(tmp, path);
+  util::write_file_atomic(path.string(), content);
 }
 
 std::string csv_field(const std::string& s) {
