@@ -201,8 +201,14 @@ ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, 
     for (int a = 0; a < nt; ++a) ws.h[i * nt + a] = amp * m.fading_element(seed, n, k, a, theta);
     ws.order[i] = i;
   }
-  std::stable_sort(ws.order.begin(), ws.order.begin() + count,
-                   [&](int a, int b) { return rho1[a] > rho1[b]; });
+  // Decreasing rho1, ties by lower index: an insertion sort (stable, allocation-free; the
+  // woken set of one step is small).
+  for (int i = 1; i < count; ++i) {
+    const int v = ws.order[i];
+    int j = i;
+    for (; j > 0 && rho1[ws.order[j - 1]] < rho1[v]; --j) ws.order[j] = ws.order[j - 1];
+    ws.order[j] = v;
+  }
   int groups = 0;
   auto group_snr = [&](int g, int extra) {
     const int sz = ws.sizes[g];

@@ -151,12 +151,19 @@ CompareResult run_compare(const CompareConfig& cfg) {
     out.world_hashes.push_back(world.world_hash);
     std::vector<std::unique_ptr<Solver>> solvers;
     auto& recs = out.solvers.emplace_back();
+    const bool tall = world.city.max_height_m() >= params.uav.z_min_m;
     for (const auto& spec : cfg.solvers) {
       SolverRecord rec;
       rec.spec = spec;
       auto s = registry().create(spec);
       rec.options = s->options().to_json();
       rec.caps = s->capabilities();
+      if (tall && !rec.caps.handles_tall_buildings && cfg.progress)
+        std::fprintf(stderr,
+                     "[%s] note: roofs reach the flight band and %s does not plan around "
+                     "buildings; the environment checks only where each step lands, so its "
+                     "path may cross buildings between steps\n",
+                     cfg.scenario_labels[sc].c_str(), spec.label().c_str());
       if (cfg.progress)
         std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
                      spec.label().c_str());
