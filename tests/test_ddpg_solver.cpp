@@ -51,6 +51,23 @@ TEST(DdpgSolver, BeatsRandomClearlyOnASmallScenario) {
   EXPECT_LT(d.time_mean, 0.6 * rnd.time_mean);
 }
 
+TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
+  harness::CompareConfig cfg;
+  cfg.scenarios = {small()};
+  cfg.scenario_labels = {"small"};
+  cfg.solvers = harness::parse_solver_list(
+      "ddpg:episodes=400:envs=4:warmup=500:cache_dir=:models_dir=:progress=false,random");
+  cfg.realizations = 25;
+  cfg.jobs = 1;
+  cfg.progress = false;
+  const auto r = harness::run_compare(cfg);
+  ASSERT_EQ(r.summary.size(), 2u);
+  // Measured: 24/25 against random's 16/25 (400 episodes with 4 environments make about as
+  // many updates as 100 with one).
+  EXPECT_GE(r.summary[0].successes, r.summary[1].successes + 4)
+      << r.summary[0].successes << " vs " << r.summary[1].successes;
+}
+
 TEST(DdpgTrainer, SameSeedsSameTrainingBitForBit) {
   const env::World w(small());
   ddpg::Trainer a(w, quick(6), 7), b(w, quick(6), 7), c(w, quick(6), 8);
@@ -86,6 +103,56 @@ TEST(DdpgTrainer, ResumeEqualsAnUninterruptedRun) {
   // train.csv has one row per episode.
   const auto csv = test::slurp(dir + "/train.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 11);
+}
+
+TEST(DdpgTrainer, SeveralEnvironmentsRunSideBySideWithOneUpdatePerJointStep) {
+  const env::World w(small());
+  auto o = quick(7);
+  o.envs = 3;  // rounds of 3, 3 and 1 episodes
+  ddpg::Trainer a(w, o, 5), b(w, o, 5);
+  a.run(harness::Budget(), "", false);
+  b.run(harness::Budget(), "", false);
+  ASSERT_EQ(a.log().size(), 7u);
+  long transitions = 0;
+  for (size_t i = 0; i < a.log().size(); ++i) {
+    EXPECT_EQ(a.log()[i].episode, static_cast<int>(i));
+    EXPECT_EQ(a.log()[i].reward, b.log()[i].reward) << i;  // one thread: bit for bit
+    transitions += a.log()[i].steps;
+  }
+  EXPECT_TRUE(a.agent().actor().params() == b.agent().actor().params());
+  // Updates follow joint steps, not transitions: the first two rounds hold 3 episodes each,
+  // so at most transitions / 3 + (last round's steps) updates, and clearly fewer than with
+  // one environment.
+  const long joint_max = std::max({a.log()[0].steps, a.log()[1].steps, a.log()[2].steps}) +
+                         std::max({a.log()[3].steps, a.log()[4].steps, a.log()[5].steps}) +
+                         a.log()[6].steps;
+  EXPECT_GT(a.agent().num_updates(), 0);
+  EXPECT_LE(a.agent().num_updates(), joint_max);
+  EXPECT_LT(a.agent().num_updates(), transitions - o.agent.warmup);
+  // The option is part of the training's identity; envs = 1 keeps the old identity.
+  EXPECT_EQ(a.identity().value("envs", 0), 3);
+  EXPECT_FALSE(ddpg::Trainer(w, quick(7), 5).identity().contains("envs"));
+}
+
+TEST(DdpgTrainer, SeveralEnvironmentsResumeEqualsAnUninterruptedRun) {
+  const env::World w(small());
+  const auto dir = test::temp_dir();
+  auto o = quick(9);
+  o.envs = 3;
+  ddpg::Trainer whole(w, o, 4);
+  whole.run(harness::Budget(), "", false);
+  ddpg::Trainer first(w, o, 4);
+  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 6), dir, false);
+  ASSERT_EQ(first.episodes_done(), 6);
+  ddpg::Trainer second(w, o, 4);
+  second.load_checkpoint(dir + "/checkpoint.bin");
+  second.run(harness::Budget(), dir, false);
+  ASSERT_EQ(second.log().size(), 9u);
+  EXPECT_TRUE(whole.agent().actor().params() == second.agent().actor().params());
+  for (size_t i = 0; i < 9; ++i) EXPECT_EQ(whole.log()[i].reward, second.log()[i].reward) << i;
+  // A checkpoint of envs = 3 is refused by a training with envs = 1.
+  ddpg::Trainer one(w, quick(9), 4);
+  EXPECT_THROW(one.load_checkpoint(dir + "/checkpoint.bin"), std::runtime_error);
 }
 
 TEST(DdpgTrainer, CheckpointsAreRefusedWhenForeignCorruptedOrMismatched) {

@@ -60,6 +60,8 @@ class Ddpg final : public Solver {
     set_.add("models_dir", &o_.models_dir, {}, "folder of shipped actors (by world hash)");
     set_.add("cache_dir", &o_.cache_dir, {}, "folder where trained actors are kept and reused; '' = off");
     set_.add("progress", &o_.progress, "progress bar on stderr");
+    set_.add("envs", &t.envs, 1, 4096,
+             "environments stepped together; one update per joint step (paper: 1)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
   }
   Capabilities capabilities() const override { return {true, true, false, false}; }

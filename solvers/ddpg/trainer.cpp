@@ -138,9 +138,11 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
   s_.resize(env_.state_dim());
   s2_.resize(env_.state_dim());
   u_.resize(3);
+  if (o_.envs < 1) throw std::invalid_argument("envs must be >= 1");
+  for (int i = 1; i < o_.envs; ++i) more_envs_.emplace_back(world.params, world.city, world.model);
 }
 
-nlohmann::json Trainer::identity() const {
+nlohmann::json Trainer::base_identity() const {
   const auto& a = o_.agent;
   return {{"world_hash", world_.world_hash},
           {"seed", seed_},
@@ -156,6 +158,14 @@ nlohmann::json Trainer::identity() const {
           {"warmup", a.warmup},
           {"noise_std", o_.noise_std},
           {"noise_decay", o_.noise_decay}};
+}
+
+nlohmann::json Trainer::identity() const {
+  nlohmann::json id = base_identity();
+  // Only a non-default value is written, so that files of envs = 1 (all files before this
+  // option existed) keep their identity and their model keys.
+  if (o_.envs != 1) id["envs"] = o_.envs;
+  return id;
 }
 
 void Trainer::episode() {
@@ -191,6 +201,66 @@ void Trainer::episode() {
   row.critic_loss = updates ? loss_sum / updates : std::numeric_limits<double>::quiet_NaN();
   log_.push_back(row);
   ++episode_;
+}
+
+void Trainer::round(int n) {
+  struct Slot {
+    env::Env* env;
+    EpisodeLog row;
+    std::vector<float> s;
+    double noise, loss_sum = 0;
+    int updates = 0;
+    bool stepped = false;  // took part in the current joint step
+  };
+  std::vector<Slot> slots;
+  slots.reserve(n);
+  const double vmax = world_.params.uav.max_speed_mps;
+  for (int i = 0; i < n; ++i) {
+    env::Env* e = i == 0 ? &env_ : &more_envs_[i - 1];
+    e->reset(env::make_realization(train_params_, world_.city, episode_ + i));
+    Slot sl{e, {}, {}, o_.noise_std * std::pow(o_.noise_decay, episode_ + i)};
+    sl.row.episode = episode_ + i;
+    sl.row.noise_std = sl.noise;
+    const auto obs = e->observation();
+    sl.s.assign(obs.begin(), obs.end());
+    slots.push_back(std::move(sl));
+  }
+  for (bool any = true; any;) {
+    any = false;
+    // One joint step: every running environment acts and stores its transition, in index
+    // order (so one thread gives one result), then one update.
+    for (auto& sl : slots) {
+      sl.stepped = !sl.env->done();
+      if (!sl.stepped) continue;
+      agent_->act_explore(sl.s.data(), static_cast<float>(sl.noise), u_.data());
+      const auto& info = sl.env->step(action_of(u_.data(), vmax));
+      const auto obs = sl.env->observation();
+      std::copy(obs.begin(), obs.end(), s2_.begin());
+      agent_->store(sl.s.data(), u_.data(), static_cast<float>(info.reward), s2_.data(),
+                    info.success);
+      sl.row.reward += info.reward;
+      std::copy(s2_.begin(), s2_.end(), sl.s.begin());
+      any = true;
+    }
+    if (any && agent_->update())
+      for (auto& sl : slots)
+        if (sl.stepped) {
+          // Every episode that took part in this joint step shares its critic loss.
+          sl.loss_sum += agent_->last_critic_loss();
+          ++sl.updates;
+        }
+  }
+  for (auto& sl : slots) {
+    const auto& m = sl.env->metrics();
+    sl.row.steps = m.steps;
+    sl.row.success = m.success;
+    sl.row.mission_time_s = m.mission_time_s;
+    sl.row.served = m.served;
+    sl.row.critic_loss =
+        sl.updates ? sl.loss_sum / sl.updates : std::numeric_limits<double>::quiet_NaN();
+    log_.push_back(sl.row);
+  }
+  episode_ += n;
 }
 
 void Trainer::evaluate() {
@@ -244,11 +314,17 @@ int Trainer::run(const harness::Budget& budget, const std::string& dir, bool pro
   };
   const int start_episode = episode_;
   while (episode_ < o_.episodes && !budget.should_stop(episode_ - start_episode)) {
-    episode();
-    steps += log_.back().steps;
-    log_.back().wall_s = wall_offset_ + elapsed();
-    if (o_.eval_every > 0 && episode_ % o_.eval_every == 0) evaluate();
-    if (!dir.empty() && o_.checkpoint_every > 0 && episode_ % o_.checkpoint_every == 0) save_all();
+    const int before = episode_;
+    if (o_.envs == 1) episode();
+    else round(std::min(o_.envs, o_.episodes - episode_));
+    for (auto it = log_.end() - (episode_ - before); it != log_.end(); ++it) {
+      steps += it->steps;
+      it->wall_s = wall_offset_ + elapsed();
+    }
+    // With envs > 1 a round may step over a multiple of the period: act once when crossed.
+    auto crossed = [&](int every) { return every > 0 && episode_ / every > before / every; };
+    if (crossed(o_.eval_every)) evaluate();
+    if (!dir.empty() && crossed(o_.checkpoint_every)) save_all();
     const double el = elapsed();
     steps_per_s_ = el > 0 ? steps / el : 0;
     if (progress && (el - last_print > 0.5 || episode_ == o_.episodes)) {
@@ -295,6 +371,12 @@ void Trainer::save_checkpoint(const std::string& path) const {
 void Trainer::load_checkpoint(const std::string& path) {
   auto [h, blob] = unpack(path, kCheckpointMagic, "checkpoint");
   const auto mine = identity();
+  // Options written only when not at their default (envs) count as their default when absent.
+  for (const char* k : {"envs"})
+    if (h.value(k, 1) != mine.value(k, 1))
+      throw std::runtime_error(path + ": made for another training: " + k + " is " +
+                               std::to_string(h.value(k, 1)) + ", here " +
+                               std::to_string(mine.value(k, 1)));
   for (const auto& [k, v] : mine.items())
     if (!h.contains(k) || h[k] != v)
       throw std::runtime_error(path + ": made for another training: " + k + " is " +

@@ -24,6 +24,10 @@ struct TrainOptions {
   int eval_every = 100;        // episodes between evaluations without noise (0 = never)
   int eval_realizations = 5;   // fixed evaluation starts
   int checkpoint_every = 200;  // episodes between checkpoints (needs a folder)
+  // Environments stepped together (beyond the paper, which has 1). With envs = N, N episodes
+  // run side by side; each joint step stores N transitions and makes one update, so updates
+  // per transition fall to 1/N (as with vectorised environments in Stable-Baselines3).
+  int envs = 1;
   AgentOptions agent;          // state_dim is set from the world
 };
 
@@ -70,9 +74,11 @@ class Trainer {
   double env_steps_per_s() const { return steps_per_s_; }
   // The header every file of this training carries: world hash, options, seed.
   nlohmann::json identity() const;
+  nlohmann::json base_identity() const;  // identity() without the options added later
 
  private:
   void episode();
+  void round(int n);  // n episodes side by side (envs > 1)
   void evaluate();
   void write_logs(const std::string& dir) const;
 
@@ -82,6 +88,7 @@ class Trainer {
   scenario::Params train_params_, eval_params_;  // their mission.seed differs from the world's
   std::unique_ptr<DdpgAgent> agent_;
   env::Env env_;
+  std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
   int episode_ = 0;
   std::vector<EpisodeLog> log_;
   std::vector<EvalLog> evals_;
