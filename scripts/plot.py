@@ -129,10 +129,8 @@ def plot_compare(args):
     safe = lambda s: "".join(c if c.isalnum() or c in "-_.+" else "_" for c in s)
     fig, ax = plt.subplots(figsize=(7, 6.5))
     sm = draw_city(ax, city)
-    fig.colorbar(sm, ax=ax, fraction=0.04, label="building height (m)")
+    fig.colorbar(sm, ax=ax, fraction=0.04, pad=0.14, label="building height (m)")
     gts = city["gts"]
-    ax.scatter([g[0] for g in gts], [g[1] for g in gts], marker="^", c="tab:red", s=25, zorder=5,
-               label="GT")
     styles = ["-", "--", "-.", ":"]
     fig3 = plt.figure(figsize=(7, 6))
     ax3 = fig3.add_subplot(projection="3d")
@@ -147,6 +145,27 @@ def plot_compare(args):
             paths[so] = pts
             tmax = max(tmax, fnum(pts[-1]["time_s"]))
     norm = colors.Normalize(0, tmax)
+    # GT markers: coloured by when one solver (--served-by, else the first plotted) served them,
+    # on the paths' time scale; hollow red when it never served them.
+    by = args.served_by if args.served_by in paths else next(iter(paths), None)
+    served_at = {}
+    if by is not None:
+        for p in paths[by]:
+            for g in (p.get("woken") or "").split():
+                served_at.setdefault(int(g), fnum(p["time_s"]))
+    if served_at:
+        idx = [k for k in range(len(gts)) if k in served_at]
+        ax.scatter([gts[k][0] for k in idx], [gts[k][1] for k in idx], marker="^", s=36, zorder=5,
+                   c=[served_at[k] for k in idx], cmap=cm.viridis, norm=norm, edgecolors="k",
+                   linewidths=0.6, label=f"GT (colour: when {by} served it)")
+        miss = [k for k in range(len(gts)) if k not in served_at]
+        if miss:
+            ax.scatter([gts[k][0] for k in miss], [gts[k][1] for k in miss], marker="^", s=36,
+                       zorder=5, facecolors="none", edgecolors="tab:red",
+                       label=f"GT not served by {by}")
+    else:
+        ax.scatter([g[0] for g in gts], [g[1] for g in gts], marker="^", c="tab:red", s=25,
+                   zorder=5, label="GT")
     for i, (so, pts) in enumerate(paths.items()):
         x = [fnum(p["x"]) for p in pts]
         y = [fnum(p["y"]) for p in pts]
@@ -206,6 +225,7 @@ def main():
     c.add_argument("--city")
     c.add_argument("--scenario")
     c.add_argument("--realization", type=int, default=0)
+    c.add_argument("--served-by", help="solver whose service times colour the GT markers (default: the first plotted)")
     t = sub.add_parser("train")
     t.add_argument("dirs", nargs="+")
     t.add_argument("--labels")

@@ -186,6 +186,31 @@ TEST(Env, SameSeedsSameRolloutDifferentFadingDifferent) {
   EXPECT_NE(a.hover_time_s, c.hover_time_s);
 }
 
+TEST(Env, TrajectoryNamesEachServedGtOnceInTheStepThatServedIt) {
+  auto p = scenario::load_scenario("");
+  World w(p, city::City(p));
+  env::Metrics m;
+  const auto t = wander(w, env::make_realization(p, w.city, 3), &m);
+  ASSERT_GT(m.served, 0);
+  std::vector<int> seen(p.gts.count, 0);
+  EXPECT_TRUE(t[0].woken.empty());
+  for (size_t i = 1; i < t.size(); ++i) {
+    EXPECT_EQ(static_cast<int>(t[i].woken.size()), t[i].served - t[i - 1].served) << i;
+    EXPECT_EQ(t[i].woken.empty(), t[i].hover_s == 0) << i;
+    for (int g : t[i].woken) {
+      ASSERT_GE(g, 0);
+      ASSERT_LT(g, p.gts.count);
+      ++seen[g];
+    }
+  }
+  int total = 0;
+  for (int c : seen) {
+    EXPECT_LE(c, 1);
+    total += c;
+  }
+  EXPECT_EQ(total, m.served);
+}
+
 TEST(Env, StartsAreInsideTheFlightBand) {
   scenario::Overrides o;
   o.preset = "high-rise";

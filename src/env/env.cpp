@@ -151,11 +151,12 @@ RolloutResult rollout(Env& env, const Realization& r, const Policy& policy) {
   RolloutResult out;
   env.reset(r);
   out.trajectory.reserve(env.params().mission.max_steps + 1);
-  out.trajectory.push_back({0, env.position(), 0, 0.0, 0.0});
+  out.trajectory.push_back({0, env.position(), 0, 0.0, 0.0, {}});
   while (!env.done()) {
     const auto& s = env.step(policy(env));
     out.trajectory.push_back(
-        {s.n, s.position, env.served_count(), s.hover_s, env.metrics().mission_time_s});
+        {s.n, s.position, env.served_count(), s.hover_s, env.metrics().mission_time_s,
+         std::vector<int>(s.woken.begin(), s.woken.end())});
   }
   out.metrics = env.metrics();
   return out;

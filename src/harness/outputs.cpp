@@ -274,13 +274,17 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
     for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
       for (size_t so = 0; so < cfg.solvers.size(); ++so) {
         std::ostringstream os;
-        os << "realization,step,x,y,z,served,hover_s,time_s\n";
+        // woken: the GTs served in the step, by index, separated by spaces (empty if none).
+        os << "realization,step,x,y,z,served,hover_s,time_s,woken\n";
         for (const auto& x : r.runs) {
           if (x.scenario != static_cast<int>(sc) || x.solver != static_cast<int>(so)) continue;
-          for (const auto& t : x.trajectory)
+          for (const auto& t : x.trajectory) {
             os << x.realization << ',' << t.n << ',' << num(t.position.x) << ','
                << num(t.position.y) << ',' << num(t.position.z) << ',' << t.served << ','
-               << num(t.hover_s) << ',' << num(t.time_s) << '\n';
+               << num(t.hover_s) << ',' << num(t.time_s) << ',';
+            for (size_t i = 0; i < t.woken.size(); ++i) os << (i ? " " : "") << t.woken[i];
+            os << '\n';
+          }
         }
         const std::string name = safe_name(cfg.scenario_labels[sc]) + "__" +
                                  safe_name(r.solvers[sc][so].spec.label()) + ".csv";

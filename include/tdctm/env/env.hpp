@@ -114,6 +114,7 @@ struct TrajectoryPoint {
   int served = 0;  // GTs served so far
   double hover_s = 0;
   double time_s = 0;  // mission time so far
+  std::vector<int> woken;  // GTs served in this step, by index
 };
 
 struct RolloutResult {
