@@ -223,3 +223,39 @@ TEST(DdpgSolver, ReusesAMatchingActorAndRefusesAMismatchedOne) {
     EXPECT_NE(std::string(e.what()).find("trained for world"), std::string::npos) << e.what();
   }
 }
+
+TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptionsAreGiven) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  ddpg::TrainOptions o;
+  o.envs = 2;
+  o.episodes = 2;
+  o.eval_every = 0;
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), dir, false);
+  const auto models = dir + "/models";
+  std::filesystem::create_directories(models);
+  std::filesystem::copy_file(dir + "/actor.bin", models + "/" + w.world_hash + "-0123abcd.actor");
+  auto s = harness::registry().create(
+      {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto sum = s->prepare(w, harness::Budget());
+  EXPECT_NE(sum.message.find("using shipped actor"), std::string::npos) << sum.message;
+  EXPECT_NE(sum.message.find("envs=2"), std::string::npos) << sum.message;
+  // Asking for a training option asks for that training: the shipped actor is not used.
+  auto s2 = harness::registry().create({"ddpg",
+                                        {{"models_dir", models},
+                                         {"cache_dir", ""},
+                                         {"progress", "false"},
+                                         {"variant", "td3"},
+                                         {"episodes", "1"}}});
+  const auto sum2 = s2->prepare(w, harness::Budget());
+  EXPECT_EQ(sum2.message.find("shipped"), std::string::npos) << sum2.message;
+  EXPECT_EQ(sum2.status, harness::Status::kSolved);
+  // Another world never takes it.
+  auto p4 = small();
+  p4.gts.count = 4;
+  const env::World w4(p4);
+  auto s3 = harness::registry().create(
+      {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}, {"episodes", "1"}}});
+  EXPECT_EQ(s3->prepare(w4, harness::Budget()).message.find("shipped"), std::string::npos);
+}

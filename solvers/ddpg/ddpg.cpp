@@ -2,6 +2,7 @@
 // a given file, one shipped under results/models/, or one cached by an earlier run), and its
 // policy is the actor without noise.
 #include <Eigen/Core>
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -117,6 +118,24 @@ class Ddpg final : public Solver {
       if (const auto p = fs::path(o_.models_dir) / key; fs::exists(p)) return use(p.string(), "shipped actor");
       if (const auto p = fs::path(o_.cache_dir) / key; !o_.cache_dir.empty() && fs::exists(p))
         return use(p.string(), "cached actor");
+      // With no training option given, a shipped actor of this world is used whatever options
+      // trained it (they are in its header and printed): the shipped models are the toolkit's
+      // answer for the default scenarios. Asking for any training option asks for that training.
+      if (training_options_default())
+        if (const auto p = shipped_for_world(w.world_hash); !p.empty()) {
+          auto r = use(p, "shipped actor");
+          const auto h = load_actor_header(p);
+          std::string differs;
+          for (const auto& [k, v] : h.items())
+            if (k != "world_hash" && k != "kind" && (!id.contains(k) || id[k] != v))
+              differs += (differs.empty() ? "" : ", ") + k + "=" + v.dump();
+          if (!differs.empty()) {
+            r.message += "; trained with " + differs;
+            r.extra["trained_with"] = differs;
+            if (o_.progress) std::cerr << "ddpg: the shipped actor was trained with " << differs << "\n";
+          }
+          return r;
+        }
     }
     if (o_.resume) {
       trainer.load_checkpoint(o_.out + "/checkpoint.bin");
@@ -178,6 +197,35 @@ class Ddpg final : public Solver {
     a.tau = static_cast<float>(tau_);
     a.replay_capacity = replay_;
     a.warmup = warmup_;
+  }
+  // True when no option that shapes a training differs from its default (the paper's).
+  bool training_options_default() const {
+    const Ddpg def;
+    const auto& a = o_.train.agent;
+    const auto& d = def.o_.train.agent;
+    return o_.variant == def.o_.variant && o_.hidden == def.o_.hidden && o_.seed == def.o_.seed &&
+           batch_ == def.batch_ && gamma_ == def.gamma_ && tau_ == def.tau_ &&
+           replay_ == def.replay_ && warmup_ == def.warmup_ && a.actor_lr == d.actor_lr &&
+           a.critic_lr == d.critic_lr && o_.train.noise_std == def.o_.train.noise_std &&
+           o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs;
+  }
+  // The shipped actor of this world (first by name if several), or "".
+  std::string shipped_for_world(const std::string& world_hash) const {
+    std::error_code ec;
+    std::vector<std::string> found;
+    for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
+      const auto name = e.path().filename().string();
+      if (name.rfind(world_hash + "-", 0) == 0 && e.path().extension() == ".actor")
+        found.push_back(e.path().string());
+    }
+    std::sort(found.begin(), found.end());
+    return found.empty() ? "" : found.front();
+  }
+  static nlohmann::json load_actor_header(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ddpg::parse_file_bytes(ss.str(), path, false).first;
   }
   // A short hash of what shapes a trained actor besides the world (options and seed).
   static std::string options_key(const nlohmann::json& id) {
