@@ -158,6 +158,15 @@ nlohmann::json Trainer::identity() const {
           {"noise_decay", o_.noise_decay}};
 }
 
+void Trainer::check_finite_action(const float* u, const char* phase) const {
+  if (std::isfinite(u[0]) && std::isfinite(u[1]) && std::isfinite(u[2])) return;
+  throw std::runtime_error(std::string("ddpg ") + phase + " diverged in episode " +
+                           std::to_string(episode_) + ", step " +
+                           std::to_string(env_.step_index() + 1) +
+                           ": the actor returned a non-finite action (lower the learning "
+                           "rates; the last checkpoint is from before)");
+}
+
 void Trainer::episode() {
   const auto real = env::make_realization(train_params_, world_.city, episode_);
   env_.reset(real);
@@ -172,6 +181,7 @@ void Trainer::episode() {
   std::copy(obs.begin(), obs.end(), s_.begin());
   while (!env_.done()) {
     agent_->act_explore(s_.data(), static_cast<float>(noise), u_.data());
+    check_finite_action(u_.data(), "training");
     const auto& info = env_.step(action_of(u_.data(), vmax));
     obs = env_.observation();
     std::copy(obs.begin(), obs.end(), s2_.begin());
@@ -205,6 +215,7 @@ void Trainer::evaluate() {
       auto obs = env_.observation();
       std::copy(obs.begin(), obs.end(), s_.begin());
       agent_->act(s_.data(), u_.data());
+      check_finite_action(u_.data(), "evaluation");
       rsum += env_.step(action_of(u_.data(), vmax)).reward;
     }
     if (env_.metrics().success) ++ok, tsum += env_.metrics().mission_time_s;
@@ -236,10 +247,13 @@ int Trainer::run(const harness::Budget& budget, const std::string& dir, bool pro
   long steps = 0;
   double last_print = -1;
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  // The checkpoint first, then the logs: each file is renamed into place whole, so whenever
+  // the process dies (even by SIGKILL) train.csv holds no episode the checkpoint does not, and
+  // --resume, which rewrites the logs from the checkpoint, neither duplicates nor skips a row.
   auto save_all = [&] {
     if (dir.empty()) return;
-    write_logs(dir);
     save_checkpoint(dir + "/checkpoint.bin");
+    write_logs(dir);
     save_actor_file(dir + "/actor.bin", *agent_, identity());
   };
   const int start_episode = episode_;

@@ -74,6 +74,8 @@ class Trainer {
  private:
   void episode();
   void evaluate();
+  // Numerical guard: a diverged actor stops training with a clear error, not a NaN step.
+  void check_finite_action(const float* u, const char* phase) const;
   void write_logs(const std::string& dir) const;
 
   const env::World& world_;

@@ -20,7 +20,7 @@ struct CompareArgs {
   int jobs = 0;
   std::string out = "out/compare";
   double budget_s = 0;
-  bool no_trajectories = false, quiet = false;
+  bool no_trajectories = false, quiet = false, resume = false;
 };
 
 // Short names for sweeps, besides the dotted keys of SPEC section 9.
@@ -138,8 +138,24 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
     t.close();
     std::filesystem::remove(probe);
   }
+  cfg.resume = a.resume;
+  if (a.resume && cfg.out_dir.empty())
+    throw UsageError("--resume: give the --out folder of the interrupted comparison");
   harness::install_interrupt_handler();
-  const auto res = harness::run_compare(cfg);
+  harness::CompareResult res;
+  try {
+    res = harness::run_compare(cfg);
+  } catch (const harness::ResumeError& e) {
+    throw UsageError(e.what());
+  }
+  if (res.interrupted)
+    throw Interrupted(std::to_string(res.finished_runs) + " of " +
+                          std::to_string(res.total_runs) + " runs finished" +
+                          (cfg.out_dir.empty()
+                               ? std::string(" (no --out folder: nothing kept)")
+                               : " and kept in " + harness::journal_path(cfg.out_dir) +
+                                     "; the same command with --resume continues"),
+                      harness::interrupt_exit_code());
   harness::write_outputs(cfg, res);
   std::cout << harness::summary_markdown(cfg, res);
   if (!cfg.out_dir.empty())
@@ -162,6 +178,9 @@ void register_compare(CLI::App& app, const std::string& command_line) {
   sub->add_option("--budget", a->budget_s, "Wall-clock budget per solver preparation, s (0 = none)");
   sub->add_flag("--no-trajectories", a->no_trajectories, "Skip trajectories/");
   sub->add_flag("--quiet", a->quiet, "No progress on stderr");
+  sub->add_flag("--resume", a->resume,
+                "Continue an interrupted comparison in --out (same arguments): finished runs "
+                "are taken from OUT/.partial/runs.jsonl");
   sub->callback([a, command_line] { run_compare_cmd(*a, command_line); });
 }
 

@@ -81,7 +81,11 @@ void run_train(const TrainArgs& a, const std::string& command_line) {
   util::write_file_atomic(a.out + "/meta.json", meta.dump(2) + "\n");
   std::cout << spec.name << ": " << s.brief() << "\nwrote " << a.out
             << "/{train.csv,eval.csv,checkpoint.bin,actor.bin,meta.json}\n";
-  if (harness::interrupted()) std::cerr << "interrupted: last checkpoint written; --resume continues\n";
+  if (harness::interrupted() && s.status != harness::Status::kSolved)
+    throw Interrupted("stopped after episode " + std::to_string(s.iterations) +
+                          "; last checkpoint " + a.out + "/checkpoint.bin written; --resume "
+                          "continues",
+                      harness::interrupt_exit_code());
 }
 
 }  // namespace

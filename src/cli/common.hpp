@@ -16,6 +16,17 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A command stopped by Ctrl-C or SIGTERM after saving what it had (a checkpoint, a journal):
+// the message goes to stderr, the exit code is 128 + the signal (130 for Ctrl-C).
+class Interrupted : public std::runtime_error {
+ public:
+  Interrupted(const std::string& what, int code) : std::runtime_error(what), code_(code) {}
+  int code() const { return code_; }
+
+ private:
+  int code_;
+};
+
 struct ScenarioArgs {
   std::string file, preset, fading;
   std::string K;  // one value, or a comma list where a command sweeps

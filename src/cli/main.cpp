@@ -1,4 +1,6 @@
-// The tdctm command: one subcommand per job; every error is one line on stderr, exit code 2.
+// The tdctm command: one subcommand per job; every error is one line on stderr, exit code 2
+// (bad input) or 1 (internal error); 130 after Ctrl-C (143 after SIGTERM) once what was done
+// is saved.
 #include <Eigen/Core>
 #include <cstdio>
 #include <cstdlib>
@@ -48,6 +50,9 @@ int main(int argc, char** argv) {
   } catch (const toml::exception& e) {
     std::cerr << "tdctm: error: " << e.what() << '\n';
     return 2;
+  } catch (const tdctm::cli::Interrupted& e) {
+    std::cerr << "tdctm: interrupted: " << e.what() << '\n';
+    return e.code();
   } catch (const tdctm::cli::UsageError& e) {
     std::cerr << "tdctm: error: " << e.what() << '\n';
     return 2;

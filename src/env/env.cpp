@@ -74,7 +74,8 @@ void Env::write_observation() {
   obs_[2 * k_] = static_cast<float>(q_.x / p_->city.area_m);
   obs_[2 * k_ + 1] = static_cast<float>(q_.y / p_->city.area_m);
   obs_[2 * k_ + 2] = static_cast<float>(q_.z / p_->uav.z_max_m);
-  obs_[2 * k_ + 3] = static_cast<float>(zeta_ / (k_ * p_->mission.kappa_cov));
+  obs_[2 * k_ + 3] = static_cast<float>(std::clamp(zeta_ / (k_ * p_->mission.kappa_cov),
+                                                   -kZetaFeatureMax, kZetaFeatureMax));
 }
 
 const StepInfo& Env::step(const Action& a) {
@@ -121,6 +122,15 @@ const StepInfo& Env::step(const Action& a) {
   const auto sr = channel::serve(*model_, ws_, q_, woken_.data(), woken_rho1_.data(),
                                  woken_gain_.data(), woken, real_.fading_seed, n,
                                  p_->gts.file_size_bits, p_->channel.bandwidth_hz);
+  // Numerical guard: a lone woken GT always has a finite hover time (its rho2 >= rho1 >=
+  // rho_th > 0), so a non-finite one means a broken channel (a zero or NaN row); it must not
+  // become an infinite mission time.
+  if (!std::isfinite(sr.hover_s)) {
+    done_ = true;
+    throw std::runtime_error("step " + std::to_string(n_) + ": the hover time is " +
+                             std::to_string(sr.hover_s) + " (a woken GT without a usable "
+                             "channel); the episode is stopped");
+  }
   for (int i = 0; i < woken; ++i) served_[woken_[i]] = 1;
   served_count_ += woken;
   info_.woken = std::span<const int>(woken_.data(), woken);
@@ -131,8 +141,7 @@ const StepInfo& Env::step(const Action& a) {
   const double kappa_dis = woken > 0 ? sr.hover_s : ms.kappa_dis;
   zeta_ += woken * ms.kappa_cov - kappa_dis - (info_.moved ? 0.0 : ms.boundary_penalty);
   info_.zeta = zeta_;
-  // r = 2 / (1 + exp(-zeta / (K kappa_cov))) - 1, computed as tanh (no overflow).
-  info_.reward = std::tanh(zeta_ / (2.0 * k_ * ms.kappa_cov));
+  info_.reward = pheromone_reward(zeta_, k_, ms.kappa_cov);
   info_.success = served_count_ == k_;
   if (info_.success && woken > 0) info_.reward += ms.max_steps - n_;
   info_.done = info_.success || n_ >= ms.max_steps;
@@ -145,6 +154,12 @@ const StepInfo& Env::step(const Action& a) {
   metrics_.success = info_.success;
   write_observation();
   return info_;
+}
+
+double pheromone_reward(double zeta, int k, double kappa_cov) {
+  // r = 2 / (1 + exp(-zeta / (K kappa_cov))) - 1 = tanh(zeta / (2 K kappa_cov)): no exp to
+  // overflow, and tanh(+-inf) = +-1.
+  return std::tanh(zeta / (2.0 * k * kappa_cov));
 }
 
 RolloutResult rollout(Env& env, const Realization& r, const Policy& policy) {

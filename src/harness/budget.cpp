@@ -7,7 +7,18 @@ namespace tdctm::harness {
 
 namespace {
 std::atomic<bool> g_interrupted{false};
-extern "C" void on_signal(int) { g_interrupted.store(true); }
+std::atomic<int> g_signal{0};
+// The first signal asks the command to stop at the next safe point; a second one ends the
+// process at once (what the first would have done without the handler).
+extern "C" void on_signal(int sig) {
+  if (g_interrupted.load()) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_signal.store(sig);
+  g_interrupted.store(true);
+}
 }  // namespace
 
 void install_interrupt_handler() {
@@ -15,7 +26,14 @@ void install_interrupt_handler() {
   std::signal(SIGTERM, on_signal);
 }
 bool interrupted() { return g_interrupted.load(std::memory_order_relaxed); }
-void clear_interrupt() { g_interrupted.store(false); }
+int interrupt_exit_code() {
+  const int s = g_signal.load();
+  return 128 + (s > 0 ? s : SIGINT);
+}
+void clear_interrupt() {
+  g_interrupted.store(false);
+  g_signal.store(0);
+}
 
 Budget::Budget(double time_limit_s, long iteration_cap)
     : start_(std::chrono::steady_clock::now()),

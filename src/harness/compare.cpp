@@ -1,15 +1,18 @@
 #include "tdctm/harness/compare.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <mutex>
 #include <thread>
 
+#include "journal.hpp"
 #include "tdctm/harness/stats.hpp"
 
 namespace tdctm::harness {
@@ -31,8 +34,13 @@ double seconds_since(Clock::time_point t) {
 // A progress bar on stderr: done/total, rate and time left.
 class ProgressBar {
  public:
-  ProgressBar(bool on, std::string what, size_t total)
-      : on_(on), what_(std::move(what)), total_(total), start_(Clock::now()) {}
+  ProgressBar(bool on, std::string what, size_t total, size_t done = 0)
+      : on_(on), what_(std::move(what)), total_(total), first_(done), done_(done),
+        start_(Clock::now()) {}
+  // A bar left unfinished (an interrupt) gets its line ended, so later messages start afresh.
+  ~ProgressBar() {
+    if (on_ && last_ >= 0 && done_ != total_) std::fputc('\n', stderr);
+  }
   void tick() {
     const size_t d = ++done_;
     if (!on_) return;
@@ -42,7 +50,7 @@ class ProgressBar {
     last_ = el;
     const int width = 30;
     const int fill = static_cast<int>(width * d / std::max<size_t>(1, total_));
-    const double left = d ? el / d * (total_ - d) : 0;
+    const double left = d > first_ ? el / (d - first_) * (total_ - d) : 0;
     std::fprintf(stderr, "\r%s [%.*s%*s] %zu/%zu runs  %.1f s  ~%.0f s left ", what_.c_str(), fill,
                  "==============================", width - fill, "", d, total_, el, left);
     if (d == total_) std::fprintf(stderr, "\n");
@@ -52,8 +60,8 @@ class ProgressBar {
  private:
   bool on_;
   std::string what_;
-  size_t total_;
-  std::atomic<size_t> done_{0};
+  size_t total_, first_;  // first_: runs done before this process (resume)
+  std::atomic<size_t> done_;
   Clock::time_point start_;
   double last_ = -1;
   std::mutex m_;
@@ -137,22 +145,69 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
 
 }  // namespace
 
+std::string journal_path(const std::string& out_dir) {
+  return (std::filesystem::path(out_dir) / ".partial" / "runs.jsonl").string();
+}
+
 CompareResult run_compare(const CompareConfig& cfg) {
   CompareResult out;
   out.started = now_iso();
   const int hw = std::max(1u, std::thread::hardware_concurrency());
   out.threads = cfg.jobs > 0 ? cfg.jobs : hw;
   const int nsol = static_cast<int>(cfg.solvers.size());
-  for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc) {
-    auto params = cfg.scenarios[sc];
-    params.mission.realizations = cfg.realizations;
-    const env::World world(params);
+  out.total_runs = cfg.scenarios.size() * static_cast<size_t>(nsol) * cfg.realizations;
+
+  // What makes this comparison itself: a journal of another one is refused on resume.
+  std::vector<scenario::Params> params = cfg.scenarios;
+  nlohmann::json identity;
+  identity["realizations"] = cfg.realizations;
+  auto& id_sc = identity["scenarios"] = nlohmann::json::array();
+  for (size_t sc = 0; sc < params.size(); ++sc) {
+    params[sc].mission.realizations = cfg.realizations;
+    id_sc.push_back({{"label", cfg.scenario_labels[sc]},
+                     {"hash", scenario::scenario_hash(params[sc])}});
+  }
+  auto& id_so = identity["solvers"] = nlohmann::json::array();
+  for (const auto& spec : cfg.solvers)
+    id_so.push_back(
+        {{"label", spec.label()}, {"options", registry().create(spec)->options().to_json()}});
+  std::unique_ptr<detail::Journal> journal;
+  if (!cfg.out_dir.empty()) {
+    const std::string jp = journal_path(cfg.out_dir);
+    if (cfg.resume) {
+      journal = detail::Journal::resume(jp, identity);
+      if (!journal->started().empty()) out.started = journal->started();
+      std::fprintf(stderr, "resuming: %zu of %zu runs already done in %s\n",
+                   journal->runs().size(), out.total_runs, jp.c_str());
+    } else {
+      if (std::filesystem::exists(jp))
+        std::fprintf(stderr,
+                     "note: replacing the journal of an earlier, unfinished comparison in %s "
+                     "(--resume would have continued it)\n",
+                     jp.c_str());
+      journal = detail::Journal::create(jp, identity, out.started);
+    }
+  } else if (cfg.resume) {
+    throw ResumeError("--resume needs the output folder of the interrupted comparison");
+  }
+
+  for (size_t sc = 0; sc < cfg.scenarios.size() && !out.interrupted; ++sc) {
+    const env::World world(params[sc]);
     out.scenario_hashes.push_back(world.hash);
     out.world_hashes.push_back(world.world_hash);
     std::vector<std::unique_ptr<Solver>> solvers;
     auto& recs = out.solvers.emplace_back();
-    const bool tall = world.city.max_height_m() >= params.uav.z_min_m;
-    for (const auto& spec : cfg.solvers) {
+    const bool tall = world.city.max_height_m() >= params[sc].uav.z_min_m;
+    // Runs already in the journal, by (solver, realization).
+    std::vector<std::vector<const RunRecord*>> done(
+        nsol, std::vector<const RunRecord*>(cfg.realizations));
+    for (int so = 0; so < nsol && journal; ++so)
+      for (int r = 0; r < cfg.realizations; ++r)
+        if (auto it = journal->runs().find({world.hash, cfg.solvers[so].label(), r});
+            it != journal->runs().end())
+          done[so][r] = &it->second;
+    for (int so = 0; so < nsol; ++so) {
+      const auto& spec = cfg.solvers[so];
       SolverRecord rec;
       rec.spec = spec;
       auto s = registry().create(spec);
@@ -164,21 +219,46 @@ CompareResult run_compare(const CompareConfig& cfg) {
                      "buildings; the environment checks only where each step lands, so its "
                      "path may cross buildings between steps\n",
                      cfg.scenario_labels[sc].c_str(), spec.label().c_str());
-      if (cfg.progress)
-        std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
-                     spec.label().c_str());
-      const auto t0 = Clock::now();
-      try {
-        Budget budget(cfg.prepare_time_s);
-        rec.summary = s->prepare(world, budget);
-      } catch (const std::exception& e) {
-        rec.summary.status = Status::kFailed;
-        rec.summary.message = e.what();
+      // Every run of this solver is in the journal, and so is its preparation: nothing to do.
+      const bool all_done = std::all_of(done[so].begin(), done[so].end(),
+                                        [](const RunRecord* p) { return p != nullptr; });
+      const Summary* prep = nullptr;
+      if (journal)
+        if (auto it = journal->preparations().find({world.hash, spec.label()});
+            it != journal->preparations().end())
+          prep = &it->second;
+      if (all_done && prep) {
+        rec.summary = *prep;
+        if (cfg.progress)
+          std::fprintf(stderr, "[%s] %s: every run in the journal\n",
+                       cfg.scenario_labels[sc].c_str(), spec.label().c_str());
+      } else {
+        if (interrupted()) {
+          out.interrupted = true;
+          break;
+        }
+        if (cfg.progress)
+          std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
+                       spec.label().c_str());
+        const auto t0 = Clock::now();
+        try {
+          Budget budget(cfg.prepare_time_s);
+          rec.summary = s->prepare(world, budget);
+        } catch (const std::exception& e) {
+          rec.summary.status = Status::kFailed;
+          rec.summary.message = e.what();
+        }
+        rec.summary.wall_s = seconds_since(t0);
+        // An interrupted preparation may have been cut short: it is neither kept nor used.
+        if (interrupted()) {
+          out.interrupted = true;
+          break;
+        }
+        if (journal) journal->add_preparation(world.hash, spec.label(), rec.summary);
+        if (cfg.progress)
+          std::fprintf(stderr, "[%s] %s: %s\n", cfg.scenario_labels[sc].c_str(),
+                       spec.label().c_str(), rec.summary.brief().c_str());
       }
-      rec.summary.wall_s = seconds_since(t0);
-      if (cfg.progress)
-        std::fprintf(stderr, "[%s] %s: %s\n", cfg.scenario_labels[sc].c_str(),
-                     spec.label().c_str(), rec.summary.brief().c_str());
       recs.push_back(std::move(rec));
       solvers.push_back(std::move(s));
     }
@@ -186,40 +266,82 @@ CompareResult run_compare(const CompareConfig& cfg) {
     const size_t first = out.runs.size();
     const size_t njobs = static_cast<size_t>(nsol) * cfg.realizations;
     out.runs.resize(first + njobs);
+    std::vector<unsigned char> finished(njobs, 0);
+    std::vector<size_t> todo;
     for (int so = 0; so < nsol; ++so)
       for (int r = 0; r < cfg.realizations; ++r) {
-        auto& rec = out.runs[first + static_cast<size_t>(so) * cfg.realizations + r];
+        const size_t i = static_cast<size_t>(so) * cfg.realizations + r;
+        auto& rec = out.runs[first + i];
+        if (done[so][r]) {
+          rec = *done[so][r];
+          finished[i] = 1;
+          ++out.reused_runs;
+        } else {
+          todo.push_back(i);
+        }
         rec.scenario = static_cast<int>(sc);
         rec.solver = so;
         rec.realization = r;
       }
-    ProgressBar bar(cfg.progress, "[" + cfg.scenario_labels[sc] + "]", njobs);
-    std::atomic<size_t> next{0};
-    auto worker = [&] {
-      env::Env e(world.params, world.city, world.model);
-      for (size_t i; (i = next.fetch_add(1)) < njobs;) {
-        auto& rec = out.runs[first + i];
-        const auto& sr = recs[rec.solver];
-        if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
-          rec.status = "failed";
-          rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
-                      sr.summary.message;
-          const auto real = env::make_realization(world.params, world.city, rec.realization);
-          rec.start = real.start;
-          rec.fading_seed = real.fading_seed;
-        } else {
-          run_one(world, *solvers[rec.solver], e, rec);
+    if (!out.interrupted) {
+      ProgressBar bar(cfg.progress, "[" + cfg.scenario_labels[sc] + "]", njobs,
+                      njobs - todo.size());
+      std::atomic<size_t> next{0};
+      auto worker = [&] {
+        env::Env e(world.params, world.city, world.model);
+        for (size_t t; !interrupted() && (t = next.fetch_add(1)) < todo.size();) {
+          const size_t i = todo[t];
+          auto& rec = out.runs[first + i];
+          const auto& sr = recs[rec.solver];
+          if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
+            rec.status = "failed";
+            rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
+                        sr.summary.message;
+            const auto real = env::make_realization(world.params, world.city, rec.realization);
+            rec.start = real.start;
+            rec.fading_seed = real.fading_seed;
+          } else {
+            run_one(world, *solvers[rec.solver], e, rec);
+          }
+          // A run during which the interrupt came may have been cut short (planners poll
+          // it): it is dropped and done again on resume.
+          if (interrupted()) break;
+          finished[i] = 1;
+          if (journal) journal->add_run(world.hash, cfg.solvers[rec.solver].label(), rec);
+          bar.tick();
         }
-        bar.tick();
-      }
-    };
-    const int nthreads = std::min<int>(out.threads, static_cast<int>(std::max<size_t>(1, njobs)));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < nthreads; ++t) pool.emplace_back(worker);
-    worker();
-    for (auto& t : pool) t.join();
+      };
+      const int nthreads =
+          std::min<int>(out.threads, static_cast<int>(std::max<size_t>(1, todo.size())));
+      std::vector<std::thread> pool;
+      for (int t = 1; t < nthreads; ++t) pool.emplace_back(worker);
+      worker();
+      for (auto& t : pool) t.join();
+      if (interrupted()) out.interrupted = true;
+    }
+    if (out.interrupted) {
+      // Keep only the finished runs of this scenario.
+      std::vector<RunRecord> kept;
+      for (size_t i = 0; i < njobs; ++i)
+        if (finished[i]) kept.push_back(std::move(out.runs[first + i]));
+      out.runs.resize(first);
+      for (auto& k : kept) out.runs.push_back(std::move(k));
+      break;
+    }
     for (int so = 0; so < nsol; ++so)
       out.summary.push_back(summarise(out.runs, static_cast<int>(sc), so, recs[so].summary.wall_s));
+  }
+  if (out.interrupted) {
+    // Runs of later scenarios that the journal holds count as finished too.
+    out.finished_runs = out.runs.size();
+    if (journal)
+      for (const auto& [key, r] : journal->runs()) {
+        const auto& h = std::get<0>(key);
+        bool seen = false;
+        for (const auto& x : out.scenario_hashes) seen = seen || x == h;
+        if (!seen) ++out.finished_runs;
+      }
+    out.summary.clear();
   }
   out.finished = now_iso();
   return out;

@@ -235,6 +235,9 @@ nlohmann::json provenance() {
 
 void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   if (cfg.out_dir.empty()) return;
+  if (r.interrupted)
+    throw std::logic_error("write_outputs: the comparison was interrupted; its journal holds the "
+                           "finished runs");
   const fs::path dir(cfg.out_dir);
   fs::create_directories(dir);
   nlohmann::json meta = provenance();
@@ -243,6 +246,7 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   meta["finished"] = r.finished;
   meta["threads"] = r.threads;
   meta["realizations"] = cfg.realizations;
+  meta["resumed_runs"] = r.reused_runs;  // taken from the journal of an interrupted run
   auto& scs = meta["scenarios"] = nlohmann::json::array();
   for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc) {
     nlohmann::json s;
@@ -289,6 +293,9 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   }
   write_sqlite(dir / "results.sqlite", cfg, r, meta);
   write_atomic(dir / "meta.json", meta.dump(2) + "\n");
+  // Every final file is in place: the journal of the runs is no longer needed.
+  std::error_code ec;
+  fs::remove_all(fs::path(journal_path(cfg.out_dir)).parent_path(), ec);
 }
 
 }  // namespace tdctm::harness

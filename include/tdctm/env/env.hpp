@@ -52,16 +52,27 @@ struct Metrics {
   int violations = 0;
 };
 
+// The reward of SPEC 6 without the completion bonus: 2 / (1 + exp(-zeta / (K kappa_cov))) - 1,
+// computed as tanh(zeta / (2 K kappa_cov)); finite (in [-1, 1]) for every zeta but NaN.
+double pheromone_reward(double zeta, int k, double kappa_cov);
+
+// Bound of the state's zeta feature (never reached with sane parameters: 200 steps lose at
+// most a few thousand pheromone units against K kappa_cov >= 10).
+inline constexpr double kZetaFeatureMax = 1e6;
+
 class Env {
  public:
   Env(const scenario::Params& p, const city::City& city, const channel::ChannelModel& model);
 
   void reset(const Realization& r);
   // Plays one step. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
-  // infinite component throws std::invalid_argument (a caller error).
+  // infinite component throws std::invalid_argument (a caller error) and changes nothing. A
+  // non-finite hover time (a woken GT without a usable channel) throws std::runtime_error
+  // and ends the episode.
   const StepInfo& step(const Action& a);
 
-  // State of SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)].
+  // State of SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)], the last
+  // clamped to +-kZetaFeatureMax so that it stays a finite float whatever zeta does.
   std::span<const float> observation() const { return obs_; }
   int state_dim() const { return 2 * k_ + 4; }
 

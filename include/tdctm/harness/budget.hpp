@@ -11,6 +11,9 @@ namespace tdctm::harness {
 // Ctrl-C (SIGINT) and SIGTERM set a process-wide flag that every Budget sees.
 void install_interrupt_handler();
 bool interrupted();
+// The exit code of a command that stopped because of it: 128 + the signal (130 for Ctrl-C,
+// 143 for SIGTERM), the shell's convention.
+int interrupt_exit_code();
 void clear_interrupt();  // tests
 
 class Budget {

@@ -23,7 +23,23 @@ struct CompareConfig {
   std::string command_line;
   bool progress = true;                      // a progress bar on stderr
   bool write_trajectories = true;
+  // Every finished run (and preparation) is appended to the journal out_dir/.partial/runs.jsonl
+  // as it ends, one flushed JSON line each, so Ctrl-C, SIGKILL or a crash loses at most the
+  // runs in flight. With resume, the journal must come from the same comparison (scenario
+  // hashes, solver labels and resolved options, realizations; else ResumeError) and the runs
+  // it holds are taken from it instead of being run again. Without resume an existing journal
+  // is replaced. write_outputs removes it once the final files are in place.
+  bool resume = false;
 };
+
+// --resume refused: no journal, a journal of another comparison, or a corrupted one.
+class ResumeError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Where the journal of a comparison writing into out_dir lives.
+std::string journal_path(const std::string& out_dir);
 
 struct RunRecord {
   int scenario = 0, solver = 0, realization = 0;
@@ -62,14 +78,21 @@ struct CompareResult {
   std::vector<SummaryRow> summary;
   std::string started, finished;                   // ISO 8601 UTC
   int threads = 1;
+  // Stopped by Ctrl-C or SIGTERM: runs holds only what was finished (see finished_runs), the
+  // summary is empty, and the final files must not be written; the journal keeps the runs.
+  bool interrupted = false;
+  size_t finished_runs = 0;  // runs done, this process or the journal's
+  size_t total_runs = 0;     // scenarios x solvers x realizations
+  size_t reused_runs = 0;    // taken from the journal (resume)
 };
 
+// Runs the comparison; throws ResumeError (before any work) when cfg.resume cannot be honoured.
 CompareResult run_compare(const CompareConfig& cfg);
 
 // The summary table as Markdown (what the terminal shows too).
 std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r);
 // Writes runs.csv, summary.csv, summary.md, trajectories/, results.sqlite, meta.json into
-// cfg.out_dir, each to a temporary name first and then renamed.
+// cfg.out_dir, each to a temporary name first and then renamed; then removes the journal.
 void write_outputs(const CompareConfig& cfg, const CompareResult& r);
 
 // Tools versions and machine facts for provenance (meta.json).
