@@ -34,7 +34,8 @@ json run_json(const std::string& sh, const std::string& solver, const RunRecord&
   const auto& m = r.metrics;
   json traj = json::array();
   for (const auto& t : r.trajectory)
-    traj.push_back({t.n, t.position.x, t.position.y, t.position.z, t.served, t.hover_s, t.time_s});
+    traj.push_back(
+        {t.n, t.position.x, t.position.y, t.position.z, t.served, t.hover_s, t.time_s, t.woken});
   return {{"type", "run"},
           {"scenario", sh},
           {"solver", solver},
@@ -81,7 +82,8 @@ RunRecord run_of(const json& j) {
                             {num(t.at(1)), num(t.at(2)), num(t.at(3))},
                             t.at(4).get<int>(),
                             num(t.at(5)),
-                            num(t.at(6))});
+                            num(t.at(6)),
+                            t.at(7).get<std::vector<int>>()});
   return r;
 }
 
