@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <vector>
 #include "tdctm/scenario/load.hpp"
 #include "tdctm/scenario/params.hpp"
 
@@ -136,4 +137,21 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(Scenario, UnreadableFile) {
   EXPECT_THROW(load_scenario("/nonexistent/x.toml"), ScenarioError);
+}
+
+// scripts/fuzz found that toml11 reads past its buffer on invalid UTF-8 inside a literal string;
+// such files are refused before parsing (tests/fuzz/corpus_scenario/crash-* replays the input).
+TEST(Scenario, InvalidUtf8IsRefusedNamingTheLineAndByte) {
+  for (const std::string bad : std::vector<std::string>{"k = '\xff'\n", "[city]\nseed = 1\n'a\xc3'\n", "x = \"\xed\xa0\x80\"",
+                                std::string("a = 1\n\xf4\x90\x80\x80")}) {
+    try {
+      parse_scenario(bad, "bad.toml");
+      FAIL() << bad;
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find("not valid UTF-8"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("line "), std::string::npos) << e.what();
+    }
+  }
+  // Valid multi-byte text (a comment with an accent, a CJK character, an emoji) still parses.
+  EXPECT_EQ(parse_scenario("# caf\xc3\xa9 \xe5\x9f\x8e \xf0\x9f\x9a\x81\n[gts]\ncount = 7\n", "ok.toml").gts.count, 7);
 }

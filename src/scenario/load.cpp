@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "tdctm/scenario/load.hpp"
 
 #include <cerrno>
@@ -237,7 +238,46 @@ void set_by_name(Params& p, const std::string& key, const std::string& value) {
   assign_int(*f, p, v, value);
 }
 
+// Where text first breaks UTF-8 (as byte offset), or npos. TOML files are UTF-8, and toml11
+// 3.7 reads past its buffer on some invalid sequences inside literal strings (found by
+// scripts/fuzz), so the bytes are checked before the parser sees them.
+static size_t first_invalid_utf8(const std::string& text) {
+  const auto* s = reinterpret_cast<const unsigned char*>(text.data());
+  const size_t n = text.size();
+  for (size_t i = 0; i < n;) {
+    const unsigned c = s[i];
+    size_t len;
+    unsigned lo = 0x80, hi = 0xbf;  // allowed range of the second byte
+    if (c < 0x80) len = 1;
+    else if (c >= 0xc2 && c <= 0xdf) len = 2;
+    else if (c >= 0xe0 && c <= 0xef) {
+      len = 3;
+      if (c == 0xe0) lo = 0xa0;       // no overlong forms
+      else if (c == 0xed) hi = 0x9f;  // no surrogates
+    } else if (c >= 0xf0 && c <= 0xf4) {
+      len = 4;
+      if (c == 0xf0) lo = 0x90;
+      else if (c == 0xf4) hi = 0x8f;  // nothing above U+10FFFF
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    for (size_t k = 1; k < len; ++k) {
+      const unsigned b = s[i + k];
+      if (b < (k == 1 ? lo : 0x80) || b > (k == 1 ? hi : 0xbf)) return i;
+    }
+    i += len;
+  }
+  return std::string::npos;
+}
+
 Params parse_scenario(const std::string& text, const std::string& source, const Overrides& o) {
+  if (const size_t bad = first_invalid_utf8(text); bad != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + bad, '\n');
+    throw ScenarioError(source + ": line " + std::to_string(line) + ", byte " +
+                        std::to_string(bad + 1) +
+                        ": not valid UTF-8 (a TOML file must be UTF-8 text)");
+  }
   toml::value root;
   try {
     std::istringstream is(text);
