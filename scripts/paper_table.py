@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The paper's numbers beside ours, from a reproduce output folder (Markdown on stdout).
 
-usage: paper_table.py OUT EPISODES
+usage: paper_table.py OUT EPISODES [DDPG_OPTIONS]
 """
 import csv
 import math
@@ -36,21 +36,25 @@ def settle_episode(train_csv, window=200, frac=0.95):
 
 def main():
     out, episodes = sys.argv[1], int(sys.argv[2])
+    opts = sys.argv[3] if len(sys.argv) > 3 else ""
     rows = read(os.path.join(out, "compare", "summary.csv"))
     by = {(r["K"], r["solver"].split(":")[0]): r for r in rows}
     t = lambda k, s: num(by[(k, s)]["mission_time_mean_s"]) if (k, s) in by else math.nan
     k = "25"
     d_aco = t(k, "aco") - t(k, "ddpg")
     d_scan = t(k, "scan") - t(k, "ddpg")
-    print(f"DDPG trained {episodes} episodes per K (the paper: 8000).\n")
+    f = lambda v: "n/a (no successful run)" if math.isnan(v) else f"{v:.1f}"
+    print(f"DDPG trained {episodes} episodes per K (the paper: 8000)"
+          + (f", with options beyond the paper's: {opts}" if opts else ", with the paper's settings")
+          + ".\n")
     print("| claim (K = 25 unless stated) | paper | ours |")
     print("| --- | --- | --- |")
-    print(f"| DRL-TDCTM saves against ACO (s) | 80.3 | {d_aco:.1f} |")
-    print(f"| DRL-TDCTM saves against Scan (s) | 291.5 | {d_scan:.1f} |")
-    print(f"| mean mission time, DDPG / ACO / Scan (s) | not given | {t(k, 'ddpg'):.1f} / {t(k, 'aco'):.1f} / {t(k, 'scan'):.1f} |")
+    print(f"| DRL-TDCTM saves against ACO (s) | 80.3 | {f(d_aco)} |")
+    print(f"| DRL-TDCTM saves against Scan (s) | 291.5 | {f(d_scan)} |")
+    print(f"| mean mission time, DDPG / ACO / Scan (s) | not given | {f(t(k, 'ddpg'))} / {f(t(k, 'aco'))} / {f(t(k, 'scan'))} |")
     for extra in ("ompl", "ompl+ipopt"):
         if (k, extra) in by:
-            print(f"| mean mission time, {extra} (s) | (not in the paper) | {t(k, extra):.1f} |")
+            print(f"| mean mission time, {extra} (s) | (not in the paper) | {f(t(k, extra))} |")
     tr = os.path.join(out, "train", "K25", "train.csv")
     s = settle_episode(tr) if os.path.exists(tr) else None
     print(f"| training settles after (episodes) | about 6000 | {s if s is not None else 'n/a'} |")

@@ -17,3 +17,10 @@ foreach(src IN LISTS TDCTM_TEST_SOURCES)
   add_dependencies(${name} tdctm)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The reduced reproduction end to end (training, compare with every solver, figures, tables);
+# about 3 minutes, so not run under the sanitizers (label "slow").
+add_test(NAME Reproduce.Quick
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_quick.sh ${CMAKE_BINARY_DIR}/reproduce-quick)
+set_tests_properties(Reproduce.Quick PROPERTIES ENVIRONMENT "TDCTM_BIN=$<TARGET_FILE:tdctm>"
+                     TIMEOUT 900 LABELS slow)

@@ -155,3 +155,20 @@ TEST(Scenario, InvalidUtf8IsRefusedNamingTheLineAndByte) {
   // Valid multi-byte text (a comment with an accent, a CJK character, an emoji) still parses.
   EXPECT_EQ(parse_scenario("# caf\xc3\xa9 \xe5\x9f\x8e \xf0\x9f\x9a\x81\n[gts]\ncount = 7\n", "ok.toml").gts.count, 7);
 }
+
+// scripts/fuzz found that a huge area overflowed the buildings-per-side count (double to int,
+// undefined behaviour); the area now has an upper bound and the count is clamped first.
+TEST(Scenario, HugeAreaIsRefusedNotOverflowed) {
+  for (const char* text : {"[city]\narea_m = 77777777777777\n", "[city]\narea_m = 1e300\n"}) {
+    try {
+      parse_scenario(text, "huge.toml");
+      FAIL() << text;
+    } catch (const ScenarioError& e) {
+      EXPECT_NE(std::string(e.what()).find("city.area_m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("100000"), std::string::npos) << e.what();
+    }
+  }
+  CityParams c;
+  c.area_m = 1e12;
+  EXPECT_EQ(buildings_per_side(c), 1000000000);
+}

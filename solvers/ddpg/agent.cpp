@@ -351,7 +351,7 @@ DdpgAgent::DdpgAgent(const AgentOptions& options)
       last_actor_loss_(std::numeric_limits<float>::quiet_NaN()) {
   // Initialisation has its own stream (0), so it does not shift sampling or noise.
   util::Rng init_rng(options_.seed, 0);
-  actor_.init_uniform_fan_in(init_rng);
+  actor_.init_uniform_fan_in(init_rng, options_.final_layer_init);
   target_actor_.copy_from(actor_);
   critics_.reserve(num_critics());
   target_critics_.reserve(num_critics());
@@ -360,7 +360,7 @@ DdpgAgent::DdpgAgent(const AgentOptions& options)
   target_critic_ws_.reserve(num_critics());
   for (int i = 0; i < num_critics(); ++i) {
     critics_.push_back(make_critic(options_));
-    critics_.back().init_uniform_fan_in(init_rng);
+    critics_.back().init_uniform_fan_in(init_rng, options_.final_layer_init);
     target_critics_.push_back(critics_.back());
     critic_opts_.emplace_back(critics_.back().num_params(), AdamOptions{options_.critic_lr});
     critic_ws_.emplace_back(critics_.back(), options_.batch_size, scratch_);
@@ -377,7 +377,8 @@ void DdpgAgent::act(const float* state, float* action_out) {
 void DdpgAgent::act_explore(const float* state, float noise_std, float* action_out) {
   act(state, action_out);
   for (Index i = 0; i < action_dim_; ++i) {
-    const float a = action_out[i] + noise_std * static_cast<float>(explore_rng_.normal());
+    const float scale = i < static_cast<Index>(options_.noise_scale.size()) ? options_.noise_scale[i] : 1.0f;
+    const float a = action_out[i] + scale * noise_std * static_cast<float>(explore_rng_.normal());
     action_out[i] = std::clamp(a, -1.0f, 1.0f);
   }
 }

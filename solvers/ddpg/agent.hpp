@@ -50,6 +50,12 @@ struct AgentOptions {
   float target_noise_std = 0.2f;
   float target_noise_clip = 0.5f;
   int policy_delay = 2;
+  // Last layers of actor and critic start uniform in +-final_layer_init (DDPG's 3e-3, so the
+  // first policy is near u = 0: half speed, level flight, and the first Q near 0); 0 gives
+  // them the fan-in bound of the other layers.
+  double final_layer_init = 3e-3;
+  // Exploration noise per action component, as a factor on noise_std (empty: 1 for all).
+  std::vector<float> noise_scale;
   // Seed of every random draw of the agent (initialisation, sampling, noise).
   std::uint64_t seed = 0;
 

@@ -63,6 +63,10 @@ class Ddpg final : public Solver {
     set_.add("progress", &o_.progress, "progress bar on stderr");
     set_.add("envs", &t.envs, 1, 4096,
              "environments stepped together; one update per joint step (paper: 1)");
+    set_.add("final_init", &final_init_, 0, 1,
+             "last layers start uniform in +-this (DDPG's 3e-3; 0 = fan-in like the others)");
+    set_.add("pitch_noise", &pitch_noise_, 0, 10,
+             "factor on the exploration noise of the pitch output (paper: 1)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
   }
   Capabilities capabilities() const override { return {true, true, false, false}; }
@@ -197,6 +201,9 @@ class Ddpg final : public Solver {
     a.tau = static_cast<float>(tau_);
     a.replay_capacity = replay_;
     a.warmup = warmup_;
+    a.final_layer_init = final_init_;
+    a.noise_scale.clear();
+    if (pitch_noise_ != 1.0) a.noise_scale = {1.0f, static_cast<float>(pitch_noise_), 1.0f};
   }
   // True when no option that shapes a training differs from its default (the paper's).
   bool training_options_default() const {
@@ -207,7 +214,8 @@ class Ddpg final : public Solver {
            batch_ == def.batch_ && gamma_ == def.gamma_ && tau_ == def.tau_ &&
            replay_ == def.replay_ && warmup_ == def.warmup_ && a.actor_lr == d.actor_lr &&
            a.critic_lr == d.critic_lr && o_.train.noise_std == def.o_.train.noise_std &&
-           o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs;
+           o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs &&
+           final_init_ == def.final_init_ && pitch_noise_ == def.pitch_noise_;
   }
   // The shipped actor of this world (first by name if several), or "".
   std::string shipped_for_world(const std::string& world_hash) const {
@@ -242,7 +250,7 @@ class Ddpg final : public Solver {
   DdpgSolverOptions o_;
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
   int threads_ = 1;
-  double gamma_ = 0.99, tau_ = 0.005;
+  double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3, pitch_noise_ = 1.0;
   OptionSet set_;
   std::shared_ptr<const ddpg::Mlp> actor_;
 };

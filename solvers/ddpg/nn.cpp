@@ -242,9 +242,11 @@ Mlp::Mlp(std::vector<Index> sizes, std::vector<Activation> activations)
   params_ = Vector::Zero(total);
 }
 
-void Mlp::init_uniform_fan_in(util::Rng& rng) {
+void Mlp::init_uniform_fan_in(util::Rng& rng, double last_bound) {
   for (int l = 0; l < num_layers(); ++l) {
-    const double bound = 1.0 / std::sqrt(static_cast<double>(layer_in(l)));
+    const double bound = l == num_layers() - 1 && last_bound > 0
+                             ? last_bound
+                             : 1.0 / std::sqrt(static_cast<double>(layer_in(l)));
     float* p = params_.data() + offsets_[l];
     const Index n = layer_out(l) * layer_in(l) + layer_out(l);
     for (Index i = 0; i < n; ++i) p[i] = static_cast<float>(rng.uniform(-bound, bound));

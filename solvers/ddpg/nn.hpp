@@ -78,8 +78,9 @@ class Mlp {
   Mlp(std::vector<Index> sizes, std::vector<Activation> activations);
 
   // PyTorch's default nn.Linear init: W and b uniform in +-1/sqrt(fan_in), drawn layer by layer
-  // (W in storage order, then b) from rng.
-  void init_uniform_fan_in(util::Rng& rng);
+  // (W in storage order, then b) from rng. last_bound > 0 draws the last layer uniform in
+  // +-last_bound instead (DDPG's 3e-3, Lillicrap et al. 2016), with the same draws.
+  void init_uniform_fan_in(util::Rng& rng, double last_bound = 0);
 
   int num_layers() const { return static_cast<int>(activations_.size()); }
   Index in_dim() const { return sizes_.front(); }

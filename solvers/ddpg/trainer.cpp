@@ -157,7 +157,8 @@ nlohmann::json Trainer::base_identity() const {
           {"replay", a.replay_capacity},
           {"warmup", a.warmup},
           {"noise_std", o_.noise_std},
-          {"noise_decay", o_.noise_decay}};
+          {"noise_decay", o_.noise_decay},
+          {"final_init", a.final_layer_init}};
 }
 
 nlohmann::json Trainer::identity() const {
@@ -165,6 +166,8 @@ nlohmann::json Trainer::identity() const {
   // Only a non-default value is written, so that files of envs = 1 (all files before this
   // option existed) keep their identity and their model keys.
   if (o_.envs != 1) id["envs"] = o_.envs;
+  const auto& ns = o_.agent.noise_scale;
+  if (ns.size() > 1 && ns[1] != 1.0f) id["pitch_noise"] = ns[1];
   return id;
 }
 
@@ -387,11 +390,11 @@ void Trainer::load_checkpoint(const std::string& path) {
   auto [h, blob] = unpack(path, kCheckpointMagic, "checkpoint");
   const auto mine = identity();
   // Options written only when not at their default (envs) count as their default when absent.
-  for (const char* k : {"envs"})
-    if (h.value(k, 1) != mine.value(k, 1))
+  for (const char* k : {"envs", "pitch_noise"})
+    if (h.value(k, 1.0) != mine.value(k, 1.0))
       throw std::runtime_error(path + ": made for another training: " + k + " is " +
-                               std::to_string(h.value(k, 1)) + ", here " +
-                               std::to_string(mine.value(k, 1)));
+                               h.value(k, nlohmann::json(1)).dump() + ", here " +
+                               mine.value(k, nlohmann::json(1)).dump());
   for (const auto& [k, v] : mine.items())
     if (!h.contains(k) || h[k] != v)
       throw std::runtime_error(path + ": made for another training: " + k + " is " +

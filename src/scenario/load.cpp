@@ -159,7 +159,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 void validate(const Params& p) {
   const auto& c = p.city;
   auto pos = [](const char* k, double v) { check_range(k, v, 0, kInf, true, true, "> 0"); };
-  pos("city.area_m", c.area_m);
+  check_range("city.area_m", c.area_m, 0, 1e5, true, false, "in (0, 100000] (m)");
   check_range("city.built_fraction", c.built_fraction, 0, 1, true, true, "in (0, 1)");
   pos("city.buildings_per_km2", c.buildings_per_km2);
   pos("city.height_scale_m", c.height_scale_m);

@@ -31,6 +31,9 @@ double cluster_road_width_m(const CityParams& c) { return 0.05 * c.area_m; }
 
 int buildings_per_side(const CityParams& c) {
   const double n = std::round(std::sqrt(c.buildings_per_km2 * c.area_m * c.area_m / 1e6));
+  // Clamped before the conversion (a double beyond int's range is undefined behaviour; found
+  // by scripts/fuzz): validation refuses anything above 1000 per side anyway.
+  if (!(n < 1e9)) return 1000000000;
   return n < 1.0 ? 1 : static_cast<int>(n);
 }
 
