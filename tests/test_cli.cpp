@@ -82,7 +82,7 @@ TEST_P(CliRefuses, WithOneMessageAndExitCode2) {
 INSTANTIATE_TEST_SUITE_P(
     All, CliRefuses,
     ::testing::Values(
-        CliBad{"city", "[city]\narea_m = -1\n", "city.area_m = -1: allowed: > 0"},
+        CliBad{"city", "[city]\narea_m = -1\n", "city.area_m = -1: allowed: in (0, 100000] (m)"},
         CliBad{"city", "[city]\nbuilt_fraction = 1.5\n", "city.built_fraction = 1.5"},
         CliBad{"city", "[gts]\ncount = 0\n", "gts.count = 0"},
         CliBad{"city", "[channel]\nantennas = 0\n", "channel.antennas = 0"},

@@ -110,7 +110,7 @@ TEST_P(ScenarioBad, IsRefusedWithAMessageNamingKeyAndValue) {
 INSTANTIATE_TEST_SUITE_P(
     All, ScenarioBad,
     ::testing::Values(
-        BadCase{"[city]\narea_m = -5\n", "city.area_m = -5: allowed: > 0"},
+        BadCase{"[city]\narea_m = -5\n", "city.area_m = -5: allowed: in (0, 100000] (m)"},
         BadCase{"[city]\narea_m = 0\n", "city.area_m = 0"},
         BadCase{"[city]\nbuilt_fraction = 1.0\n", "city.built_fraction = 1: allowed: in (0, 1)"},
         BadCase{"[city]\nbuilt_fraction = 0\n", "city.built_fraction = 0"},
