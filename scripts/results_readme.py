@@ -1,0 +1,91 @@
+#!/usr/bin/python3
+"""Writes OUT/README.md for a scripts/reproduce output folder: what was run, the paper's
+claims beside ours, every solver's numbers, the figures, and statements derived from the data
+(never typed by hand, so that regenerating the folder regenerates them).
+
+usage: results_readme.py OUT
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+
+def num(s):
+    try:
+        return float(s)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def main():
+    out = sys.argv[1]
+    meta = json.load(open(os.path.join(out, "meta.json")))
+    rows = list(csv.DictReader(open(os.path.join(out, "compare", "summary.csv"))))
+    base = lambda r: r["solver"].split(":")[0]
+    ks = sorted({int(r["K"]) for r in rows})
+    full = [10, 15, 20, 25, 30, 35, 40]
+    L = []
+    L.append("# Reproduction of DRL-TDCTM: results\n")
+    L.append("Written by `scripts/reproduce` (through `scripts/results_readme.py`); do not edit by "
+             "hand: run the command below again.\n")
+    L.append("## What was run\n")
+    L.append(f"- Command: `{meta['command']}`")
+    L.append(f"- Commit: `{meta['commit']}`" + (" (with uncommitted changes)" if meta.get("dirty") else ""))
+    L.append(f"- Machine: {meta['machine']['cpu']}, {meta['machine']['cores']} cores; finished "
+             f"{meta['finished_utc']}")
+    L.append(f"- K: {', '.join(map(str, ks))}" +
+             ("" if ks == full else f" (a partial run: the paper's Fig. 3(a) has K = {', '.join(map(str, full))})"))
+    ep = meta["ddpg_episodes_per_K"]
+    L.append(f"- DDPG: {ep} training episodes per K" +
+             (" (the paper's 8000)" if ep == 8000 else " (**fewer than the paper's 8000**)") +
+             (f"; options beyond the paper's: `{meta['ddpg_options_beyond_paper']}`"
+              if meta["ddpg_options_beyond_paper"] else "; the paper's settings"))
+    L.append(f"- Realizations per K: {meta['realizations']} (start position and fading seed), the same "
+             "for every solver\n")
+    L.append("## The paper's claims and ours\n")
+    L.append(open(os.path.join(out, "paper_vs_ours.md")).read().strip() + "\n")
+    L.append("## What the data say\n")
+    for k in ks:
+        at = {base(r): r for r in rows if int(r["K"]) == k}
+        ok = {s: r for s, r in at.items() if num(r["success_rate"]) == 1.0}
+        if ok:
+            best = min(ok, key=lambda s: num(ok[s]["mission_time_mean_s"]))
+            L.append(f"- K = {k}: the fastest solver that completed every mission is **{best}** "
+                     f"({num(ok[best]['mission_time_mean_s']):.1f} s mean).")
+        d = at.get("ddpg")
+        if d:
+            sr = num(d["success_rate"])
+            if sr == 0:
+                L.append(f"- K = {k}: DDPG completed no mission in {d['runs']} realizations "
+                         f"(Wilson 95 % CI of the success rate [{num(d['success_ci_lo']):.2f}, "
+                         f"{num(d['success_ci_hi']):.2f}]), where the paper reports all GTs served; "
+                         "see the training curve (fig_training) and the README's DRL-TDCTM section.")
+            else:
+                L.append(f"- K = {k}: DDPG success rate {sr:.2f}, mean mission time "
+                         f"{num(d['mission_time_mean_s']):.1f} s over its successful runs.")
+        if "scan" in at and "aco" in at:
+            L.append(f"- K = {k}: Scan minus ACO is {num(at['scan']['mission_time_mean_s']) - num(at['aco']['mission_time_mean_s']):.1f} s"
+                     + (" (the paper implies 211.2 s at K = 25: 291.5 - 80.3)." if k == 25 else "."))
+    L.append("")
+    L.append("## Every solver\n")
+    L.append(open(os.path.join(out, "compare", "summary.md")).read().strip() + "\n")
+    L.append("## Figures\n")
+    for f, what in [("fig_trajectories_2d", "Fig. 2: trajectories from above (GTs coloured by when they were served)"),
+                    ("fig_trajectories_3d", "Fig. 2: trajectories in 3D"),
+                    ("fig_mission_time", "Fig. 3(a): mean mission time against K, 95 % confidence bars"),
+                    ("fig_training", "Fig. 3(b): accumulated reward against episode, per K"),
+                    ("fig_success", "success rates, Wilson 95 % intervals")]:
+        if os.path.exists(os.path.join(out, "compare", f + ".png")):
+            L.append(f"- {what}: [PNG](compare/{f}.png), [SVG](compare/{f}.svg)")
+    L.append("\nTables: `compare/summary.csv` and `compare/runs.csv` (one row per solver and "
+             "realization), `compare/results.sqlite`; training logs: `train/K*/train.csv`, "
+             "`train/K*/eval.csv`; actors: `models/` (used by `tdctm compare --solvers ddpg` when "
+             "the scenario's world hash matches).")
+    open(os.path.join(out, "README.md"), "w").write("\n".join(L) + "\n")
+    print(f"wrote {os.path.join(out, 'README.md')}")
+
+
+if __name__ == "__main__":
+    main()
