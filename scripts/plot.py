@@ -14,6 +14,7 @@ CITY.json is `tdctm city --json` of the same scenario (buildings and GTs).
 """
 import argparse
 import csv
+import textwrap
 import json
 import math
 import os
@@ -36,12 +37,21 @@ def fnum(s):
     return float(s) if s not in ("", None) else math.nan
 
 
+def short(so, solvers):
+    """A legend label: the solver's name without its options when no other plotted solver has
+    that name (options are in summary.csv and in the caption's command)."""
+    base = so.split(":")[0]
+    same = sum(1 for o in solvers if o.split(":")[0] == base)
+    return base if same == 1 else (so if len(so) <= 40 else so[:37] + "...")
+
+
 def caption(fig, meta):
     cmd = meta.get("command", "")
     commit = meta.get("git_commit", "?")
     hashes = ", ".join(s.get("scenario_hash", "") for s in meta.get("scenarios", [])[:4])
-    fig.text(0.01, 0.005, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}",
-             fontsize=6, color="0.4", ha="left", va="bottom")
+    text = f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}"
+    fig.text(0.01, 0.005, "\n".join(textwrap.wrap(text, 140)[:3]), fontsize=5.5, color="0.4",
+             ha="left", va="bottom")
 
 
 def save(fig, path_noext):
@@ -88,7 +98,7 @@ def plot_compare(args):
         hi = [fnum(r["mission_time_ci_hi_s"]) for r in rows]
         err = [[max(0, a - b) if not math.isnan(b) else 0 for a, b in zip(y, lo)],
                [max(0, b - a) if not math.isnan(b) else 0 for a, b in zip(y, hi)]]
-        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=so)
+        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=short(so, solvers))
     ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
     if not xs_are_k:
         ax.set_xticks(range(len(scen)))
@@ -111,7 +121,7 @@ def plot_compare(args):
         hi = [fnum(r["success_ci_hi"]) for r in rows]
         xs = [j + i * width for j in range(len(rows))]
         ax.bar(xs, y, width, yerr=[[max(0, a - b) for a, b in zip(y, lo)], [max(0, b - a) for a, b in zip(y, hi)]],
-               capsize=2, label=so)
+               capsize=2, label=short(so, solvers))
     ax.set_xticks([j + 0.4 - width / 2 for j in range(len(scen))])
     ax.set_xticklabels(scen, fontsize=7)
     ax.set_ylim(0, 1.05)
@@ -157,12 +167,12 @@ def plot_compare(args):
         idx = [k for k in range(len(gts)) if k in served_at]
         ax.scatter([gts[k][0] for k in idx], [gts[k][1] for k in idx], marker="^", s=36, zorder=5,
                    c=[served_at[k] for k in idx], cmap=cm.viridis, norm=norm, edgecolors="k",
-                   linewidths=0.6, label=f"GT (colour: when {by} served it)")
+                   linewidths=0.6, label=f"GT (colour: when {short(by, solvers)} served it)")
         miss = [k for k in range(len(gts)) if k not in served_at]
         if miss:
             ax.scatter([gts[k][0] for k in miss], [gts[k][1] for k in miss], marker="^", s=36,
                        zorder=5, facecolors="none", edgecolors="tab:red",
-                       label=f"GT not served by {by}")
+                       label=f"GT not served by {short(by, solvers)}")
     else:
         ax.scatter([g[0] for g in gts], [g[1] for g in gts], marker="^", c="tab:red", s=25,
                    zorder=5, label="GT")
@@ -173,8 +183,9 @@ def plot_compare(args):
         t = [fnum(p["time_s"]) for p in pts]
         for j in range(len(x) - 1):
             ax.plot(x[j:j + 2], y[j:j + 2], styles[i % 4], color=cm.viridis(norm(t[j])), lw=1.6)
-        ax.plot([], [], styles[i % 4], color="k", label=f"{so} ({t[-1]:.0f} s)")
-        ax3.plot(x, y, z, styles[i % 4], label=f"{so} ({t[-1]:.0f} s)")
+        lab = f"{short(so, solvers)} ({t[-1]:.0f} s{'' if pts[-1].get('served') == str(len(gts)) else ', not all served'})"
+        ax.plot([], [], styles[i % 4], color="k", label=lab)
+        ax3.plot(x, y, z, styles[i % 4], label=lab)
         ax.plot(x[0], y[0], "ko", ms=5)
     ax3.scatter([g[0] for g in gts], [g[1] for g in gts], [0] * len(gts), marker="^", c="tab:red")
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cm.viridis), ax=ax, fraction=0.04, label="mission time (s)")
