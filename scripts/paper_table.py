@@ -58,6 +58,13 @@ def main():
     tr = os.path.join(out, "train", "K25", "train.csv")
     s = settle_episode(tr) if os.path.exists(tr) else None
     print(f"| training settles after (episodes) | about 6000 | {s if s is not None else 'n/a'} |")
+    runs_csv = os.path.join(out, "compare", "runs.csv")
+    if os.path.exists(runs_csv):
+        served = [num(r["served"]) for r in read(runs_csv)
+                  if r["K"] == k and r["solver"].split(":")[0] == "ddpg"]
+        if served:
+            print(f"| GTs served by DDPG, mean over {len(served)} realizations | {k} (all) | "
+                  f"{sum(served) / len(served):.1f} |")
     sr = by.get((k, "ddpg"))
     if sr:
         print(f"| DDPG success rate over {sr['runs']} realizations | all GTs served (Fig. 2) | "
