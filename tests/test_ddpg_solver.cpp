@@ -32,16 +32,20 @@ ddpg::TrainOptions quick(int episodes) {
 }
 }  // namespace
 
-TEST(DdpgSolver, BeatsRandomClearlyOnASmallScenario) {
+// The given DDPG spec and random actions on 25 realizations of the small scenario.
+static harness::CompareResult small_against_random(const std::string& ddpg) {
   harness::CompareConfig cfg;
   cfg.scenarios = {small()};
   cfg.scenario_labels = {"small"};
-  cfg.solvers = harness::parse_solver_list(
-      "ddpg:episodes=150:warmup=500:cache_dir=:models_dir=:progress=false,random");
+  cfg.solvers = harness::parse_solver_list(ddpg + ":cache_dir=:models_dir=:progress=false,random");
   cfg.realizations = 25;
   cfg.jobs = 1;
   cfg.progress = false;
-  const auto r = harness::run_compare(cfg);
+  return harness::run_compare(cfg);
+}
+
+TEST(DdpgSolver, BeatsRandomClearlyOnASmallScenario) {
+  const auto r = small_against_random("ddpg:episodes=150:warmup=500");
   ASSERT_EQ(r.summary.size(), 2u);
   const auto& d = r.summary[0];
   const auto& rnd = r.summary[1];
@@ -52,15 +56,7 @@ TEST(DdpgSolver, BeatsRandomClearlyOnASmallScenario) {
 }
 
 TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
-  harness::CompareConfig cfg;
-  cfg.scenarios = {small()};
-  cfg.scenario_labels = {"small"};
-  cfg.solvers = harness::parse_solver_list(
-      "ddpg:episodes=400:envs=4:warmup=500:cache_dir=:models_dir=:progress=false,random");
-  cfg.realizations = 25;
-  cfg.jobs = 1;
-  cfg.progress = false;
-  const auto r = harness::run_compare(cfg);
+  const auto r = small_against_random("ddpg:episodes=400:envs=4:warmup=500");
   ASSERT_EQ(r.summary.size(), 2u);
   // Measured: 24/25 against random's 16/25 (400 episodes with 4 environments make about as
   // many updates as 100 with one).

@@ -113,22 +113,7 @@ CompareConfig small_config(int jobs, const std::string& out) {
 }
 
 std::vector<std::vector<std::string>> read_csv(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(test::slurp(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> f;
-    std::string cur;
-    bool q = false;
-    for (char c : line) {
-      if (c == '"') q = !q;
-      else if (c == ',' && !q) f.push_back(cur), cur.clear();
-      else cur += c;
-    }
-    f.push_back(cur);
-    rows.push_back(f);
-  }
-  return rows;
+  return test::read_csv_rows(path);
 }
 
 // runs.csv without its wall-clock columns (prepare_s, plan_s, act_s, decision_us).
