@@ -163,8 +163,8 @@ nlohmann::json Trainer::base_identity() const {
 
 nlohmann::json Trainer::identity() const {
   nlohmann::json id = base_identity();
-  // Only a non-default value is written, so that files of envs = 1 (all files before this
-  // option existed) keep their identity and their model keys.
+  // These two are written only when not at their default, so that a training using neither
+  // option has the same identity (and model key) as before the options existed.
   if (o_.envs != 1) id["envs"] = o_.envs;
   const auto& ns = o_.agent.noise_scale;
   if (ns.size() > 1 && ns[1] != 1.0f) id["pitch_noise"] = ns[1];
