@@ -118,6 +118,29 @@ TEST(Env, BoundaryAndBuildingsCancelTheMove) {
   EXPECT_THROW(e.step({1, 0, INFINITY}), std::invalid_argument);
 }
 
+// A step is one straight flight: a 50 m move whose landing point is clear but whose path
+// crosses a 20 m wide tower is cancelled (README: the SPEC checks only the landing point).
+TEST(Env, AMoveThroughABuildingIsCancelled) {
+  World w(los_only_params(1), city::City(1000.0, {{500, 400, 520, 600, 150}}, {{900, 900}}));
+  env::Env e(w.p, w.city, w.model);
+  EXPECT_TRUE(e.admissible({535, 500, 100}));  // the landing point alone is clear
+  e.reset({0, {485, 500, 100}, 1});
+  auto s = e.step({20, kPi / 2, 0});  // 485 -> 535 at 100 m: through the 150 m tower
+  EXPECT_FALSE(s.moved);
+  EXPECT_EQ(s.position.x, 485.0);
+  EXPECT_EQ(e.metrics().violations, 1);
+  EXPECT_EQ(e.metrics().flight_distance_m, 0.0);
+  s = e.step({20, kPi / 2, kPi / 2});  // along the wall (+y), never touching it
+  EXPECT_TRUE(s.moved);
+  // Over a lower roof the same jump is fine; grazing the roof (closed box) is not.
+  World low(los_only_params(1), city::City(1000.0, {{500, 400, 520, 600, 90}}, {{900, 900}}));
+  env::Env f(low.p, low.city, low.model);
+  f.reset({0, {485, 500, 100}, 1});
+  EXPECT_TRUE(f.step({20, kPi / 2, 0}).moved);
+  EXPECT_FALSE(f.admissible_move({485, 500, 95}, {535, 500, 85}));  // 88 m at the far edge of the 90 m roof
+  EXPECT_TRUE(f.admissible_move({485, 500, 100}, {485, 500, 100}));  // hovering
+}
+
 TEST(Env, GroupsSplitWhenMoreGtsWakeThanAntennas) {
   auto p = los_only_params(3);
   p.channel.antennas = 2;

@@ -111,6 +111,32 @@ TEST(Hover, LosOnlyRolloutOfThePlanServesEveryGt) {
   }
 }
 
+// The shared follower flies around a tower taller than the flight band that stands between
+// it and its waypoint: no step meets the tower (the environment would cancel it) and the GT
+// behind it is served.
+TEST(Follower, GoesAroundATowerInItsWay) {
+  auto p = params("paper", 1);
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const city::City c(1000.0, {{500, 300, 520, 700, 300}}, {{700, 500}});
+  const channel::ChannelModel m(p, c);
+  env::Env e(p, c, m);
+  env::Realization real;
+  real.start = {300, 500, 100};
+  const Route route{{{700, 500, 100}, {0}}};
+  const auto res = env::rollout(e, real, follow_route(route));
+  ASSERT_TRUE(res.metrics.success);
+  EXPECT_EQ(res.metrics.violations, 0);
+  for (size_t i = 1; i < res.trajectory.size(); ++i) {
+    const Vec3 a = res.trajectory[i - 1].position, b = res.trajectory[i].position;
+    EXPECT_TRUE(c.los(a, b)) << "step " << i;
+  }
+  // It went around an end of the tower (the only way to see the GT behind it).
+  const bool around = std::any_of(res.trajectory.begin(), res.trajectory.end(), [](const auto& t) {
+    return t.position.y > 700 || t.position.y < 300;
+  });
+  EXPECT_TRUE(around);
+}
+
 TEST(Hover, TourIsNeverWorseThanTheStartingOrderAndExactForFewPoints) {
   int compared = 0;
   for (int K = 3; K <= 9; ++K)

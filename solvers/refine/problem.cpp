@@ -5,6 +5,8 @@
 #include <limits>
 #include <numbers>
 
+#include "tdctm/channel/channel.hpp"
+
 namespace tdctm::refine::detail {
 
 namespace {
@@ -75,8 +77,8 @@ double Problem::flight_time(const double* x, double* grad) const {
   return t;
 }
 
-// The value follows channel::zf_group_snr step for step (Gram matrix, Cholesky with the same
-// singularity test, trace(G^-1) = ||L^-1||_F^2), so it agrees with it to rounding. Gradient:
+// The value follows channel::zf_group_snr step for step (the same channel::gram_cholesky,
+// then trace(G^-1) = ||L^-1||_F^2), so it agrees with it to rounding. Gradient:
 // with G = H H^H and T = trace(G^-1), dT = -trace(G^-2 dG) = -2 Re trace(H^H G^-2 dH). Row k of
 // H is a_k exp(j pi m theta_k), so dH[k][m] = H[k][m] (d ln a_k + j pi m d theta_k) and
 //   dT = -2 sum_k ( (G^-1)_kk d ln a_k - pi Im(S_k) d theta_k ),
@@ -104,28 +106,8 @@ double Problem::group_hover(int gi, const Vec3& q, double* grad3) const {
       dth_[3 * k + 2] = -c3 * diff.z;
     }
   }
-  // Gram matrix, lower triangle, then Cholesky in place (as zf_group_snr).
-  double dmax = 0;
-  for (int i = 0; i < K; ++i)
-    for (int j = 0; j <= i; ++j) {
-      cd s = 0;
-      for (int m = 0; m < N; ++m) s += h_[i * N + m] * std::conj(h_[j * N + m]);
-      gram_[i * K + j] = s;
-      if (i == j) dmax = std::max(dmax, s.real());
-    }
-  if (!(dmax > 0) || !std::isfinite(dmax)) return kInf;
-  for (int j = 0; j < K; ++j) {
-    double dj = gram_[j * K + j].real();
-    for (int p = 0; p < j; ++p) dj -= std::norm(gram_[j * K + p]);
-    if (!(dj > 1e-12 * dmax)) return kInf;
-    const double ljj = std::sqrt(dj);
-    gram_[j * K + j] = ljj;
-    for (int i = j + 1; i < K; ++i) {
-      cd s = gram_[i * K + j];
-      for (int p = 0; p < j; ++p) s -= gram_[i * K + p] * std::conj(gram_[j * K + p]);
-      gram_[i * K + j] = s / ljj;
-    }
-  }
+  // Gram matrix and its Cholesky factor, as in zf_group_snr; singular: no finite hover time.
+  if (!channel::gram_cholesky(h_.data(), K, N, gram_.data())) return kInf;
   // L^-1 (lower), column by column; T = ||L^-1||_F^2.
   double tr = 0;
   for (int c = 0; c < K; ++c)

@@ -133,8 +133,8 @@ ServiceWorkspace::ServiceWorkspace(int gts, int n_t)
       linv(static_cast<size_t>(n_t) * n_t),
       antennas(n_t) {}
 
-double zf_group_snr(const cd* h, int k, int n_t, cd* gram, cd* linv) {
-  // Gram matrix G = H H^H (k x k, Hermitian), lower triangle.
+bool gram_cholesky(const cd* h, int k, int n_t, cd* gram) {
+  // Gram matrix G = H H^H, lower triangle.
   double dmax = 0;
   for (int i = 0; i < k; ++i)
     for (int j = 0; j <= i; ++j) {
@@ -143,13 +143,13 @@ double zf_group_snr(const cd* h, int k, int n_t, cd* gram, cd* linv) {
       gram[i * k + j] = s;
       if (i == j) dmax = std::max(dmax, s.real());
     }
-  if (!(dmax > 0) || !std::isfinite(dmax)) return 0.0;
-  // Cholesky G = L L^H in place (lower triangle); a pivot below 1e-12 of the largest diagonal
-  // means H H^H is numerically singular.
+  if (!(dmax > 0) || !std::isfinite(dmax)) return false;
+  // Cholesky in place (lower triangle); a pivot below 1e-12 of the largest diagonal means
+  // H H^H is numerically singular.
   for (int j = 0; j < k; ++j) {
     double d = gram[j * k + j].real();
     for (int p = 0; p < j; ++p) d -= std::norm(gram[j * k + p]);
-    if (!(d > 1e-12 * dmax)) return 0.0;
+    if (!(d > 1e-12 * dmax)) return false;
     const double ljj = std::sqrt(d);
     gram[j * k + j] = ljj;
     for (int i = j + 1; i < k; ++i) {
@@ -158,6 +158,11 @@ double zf_group_snr(const cd* h, int k, int n_t, cd* gram, cd* linv) {
       gram[i * k + j] = s / ljj;
     }
   }
+  return true;
+}
+
+double zf_group_snr(const cd* h, int k, int n_t, cd* gram, cd* linv) {
+  if (!gram_cholesky(h, k, n_t, gram)) return 0.0;
   // trace(G^-1) = ||L^-1||_F^2; L^-1 by forward substitution, column by column.
   double tr = 0;
   for (int c = 0; c < k; ++c) {

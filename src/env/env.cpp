@@ -51,6 +51,10 @@ bool Env::admissible(const Vec3& q) const {
   return !city_->inside_building(q);
 }
 
+bool Env::admissible_move(const Vec3& from, const Vec3& to) const {
+  return admissible(to) && city_->los(from, to);
+}
+
 void Env::reset(const Realization& r) {
   real_ = r;
   q_ = r.start;
@@ -95,7 +99,7 @@ const StepInfo& Env::step(const Action& a) {
                   q_.z + m * std::cos(phi)};
   ++n_;
   info_.n = n_;
-  info_.moved = admissible(next);
+  info_.moved = admissible_move(q_, next);
   if (info_.moved) {
     metrics_.flight_distance_m += dist(q_, next);
     q_ = next;

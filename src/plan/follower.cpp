@@ -31,26 +31,50 @@ Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a) {
           q.z + m * std::cos(a.phi)};
 }
 
-// The action toward target; if its landing point is inside a building (possible only where
-// roofs reach the flight band), the first admissible of: climb, then headings turned by
-// +-30, +-60, ... degrees. A planner that avoids buildings never needs this.
-env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target) {
+// The action toward target; if its flight would meet a building (possible only where roofs
+// reach the flight band), the first admissible of: a climb (at most to z_max), then headings
+// turned by 30, 60, ..., 180 degrees. The first blocked step takes the smaller turn, either
+// side; from then on the follower keeps to that side until the direct step is clear again (a
+// "bug" wall-follower: alternating sides zig-zags in place along a long wall). `side` is that
+// memory (0: not avoiding). A planner that avoids buildings never needs this.
+env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target, int& side) {
   const env::Action a = step_toward(e, q, target);
-  if (a.v == 0 || e.admissible(landing(e, q, a))) return a;
-  const double vmax = e.params().uav.max_speed_mps;
-  const env::Action up{vmax, 0.0, a.theta};
-  if (e.admissible(landing(e, q, up))) return up;
-  for (int t = 1; t <= 6; ++t)
-    for (int sgn : {1, -1}) {
-      env::Action b{vmax, 3.14159265358979323846 / 2, a.theta + sgn * t * 0.5235987755982988};
-      if (e.admissible(landing(e, q, b))) return b;
-    }
+  if (a.v == 0 || e.admissible_move(q, landing(e, q, a))) {
+    side = 0;
+    return a;
+  }
+  const auto& u = e.params().uav;
+  const double climb = std::min(u.max_speed_mps, (u.z_max_m - q.z) / u.flight_time_s);
+  if (climb > 0) {
+    const env::Action up{climb, 0.0, a.theta};
+    if (e.admissible_move(q, landing(e, q, up))) return up;
+  }
+  constexpr double kStep = 0.5235987755982988;  // 30 degrees
+  auto turned = [&](int t, int sgn) {
+    return env::Action{u.max_speed_mps, 3.14159265358979323846 / 2, a.theta + sgn * t * kStep};
+  };
+  if (side == 0) {
+    for (int t = 1; t <= 6; ++t)
+      for (int sgn : {1, -1})
+        if (const auto b = turned(t, sgn); e.admissible_move(q, landing(e, q, b))) {
+          side = sgn;
+          return b;
+        }
+    return a;
+  }
+  for (int sgn : {side, -side})
+    for (int t = 1; t <= 6; ++t)
+      if (const auto b = turned(t, sgn); e.admissible_move(q, landing(e, q, b))) {
+        side = sgn;
+        return b;
+      }
   return a;
 }
 
 struct FollowerState {
   Route route;
   size_t next = 0;
+  int side = 0;  // safe_step's wall-following side
 };
 }  // namespace
 
@@ -70,7 +94,7 @@ env::Policy follow_route(Route route) {
       }
       break;
     }
-    if (st->next < r.size()) return safe_step(e, q, r[st->next].position);
+    if (st->next < r.size()) return safe_step(e, q, r[st->next].position, st->side);
     // Route done: the nearest unserved GT, at the current altitude.
     double best = std::numeric_limits<double>::infinity();
     Vec3 target = q;
@@ -81,7 +105,7 @@ env::Policy follow_route(Route route) {
       const double d2 = dist2(q, above);
       if (d2 < best) best = d2, target = above;
     }
-    return safe_step(e, q, target);
+    return safe_step(e, q, target, st->side);
   };
 }
 

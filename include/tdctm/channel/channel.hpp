@@ -106,6 +106,12 @@ ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, 
                     const double* rho1, const double* snr_gain, int count, std::uint64_t fading_seed, std::uint64_t n,
                     double file_bits, double bandwidth_hz);
 
+// G = H H^H (k x k, Hermitian) of the channel rows H (k x N_t, row-major), factored in place
+// into its Cholesky factor G = L L^H: L is left in gram's lower triangle (row-major, k x k),
+// with a real diagonal. False when G is numerically singular (a pivot at or below 1e-12 of
+// the largest diagonal) or not finite; gram then holds no usable factor.
+bool gram_cholesky(const cd* h, int k, int n_t, cd* gram);
+
 // rho2 of a zero-forcing group with channel rows H (k x N_t, row-major, already scaled by
 // sqrt(P/sigma^2)): K_g / trace((H H^H)^-1); 0 when H H^H is singular. (SPEC 5.4: the paper's
 // normalisation gives every stream rho2 = P xi^2 / sigma^2 = this.)

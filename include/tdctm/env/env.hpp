@@ -92,6 +92,12 @@ class Env {
 
   // Whether q lies in the flight box and outside every building.
   bool admissible(const Vec3& q) const;
+  // Whether the straight flight from `from` (admissible) to `to` is allowed: `to` is
+  // admissible and the closed segment between them meets no building box. (SPEC 6 checks only
+  // the landing point; a 50 m step can then jump across a 46 m wide building. README, "Model
+  // decisions beyond the SPEC".) Only where roofs reach the flight band does the segment part
+  // cost anything: City::los stops at once on a segment above the tallest roof.
+  bool admissible_move(const Vec3& from, const Vec3& to) const;
 
  private:
   void write_observation();
