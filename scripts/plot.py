@@ -7,6 +7,7 @@
       DIR/fig_trajectories_3d.{png,svg}: the same in 3D
       DIR/fig_mission_time.{png,svg}: mean mission time against K with 95 % confidence bars
       DIR/fig_success.{png,svg}: success rate with its Wilson 95 % interval
+      DIR/fig_served.{png,svg}: share of GTs served against K (every run, failed ones too)
   scripts/plot.py train DIR [DIR ...] [--labels a,b] [--out PREFIX]
       accumulated reward per episode with a moving average
 
@@ -45,13 +46,21 @@ def short(so, solvers):
     return base if same == 1 else (so if len(so) <= 40 else so[:37] + "...")
 
 
+def caption_text(fig, text):
+    """A grey caption line (up to four) at the foot of the figure; returns the height it takes
+    as a fraction of the figure, for tight_layout's rect."""
+    # About 0.62 em per character: wrap to the figure's width so that no line is cut off.
+    width = max(40, int(fig.get_figwidth() * 72 / (5.5 * 0.62)) - 4)
+    lines = textwrap.wrap(text, width)[:4]
+    fig.text(0.01, 0.005, "\n".join(lines), fontsize=5.5, color="0.4", ha="left", va="bottom")
+    return 0.01 + len(lines) * 7.0 / (fig.get_figheight() * 72)
+
+
 def caption(fig, meta):
     cmd = meta.get("command", "")
     commit = meta.get("git_commit", "?")
-    hashes = ", ".join(s.get("scenario_hash", "") for s in meta.get("scenarios", [])[:4])
-    text = f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}"
-    fig.text(0.01, 0.005, "\n".join(textwrap.wrap(text, 140)[:3]), fontsize=5.5, color="0.4",
-             ha="left", va="bottom")
+    hashes = ", ".join(s.get("scenario_hash", "") for s in meta.get("scenarios", []))
+    return caption_text(fig, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}")
 
 
 def save(fig, path_noext):
@@ -99,6 +108,12 @@ def plot_compare(args):
         err = [[max(0, a - b) if not math.isnan(b) else 0 for a, b in zip(y, lo)],
                [max(0, b - a) if not math.isnan(b) else 0 for a, b in zip(y, hi)]]
         ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=short(so, solvers))
+    # A solver without a single successful run has no point here: say so on the figure.
+    never = [short(so, solvers) for so in solvers
+             if all(math.isnan(fnum(r["mission_time_mean_s"])) for r in summary if r["solver"] == so)]
+    if never:
+        ax.text(0.99, 0.02, f"no successful run: {', '.join(never)} (see fig_served)",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.3")
     ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
     if not xs_are_k:
         ax.set_xticks(range(len(scen)))
@@ -107,8 +122,7 @@ def plot_compare(args):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title("Mission completion time (successful runs)")
-    caption(fig, meta)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
     save(fig, os.path.join(d, "fig_mission_time"))
 
     # Success rates.
@@ -126,10 +140,39 @@ def plot_compare(args):
     ax.set_xticklabels(scen, fontsize=7)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("success rate (Wilson 95 % CI)")
-    ax.legend(fontsize=7)
-    caption(fig, meta)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    ax.set_xlabel("scenario")
+    # Above the axes: the bars reach 1 in every group, so no corner inside is free.
+    ax.legend(fontsize=7, ncol=4, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
     save(fig, os.path.join(d, "fig_success"))
+
+    # Share of GTs served, every run (a failed mission still serves some): mean and 95 % CI.
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for so in solvers:
+        pts = []
+        for sc in scen:
+            f = [fnum(r["served"]) / fnum(r["gts"]) for r in runs
+                 if r["solver"] == so and r["scenario"] == sc and r.get("status") == "ok"]
+            if not f:
+                continue
+            m = sum(f) / len(f)
+            sd = math.sqrt(sum((v - m) ** 2 for v in f) / (len(f) - 1)) if len(f) > 1 else 0.0
+            k = next(r["K"] for r in summary if r["scenario"] == sc)
+            pts.append((int(k) if xs_are_k else scen.index(sc), m, 1.96 * sd / math.sqrt(len(f))))
+        if pts:
+            ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
+                        marker="o", capsize=3, label=short(so, solvers))
+    ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
+    if not xs_are_k:
+        ax.set_xticks(range(len(scen)))
+        ax.set_xticklabels(scen, rotation=30, fontsize=7)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("share of GTs served, mean (95 % CI)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("GTs served within N_max steps (every run)")
+    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
+    save(fig, os.path.join(d, "fig_served"))
 
     if not args.city:
         return
@@ -191,8 +234,7 @@ def plot_compare(args):
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cm.viridis), ax=ax, fraction=0.04, label="mission time (s)")
     ax.legend(fontsize=7, loc="upper right")
     ax.set_title(f"Trajectories, {label}, realization {args.realization} (start: black dot)")
-    caption(fig, meta)
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
     save(fig, os.path.join(d, "fig_trajectories_2d"))
     ax3.set_xlabel("x (m)")
     ax3.set_ylabel("y (m)")
@@ -205,11 +247,11 @@ def plot_compare(args):
 def plot_train(args):
     labels = args.labels.split(",") if args.labels else [os.path.basename(os.path.normpath(x)) for x in args.dirs]
     fig, ax = plt.subplots(figsize=(6.5, 4))
-    meta = {}
+    metas = []
     for d, lab in zip(args.dirs, labels):
         rows = read_csv(os.path.join(d, "train.csv"))
         if os.path.exists(os.path.join(d, "meta.json")):
-            meta = json.load(open(os.path.join(d, "meta.json")))
+            metas.append(json.load(open(os.path.join(d, "meta.json"))))
         ep = [int(r["episode"]) for r in rows]
         rw = [fnum(r["reward"]) for r in rows]
         w = max(1, min(100, len(rw) // 10))
@@ -221,10 +263,17 @@ def plot_train(args):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     ax.set_title("DDPG training: accumulated reward per episode")
-    if meta:
-        fig.text(0.01, 0.005, f"tdctm commit {meta.get('git_commit', '?')}; world {meta.get('world_hash', '?')}; "
-                 f"{meta.get('command', '')}", fontsize=6, color="0.4")
-    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    bottom = 0.03
+    if len(metas) == 1:
+        m = metas[0]
+        bottom = caption_text(fig, f"tdctm commit {m.get('git_commit', '?')}; world {m.get('world_hash', '?')}; "
+                                   f"{m.get('command', '')}")
+    elif metas:
+        commits = ", ".join(dict.fromkeys(m.get("git_commit", "?") for m in metas))
+        worlds = ", ".join(m.get("world_hash", "?") for m in metas)
+        bottom = caption_text(fig, f"tdctm commit {commits}; worlds {worlds} ({', '.join(labels)}); "
+                                   "each run's command is in its meta.json")
+    fig.tight_layout(rect=(0, bottom, 1, 1))
     save(fig, args.out or os.path.join(args.dirs[0], "fig_training"))
 
 

@@ -76,6 +76,7 @@ def main():
                     ("fig_trajectories_3d", "Fig. 2: trajectories in 3D"),
                     ("fig_mission_time", "Fig. 3(a): mean mission time against K, 95 % confidence bars"),
                     ("fig_training", "Fig. 3(b): accumulated reward against episode, per K"),
+                    ("fig_served", "share of GTs served against K, every run (failed missions too)"),
                     ("fig_success", "success rates, Wilson 95 % intervals")]:
         if os.path.exists(os.path.join(out, "compare", f + ".png")):
             L.append(f"- {what}: [PNG](compare/{f}.png), [SVG](compare/{f}.svg)")

@@ -8,7 +8,7 @@ bash "$(dirname "$0")/../scripts/reproduce" --quick --out "$out"
 fail() { echo "Reproduce.Quick: $*" >&2; exit 1; }
 for f in compare/runs.csv compare/summary.csv compare/summary.md compare/meta.json \
          compare/results.sqlite paper_vs_ours.md meta.json README.md train/K10/train.csv train/K25/train.csv \
-         compare/fig_mission_time.png compare/fig_mission_time.svg compare/fig_success.png \
+         compare/fig_mission_time.png compare/fig_mission_time.svg compare/fig_success.png compare/fig_served.png \
          compare/fig_trajectories_2d.png compare/fig_trajectories_3d.svg compare/fig_training.png; do
   [ -s "$out/$f" ] || fail "missing or empty: $f"
 done
