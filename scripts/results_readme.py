@@ -46,6 +46,34 @@ def main():
              "for every solver\n")
     L.append("## The paper's claims and ours\n")
     L.append(open(os.path.join(out, "paper_vs_ours.md")).read().strip() + "\n")
+    # Fig. 3(a) as a table: one row per K, one column per solver.
+    runs = list(csv.DictReader(open(os.path.join(out, "compare", "runs.csv"))))
+    solvers = list(dict.fromkeys(base(r) for r in rows))
+    L.append("## Mission time against K (Fig. 3(a) as a table)\n")
+    L.append("Mean mission time in s over successful runs [95 % CI]; where a solver completed no "
+             "mission, the mean number of GTs it served instead.\n")
+    L.append("| K | " + " | ".join(solvers) + " |")
+    L.append("| --- |" + " --- |" * len(solvers))
+    for k in ks:
+        cells = []
+        for so in solvers:
+            r = next((r for r in rows if int(r["K"]) == k and base(r) == so), None)
+            if r is None:
+                cells.append("")
+                continue
+            m = num(r["mission_time_mean_s"])
+            if not math.isnan(m):
+                c = f"{m:.1f} [{num(r['mission_time_ci_lo_s']):.1f}, {num(r['mission_time_ci_hi_s']):.1f}]"
+                if num(r["success_rate"]) < 1:
+                    c += f" ({r['successes']}/{r['runs']} succeeded)"
+            else:
+                served = [num(x["served"]) for x in runs
+                          if int(x["K"]) == k and base(x) == so and x["status"] == "ok"]
+                c = (f"0/{r['runs']} succeeded; served {sum(served) / len(served):.1f} of {k}"
+                     if served else f"0/{r['runs']} succeeded")
+            cells.append(c)
+        L.append(f"| {k} | " + " | ".join(cells) + " |")
+    L.append("")
     L.append("## What the data say\n")
     for k in ks:
         at = {base(r): r for r in rows if int(r["K"]) == k}
