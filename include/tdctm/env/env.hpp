@@ -65,7 +65,8 @@ class Env {
   Env(const scenario::Params& p, const city::City& city, const channel::ChannelModel& model);
 
   void reset(const Realization& r);
-  // Plays one step. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
+  // Plays one step. The move is cancelled (a violation) unless admissible_move(position,
+  // landing point) holds. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
   // infinite component throws std::invalid_argument (a caller error) and changes nothing. A
   // non-finite hover time (a woken GT without a usable channel) throws std::runtime_error
   // and ends the episode.
