@@ -78,4 +78,32 @@ BENCHMARK(BM_EnvStep)
     ->Args({200, 144, 0})
     ->Args({40, 2500, 0});
 
+// The same in the high-rise preset, where roofs reach the flight band: every move's segment is
+// checked against the buildings (Env::admissible_move), and many moves are cancelled.
+static void BM_EnvStepHighRise(benchmark::State& st) {
+  World w;
+  w.p = scenario::load_scenario("");
+  scenario::apply_preset(w.p, "high-rise");
+  w.p.gts.count = static_cast<int>(st.range(0));
+  w.city = std::make_unique<city::City>(w.p);
+  w.model = std::make_unique<channel::ChannelModel>(w.p, *w.city);
+  env::Env e(w.p, *w.city, *w.model);
+  int ep = 0;
+  e.reset(env::make_realization(w.p, *w.city, ep));
+  util::Rng r(7);
+  std::vector<env::Action> acts(1024);
+  for (auto& a : acts) a = {r.uniform(10, 20), r.uniform(1.2, 1.9), r.uniform(0, 6.28)};
+  size_t i = 0;
+  double cancelled = 0;
+  for (auto _ : st) {
+    const auto& s = e.step(acts[i++ & 1023]);
+    cancelled += !s.moved;
+    if (s.done) e.reset(env::make_realization(w.p, *w.city, ++ep));
+  }
+  // Share of the steps whose move was cancelled.
+  st.counters["cancelled"] = benchmark::Counter(cancelled, benchmark::Counter::kAvgIterations);
+  st.SetItemsProcessed(st.iterations());
+}
+BENCHMARK(BM_EnvStepHighRise)->ArgName("K")->Arg(40);
+
 BENCHMARK_MAIN();
