@@ -69,6 +69,27 @@ def main():
     if sr:
         print(f"| DDPG success rate over {sr['runs']} realizations | all GTs served (Fig. 2) | "
               f"{num(sr['success_rate']):.2f} [{num(sr['success_ci_lo']):.2f}, {num(sr['success_ci_hi']):.2f}] |")
+    # Fig. 3(b) per K: where the training curve settles, and how much it serves by then.
+    ks = sorted({int(r["K"]) for r in rows})
+    trained = [kk for kk in ks if os.path.exists(os.path.join(out, "train", f"K{kk}", "train.csv"))]
+    if trained:
+        print("\nDDPG training per K (Fig. 3(b); the paper: settles after about 6000 episodes and then "
+              "serves every GT):\n")
+        print("| K | settles after (episodes) | GTs served per training episode: episodes 1-100 / "
+              "2901-3000 / 5901-6000 / last 100 | evaluation: GTs served (mean), success |")
+        print("| --- | --- | --- | --- |")
+        runs = read(runs_csv) if os.path.exists(runs_csv) else []
+        for kk in trained:
+            tr = read(os.path.join(out, "train", f"K{kk}", "train.csv"))
+            def served_at(end):
+                w = tr[max(0, end - 100):end]
+                return f"{sum(num(x['served']) for x in w) / len(w):.1f}" if w else "-"
+            s = settle_episode(os.path.join(out, "train", f"K{kk}", "train.csv"))
+            ev = [num(r["served"]) for r in runs if r["K"] == str(kk) and r["solver"].split(":")[0] == "ddpg"]
+            sr = by.get((str(kk), "ddpg"))
+            evs = (f"{sum(ev) / len(ev):.1f} of {kk}, {sr['successes']}/{sr['runs']}" if ev and sr else "-")
+            print(f"| {kk} | {s if s is not None else 'n/a'} | {served_at(100)} / {served_at(3000)} / "
+                  f"{served_at(6000)} / {served_at(len(tr))} | {evs} |")
 
 
 if __name__ == "__main__":
