@@ -75,13 +75,17 @@ def main():
     if trained:
         print("\nDDPG training per K (Fig. 3(b); the paper: settles after about 6000 episodes and then "
               "serves every GT):\n")
-        print("| K | settles after (episodes) | GTs served per training episode: episodes 1-100 / "
-              "2901-3000 / 5901-6000 / last 100 | evaluation: GTs served (mean), success |")
+        print("| K | settles after (episodes) | GTs served per training episode, mean of 100: "
+              "episodes 1-100 / 2901-3000 / 5901-6000 / last 100 (\"-\" where the run is shorter) | "
+              "evaluation: GTs served (mean), success |")
         print("| --- | --- | --- | --- |")
         runs = read(runs_csv) if os.path.exists(runs_csv) else []
         for kk in trained:
             tr = read(os.path.join(out, "train", f"K{kk}", "train.csv"))
             def served_at(end):
+                # The 100 episodes ending at `end`; "-" when the run is shorter than that.
+                if end > len(tr):
+                    return "-"
                 w = tr[max(0, end - 100):end]
                 return f"{sum(num(x['served']) for x in w) / len(w):.1f}" if w else "-"
             s = settle_episode(os.path.join(out, "train", f"K{kk}", "train.csv"))

@@ -151,8 +151,10 @@ def plot_compare(args):
     for so in solvers:
         pts = []
         for sc in scen:
+            # Every run, errors included (a run that threw keeps what it served until then),
+            # as in results_readme.py and paper_table.py.
             f = [fnum(r["served"]) / fnum(r["gts"]) for r in runs
-                 if r["solver"] == so and r["scenario"] == sc and r.get("status") == "ok"]
+                 if r["solver"] == so and r["scenario"] == sc]
             if not f:
                 continue
             m = sum(f) / len(f)

@@ -48,16 +48,19 @@ def main():
     L.append(open(os.path.join(out, "paper_vs_ours.md")).read().strip() + "\n")
     # Fig. 3(a) as a table: one row per K, one column per solver.
     runs = list(csv.DictReader(open(os.path.join(out, "compare", "runs.csv"))))
-    solvers = list(dict.fromkeys(base(r) for r in rows))
+    # Columns by full solver spec (two option sets of one solver are two columns), labelled by
+    # the bare name where it is unique.
+    solvers = list(dict.fromkeys(r["solver"] for r in rows))
+    label = lambda so: so.split(":")[0] if sum(o.split(":")[0] == so.split(":")[0] for o in solvers) == 1 else so
     L.append("## Mission time against K (Fig. 3(a) as a table)\n")
     L.append("Mean mission time in s over successful runs [95 % CI]; where a solver completed no "
              "mission, the mean number of GTs it served instead.\n")
-    L.append("| K | " + " | ".join(solvers) + " |")
+    L.append("| K | " + " | ".join(label(so) for so in solvers) + " |")
     L.append("| --- |" + " --- |" * len(solvers))
     for k in ks:
         cells = []
         for so in solvers:
-            r = next((r for r in rows if int(r["K"]) == k and base(r) == so), None)
+            r = next((r for r in rows if int(r["K"]) == k and r["solver"] == so), None)
             if r is None:
                 cells.append("")
                 continue
@@ -67,8 +70,7 @@ def main():
                 if num(r["success_rate"]) < 1:
                     c += f" ({r['successes']}/{r['runs']} succeeded)"
             else:
-                served = [num(x["served"]) for x in runs
-                          if int(x["K"]) == k and base(x) == so and x["status"] == "ok"]
+                served = [num(x["served"]) for x in runs if int(x["K"]) == k and x["solver"] == so]
                 c = (f"0/{r['runs']} succeeded; served {sum(served) / len(served):.1f} of {k}"
                      if served else f"0/{r['runs']} succeeded")
             cells.append(c)

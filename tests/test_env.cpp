@@ -138,6 +138,8 @@ TEST(Env, AMoveThroughABuildingIsCancelled) {
   f.reset({0, {485, 500, 100}, 1});
   EXPECT_TRUE(f.step({20, kPi / 2, 0}).moved);
   EXPECT_FALSE(f.admissible_move({485, 500, 95}, {535, 500, 85}));  // 88 m at the far edge of the 90 m roof
+  EXPECT_FALSE(f.admissible_move({485, 500, 90}, {535, 500, 90}));  // level with the roof: touches it
+  EXPECT_TRUE(f.admissible_move({485, 500, 90.001}, {535, 500, 90.001}));
   EXPECT_TRUE(f.admissible_move({485, 500, 100}, {485, 500, 100}));  // hovering
 }
 

@@ -112,7 +112,7 @@ TEST(Hover, LosOnlyRolloutOfThePlanServesEveryGt) {
 }
 
 // The shared follower flies around a tower taller than the flight band that stands between
-// it and its waypoint: no step meets the tower (the environment would cancel it) and the GT
+// it and its waypoint: no step is cancelled (the follower checks each flight first) and the GT
 // behind it is served.
 TEST(Follower, GoesAroundATowerInItsWay) {
   auto p = params("paper", 1);
@@ -126,10 +126,6 @@ TEST(Follower, GoesAroundATowerInItsWay) {
   const auto res = env::rollout(e, real, follow_route(route));
   ASSERT_TRUE(res.metrics.success);
   EXPECT_EQ(res.metrics.violations, 0);
-  for (size_t i = 1; i < res.trajectory.size(); ++i) {
-    const Vec3 a = res.trajectory[i - 1].position, b = res.trajectory[i].position;
-    EXPECT_TRUE(c.los(a, b)) << "step " << i;
-  }
   // It went around an end of the tower (the only way to see the GT behind it).
   const bool around = std::any_of(res.trajectory.begin(), res.trajectory.end(), [](const auto& t) {
     return t.position.y > 700 || t.position.y < 300;

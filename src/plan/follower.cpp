@@ -32,11 +32,14 @@ Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a) {
 }
 
 // The action toward target; if its flight would meet a building (possible only where roofs
-// reach the flight band), the first admissible of: a climb (at most to z_max), then headings
-// turned by 30, 60, ..., 180 degrees. The first blocked step takes the smaller turn, either
-// side; from then on the follower keeps to that side until the direct step is clear again (a
-// "bug" wall-follower: alternating sides zig-zags in place along a long wall). `side` is that
-// memory (0: not avoiding). A planner that avoids buildings never needs this.
+// reach the flight band), the first admissible of: a climb of at least 1 m (at most to z_max),
+// then headings turned by 30, 60, ..., 180 degrees at full speed, then the same at 1/2 and 1/4
+// speed (streets can be narrower than a full step). The first blocked step takes the smaller
+// turn, either side; from then on the follower keeps to that side until the direct step is
+// clear again or the target changes (a "bug" wall-follower: alternating sides zig-zags in
+// place along a long wall). `side` is that memory (0: not avoiding). If nothing is admissible
+// the direct action is returned and the environment cancels it. A planner that avoids
+// buildings never needs this.
 env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target, int& side) {
   const env::Action a = step_toward(e, q, target);
   if (a.v == 0 || e.admissible_move(q, landing(e, q, a))) {
@@ -44,38 +47,49 @@ env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target, int&
     return a;
   }
   const auto& u = e.params().uav;
-  const double climb = std::min(u.max_speed_mps, (u.z_max_m - q.z) / u.flight_time_s);
-  if (climb > 0) {
-    const env::Action up{climb, 0.0, a.theta};
+  // A hair under z_max, so that rounding cannot put the landing point above the box.
+  const double rise = std::min(u.max_speed_mps * u.flight_time_s, u.z_max_m - q.z - 1e-9);
+  if (rise >= 1.0) {
+    const env::Action up{rise / u.flight_time_s, 0.0, a.theta};
     if (e.admissible_move(q, landing(e, q, up))) return up;
   }
   constexpr double kStep = 0.5235987755982988;  // 30 degrees
-  auto turned = [&](int t, int sgn) {
-    return env::Action{u.max_speed_mps, 3.14159265358979323846 / 2, a.theta + sgn * t * kStep};
-  };
-  if (side == 0) {
-    for (int t = 1; t <= 6; ++t)
-      for (int sgn : {1, -1})
+  for (double v : {u.max_speed_mps, u.max_speed_mps / 2, u.max_speed_mps / 4}) {
+    auto turned = [&](int t, int sgn) {
+      return env::Action{v, 3.14159265358979323846 / 2, a.theta + sgn * t * kStep};
+    };
+    if (side == 0) {
+      for (int t = 1; t <= 6; ++t)
+        for (int sgn : {1, -1})
+          if (const auto b = turned(t, sgn); e.admissible_move(q, landing(e, q, b))) {
+            side = sgn;
+            return b;
+          }
+      continue;
+    }
+    for (int sgn : {side, -side})
+      for (int t = 1; t <= 6; ++t)
         if (const auto b = turned(t, sgn); e.admissible_move(q, landing(e, q, b))) {
           side = sgn;
           return b;
         }
-    return a;
   }
-  for (int sgn : {side, -side})
-    for (int t = 1; t <= 6; ++t)
-      if (const auto b = turned(t, sgn); e.admissible_move(q, landing(e, q, b))) {
-        side = sgn;
-        return b;
-      }
   return a;
 }
 
 struct FollowerState {
   Route route;
   size_t next = 0;
-  int side = 0;  // safe_step's wall-following side
+  int side = 0;          // safe_step's wall-following side
+  long long target = -1;  // what side was kept for: waypoint i, or route.size() + GT k
 };
+
+// safe_step toward target; the wall-following side is forgotten when the target changes.
+env::Action step_for(FollowerState& st, const env::Env& e, const Vec3& q, const Vec3& target,
+                     long long id) {
+  if (id != st.target) st.side = 0, st.target = id;
+  return safe_step(e, q, target, st.side);
+}
 }  // namespace
 
 env::Policy follow_route(Route route) {
@@ -94,18 +108,20 @@ env::Policy follow_route(Route route) {
       }
       break;
     }
-    if (st->next < r.size()) return safe_step(e, q, r[st->next].position, st->side);
+    if (st->next < r.size())
+      return step_for(*st, e, q, r[st->next].position, static_cast<long long>(st->next));
     // Route done: the nearest unserved GT, at the current altitude.
     double best = std::numeric_limits<double>::infinity();
     Vec3 target = q;
+    int best_k = -1;
     for (int k = 0; k < e.gt_count(); ++k) {
       if (e.served(k)) continue;
       const Vec3 g = e.city().gt(k);
       const Vec3 above{g.x, g.y, q.z};
       const double d2 = dist2(q, above);
-      if (d2 < best) best = d2, target = above;
+      if (d2 < best) best = d2, target = above, best_k = k;
     }
-    return safe_step(e, q, target, st->side);
+    return step_for(*st, e, q, target, static_cast<long long>(r.size()) + best_k);
   };
 }
 
