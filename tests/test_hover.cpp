@@ -133,6 +133,39 @@ TEST(Follower, GoesAroundATowerInItsWay) {
   EXPECT_TRUE(around);
 }
 
+// A waypoint on a face of the flight box (a scan lane's end at x = 0, a flight at z_max) is
+// reached in the fewest steps: no step toward it lands outside the box by a rounding error
+// (which used to send the follower zig-zagging, 22 s per Scan mission at K = 25).
+TEST(Follower, ReachesWaypointsOnTheFlightBoxInTheFewestSteps) {
+  auto p = params("paper", 1);
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const city::City c(1000.0, {}, {{999, 999}});  // far away: never served before the end
+  const channel::ChannelModel m(p, c);
+  env::Env e(p, c, m);
+  const double step = p.uav.max_speed_mps * p.uav.flight_time_s;
+  int tried = 0;
+  for (const Vec3 goal : {Vec3{0, 700, 125}, Vec3{0, 300, 90}, Vec3{400, 0, 125}, Vec3{1000, 650, 80}}) {
+    for (int i = 0; i < 8; ++i) {
+      const double a = 0.3 + 0.17 * i, r = 73.0 + 11.0 * i;
+      const Vec3 start{goal.x + r * std::cos(a) * (goal.x > 500 ? -1 : 1),
+                       goal.y + r * std::sin(a) * (goal.y > 500 ? -1 : 1),
+                       std::clamp(goal.z - 10.0 + i, 75.0, 125.0)};
+      env::Realization real;
+      real.start = start;
+      e.reset(real);
+      const Route route{{goal, {}}, {{goal.x, goal.y, 100}, {}}};
+      auto pol = follow_route(route);
+      const int fewest = static_cast<int>(std::ceil(dist(start, goal) / step - 1e-9));
+      int n = 0;
+      while (dist(e.position(), goal) > 1e-6 && n < 50) e.step(pol(e)), ++n;
+      EXPECT_EQ(n, fewest) << "goal " << goal.x << "," << goal.y << "," << goal.z << " start " << i;
+      EXPECT_EQ(e.metrics().violations, 0);
+      ++tried;
+    }
+  }
+  EXPECT_EQ(tried, 32);
+}
+
 TEST(Hover, TourIsNeverWorseThanTheStartingOrderAndExactForFewPoints) {
   int compared = 0;
   for (int K = 3; K <= 9; ++K)

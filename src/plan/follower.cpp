@@ -10,9 +10,13 @@ namespace tdctm::plan {
 env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target) {
   const auto& p = e.params();
   const double D = p.city.area_m;
-  target.x = std::clamp(target.x, 0.0, D);
-  target.y = std::clamp(target.y, 0.0, D);
-  target.z = std::clamp(target.z, p.uav.z_min_m, p.uav.z_max_m);
+  // Clamped 0.1 um inside the box: a step aimed at a point on its face (a scan lane's end at
+  // x = 0, a flight at z_max) would otherwise land outside it by a rounding error and be
+  // cancelled. The waypoint still counts as reached (within 1e-6 m).
+  constexpr double kIn = 1e-7;
+  target.x = std::clamp(target.x, kIn, D - kIn);
+  target.y = std::clamp(target.y, kIn, D - kIn);
+  target.z = std::clamp(target.z, p.uav.z_min_m + kIn, p.uav.z_max_m - kIn);
   const Vec3 d = target - q;
   const double len = norm(d);
   if (len < 1e-9) return {0.0, 0.0, 0.0};

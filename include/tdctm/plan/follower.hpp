@@ -16,7 +16,8 @@ struct Waypoint {
 using Route = std::vector<Waypoint>;
 
 // The action that flies straight from q toward target at up to v_max, stopping on it if it is
-// closer than one step (v_max * delta_ft). The target is first clamped into the flight box.
+// closer than one step (v_max * delta_ft). The target is first clamped into the flight box,
+// 0.1 um inside it.
 env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target);
 
 // A policy that flies `route` in order (skipping waypoints whose GTs are all served), then,
