@@ -49,11 +49,9 @@ static void BM_LosQuery(benchmark::State& st) {
 }
 BENCHMARK(BM_LosQuery)->Arg(144)->Arg(2500);
 
-// One step of a UAV wandering through the city (a fixed pseudo-random action sequence);
-// the episode restarts when done. items/s = environment steps per second on one core.
-static void BM_EnvStep(benchmark::State& st) {
-  const auto w = make_world(static_cast<int>(st.range(0)), static_cast<int>(st.range(1)),
-                            st.range(2) != 0);
+// Steps a UAV wandering through w's city (a fixed pseudo-random action sequence) once per
+// benchmark iteration; the episode restarts when done. Returns how many moves were cancelled.
+static double wander(benchmark::State& st, const World& w) {
   env::Env e(w.p, *w.city, *w.model);
   int ep = 0;
   e.reset(env::make_realization(w.p, *w.city, ep));
@@ -61,11 +59,20 @@ static void BM_EnvStep(benchmark::State& st) {
   std::vector<env::Action> acts(1024);
   for (auto& a : acts) a = {r.uniform(10, 20), r.uniform(1.2, 1.9), r.uniform(0, 6.28)};
   size_t i = 0;
+  double cancelled = 0;
   for (auto _ : st) {
     const auto& s = e.step(acts[i++ & 1023]);
+    cancelled += !s.moved;
     if (s.done) e.reset(env::make_realization(w.p, *w.city, ++ep));
   }
   st.SetItemsProcessed(st.iterations());
+  return cancelled;
+}
+
+// One environment step; items/s = environment steps per second on one core.
+static void BM_EnvStep(benchmark::State& st) {
+  wander(st, make_world(static_cast<int>(st.range(0)), static_cast<int>(st.range(1)),
+                        st.range(2) != 0));
 }
 BENCHMARK(BM_EnvStep)
     ->ArgNames({"K", "buildings", "rician"})
@@ -87,22 +94,8 @@ static void BM_EnvStepHighRise(benchmark::State& st) {
   w.p.gts.count = static_cast<int>(st.range(0));
   w.city = std::make_unique<city::City>(w.p);
   w.model = std::make_unique<channel::ChannelModel>(w.p, *w.city);
-  env::Env e(w.p, *w.city, *w.model);
-  int ep = 0;
-  e.reset(env::make_realization(w.p, *w.city, ep));
-  util::Rng r(7);
-  std::vector<env::Action> acts(1024);
-  for (auto& a : acts) a = {r.uniform(10, 20), r.uniform(1.2, 1.9), r.uniform(0, 6.28)};
-  size_t i = 0;
-  double cancelled = 0;
-  for (auto _ : st) {
-    const auto& s = e.step(acts[i++ & 1023]);
-    cancelled += !s.moved;
-    if (s.done) e.reset(env::make_realization(w.p, *w.city, ++ep));
-  }
   // Share of the steps whose move was cancelled.
-  st.counters["cancelled"] = benchmark::Counter(cancelled, benchmark::Counter::kAvgIterations);
-  st.SetItemsProcessed(st.iterations());
+  st.counters["cancelled"] = benchmark::Counter(wander(st, w), benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_EnvStepHighRise)->ArgName("K")->Arg(40);
 

@@ -85,6 +85,21 @@ def draw_city(ax, city):
     return sm
 
 
+def finish_against_k(fig, ax, xs_are_k, scen, ylabel, title, meta, path_noext):
+    """Axes labels, grid, legend, title and caption of a figure against K (or the scenario
+    label), then saves it."""
+    ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
+    if not xs_are_k:
+        ax.set_xticks(range(len(scen)))
+        ax.set_xticklabels(scen, rotation=30, fontsize=7)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title)
+    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
+    save(fig, path_noext)
+
+
 def plot_compare(args):
     d = args.dir
     meta = json.load(open(os.path.join(d, "meta.json")))
@@ -114,16 +129,8 @@ def plot_compare(args):
     if never:
         ax.text(0.99, 0.02, f"no successful run: {', '.join(never)} (see fig_served)",
                 transform=ax.transAxes, ha="right", va="bottom", fontsize=7, color="0.3")
-    ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
-    if not xs_are_k:
-        ax.set_xticks(range(len(scen)))
-        ax.set_xticklabels(scen, rotation=30, fontsize=7)
-    ax.set_ylabel("mean mission time (s), 95 % CI")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title("Mission completion time (successful runs)")
-    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
-    save(fig, os.path.join(d, "fig_mission_time"))
+    finish_against_k(fig, ax, xs_are_k, scen, "mean mission time (s), 95 % CI",
+                     "Mission completion time (successful runs)", meta, os.path.join(d, "fig_mission_time"))
 
     # Success rates.
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -164,17 +171,9 @@ def plot_compare(args):
         if pts:
             ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
                         marker="o", capsize=3, label=short(so, solvers))
-    ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
-    if not xs_are_k:
-        ax.set_xticks(range(len(scen)))
-        ax.set_xticklabels(scen, rotation=30, fontsize=7)
     ax.set_ylim(0, 1.05)
-    ax.set_ylabel("share of GTs served, mean (95 % CI)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title("GTs served within N_max steps (every run)")
-    fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
-    save(fig, os.path.join(d, "fig_served"))
+    finish_against_k(fig, ax, xs_are_k, scen, "share of GTs served, mean (95 % CI)",
+                     "GTs served within N_max steps (every run)", meta, os.path.join(d, "fig_served"))
 
     if not args.city:
         return
