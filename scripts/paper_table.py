@@ -44,31 +44,48 @@ def main():
     d_aco = t(k, "aco") - t(k, "ddpg")
     d_scan = t(k, "scan") - t(k, "ddpg")
     f = lambda v: "n/a (no successful run)" if math.isnan(v) else f"{v:.1f}"
-    print(f"DDPG trained {episodes} episodes per K (the paper: 8000)"
-          + (f", with options beyond the paper's: {opts}" if opts else ", with the paper's settings")
-          + ".\n")
-    print("| claim (K = 25 unless stated) | paper | ours |")
-    print("| --- | --- | --- |")
-    print(f"| DRL-TDCTM saves against ACO (s) | 80.3 | {f(d_aco)} |")
-    print(f"| DRL-TDCTM saves against Scan (s) | 291.5 | {f(d_scan)} |")
-    print(f"| mean mission time, DDPG / ACO / Scan (s) | not given | {f(t(k, 'ddpg'))} / {f(t(k, 'aco'))} / {f(t(k, 'scan'))} |")
-    for extra in ("ompl", "ompl+ipopt"):
+    # The paper's own Algorithm 1 (profile=paper), where it was trained: compare-paper/.
+    pp = os.path.join(out, "compare-paper", "summary.csv")
+    paper = next((r for r in read(pp) if r["K"] == k and "profile=paper" in r["solver"]), None) \
+        if os.path.exists(pp) else None
+    pt = num(paper["mission_time_mean_s"]) if paper else math.nan
+    print(f"DDPG (the default profile) trained {episodes} episodes per K (the paper: 8000)"
+          + (f", with options: {opts}" if opts else "")
+          + "; `ddpg:profile=paper` is the paper's Algorithm 1 exactly"
+          + (f", trained 8000 episodes at K = {paper['K']}" if paper else "") + ".\n")
+    print("| claim (K = 25 unless stated) | paper | ours: ddpg (default profile) | ours: ddpg:profile=paper |")
+    print("| --- | --- | --- | --- |")
+    pa = f(t(k, "aco") - pt) if paper else "not run"
+    ps = f(t(k, "scan") - pt) if paper else "not run"
+    print(f"| DRL-TDCTM saves against ACO (s) | 80.3 | {f(d_aco)} | {pa} |")
+    print(f"| DRL-TDCTM saves against Scan (s) | 291.5 | {f(d_scan)} | {ps} |")
+    print(f"| mean mission time, DDPG / ACO / Scan (s) | not given | {f(t(k, 'ddpg'))} / {f(t(k, 'aco'))} / {f(t(k, 'scan'))} | "
+          + (f"{f(pt)} / - / -" if paper else "not run") + " |")
+    if paper:
+        print(f"| missions completed of {paper['runs']} | all (Fig. 2) | "
+              f"{by[(k, 'ddpg')]['successes'] if (k, 'ddpg') in by else '-'} | {paper['successes']} |")
+    for extra in ("greedy", "ompl", "ompl+ipopt"):
         if (k, extra) in by:
-            print(f"| mean mission time, {extra} (s) | (not in the paper) | {f(t(k, extra))} |")
+            print(f"| mean mission time, {extra} (s) | (not in the paper) | {f(t(k, extra))} | |")
     tr = os.path.join(out, "train", "K25", "train.csv")
     s = settle_episode(tr) if os.path.exists(tr) else None
-    print(f"| training settles after (episodes) | about 6000 | {s if s is not None else 'n/a'} |")
+    trp = os.path.join(out, "train", "K25-paper", "train.csv")
+    sp = settle_episode(trp) if os.path.exists(trp) else None
+    print(f"| training settles after (episodes; accumulated paper reward) | about 6000 | "
+          f"{s if s is not None else 'n/a'} | {sp if sp is not None else 'n/a'} |")
     runs_csv = os.path.join(out, "compare", "runs.csv")
     if os.path.exists(runs_csv):
         served = [num(r["served"]) for r in read(runs_csv)
                   if r["K"] == k and r["solver"].split(":")[0] == "ddpg"]
         if served:
             print(f"| GTs served by DDPG, mean over {len(served)} realizations | {k} (all) | "
-                  f"{sum(served) / len(served):.1f} |")
+                  f"{sum(served) / len(served):.1f} | |")
     sr = by.get((k, "ddpg"))
     if sr:
         print(f"| DDPG success rate over {sr['runs']} realizations | all GTs served (Fig. 2) | "
-              f"{num(sr['success_rate']):.2f} [{num(sr['success_ci_lo']):.2f}, {num(sr['success_ci_hi']):.2f}] |")
+              f"{num(sr['success_rate']):.2f} [{num(sr['success_ci_lo']):.2f}, {num(sr['success_ci_hi']):.2f}] | "
+              + (f"{num(paper['success_rate']):.2f} [{num(paper['success_ci_lo']):.2f}, {num(paper['success_ci_hi']):.2f}]"
+                 if paper else "") + " |")
     # Fig. 3(b) per K: where the training curve settles, and how much it serves by then.
     ks = sorted({int(r["K"]) for r in rows})
     trained = [kk for kk in ks if os.path.exists(os.path.join(out, "train", f"K{kk}", "train.csv"))]

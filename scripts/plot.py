@@ -9,7 +9,8 @@
       DIR/fig_success.{png,svg}: success rate with its Wilson 95 % interval
       DIR/fig_served.{png,svg}: share of GTs served against K (every run, failed ones too)
   scripts/plot.py train DIR [DIR ...] [--labels a,b] [--out PREFIX]
-      accumulated reward per episode with a moving average
+      share of training episodes completed and of GTs served against episodes and wall time,
+      and the noise-free evaluation (success, GTs served) on the fixed held-out starts
 
 CITY.json is `tdctm city --json` of the same scenario (buildings and GTs).
 """
@@ -245,25 +246,71 @@ def plot_compare(args):
     save(fig3, os.path.join(d, "fig_trajectories_3d"))
 
 
+def moving(xs, w):
+    out, acc = [], 0.0
+    for i, x in enumerate(xs):
+        acc += x
+        if i >= w:
+            acc -= xs[i - w]
+        out.append(acc / min(i + 1, w))
+    return out
+
+
 def plot_train(args):
+    """Learning curves a reader can judge: success and GTs served per training episode (with
+    exploration noise) against episodes and against wall time, and the noise-free evaluation
+    on the fixed held-out starts (eval.csv)."""
     labels = args.labels.split(",") if args.labels else [os.path.basename(os.path.normpath(x)) for x in args.dirs]
-    fig, ax = plt.subplots(figsize=(6.5, 4))
+    fig, axs = plt.subplots(2, 2, figsize=(9.5, 6.5))
+    (a_succ, a_served), (a_wall, a_eval) = axs
     metas = []
     for d, lab in zip(args.dirs, labels):
         rows = read_csv(os.path.join(d, "train.csv"))
         if os.path.exists(os.path.join(d, "meta.json")):
             metas.append(json.load(open(os.path.join(d, "meta.json"))))
+        if not rows:
+            continue
+        k = None
+        if metas and "params" in metas[-1]:
+            k = metas[-1]["params"].get("gts", {}).get("count")
         ep = [int(r["episode"]) for r in rows]
-        rw = [fnum(r["reward"]) for r in rows]
-        w = max(1, min(100, len(rw) // 10))
-        ma = [sum(rw[max(0, i - w + 1):i + 1]) / (i + 1 - max(0, i - w + 1)) for i in range(len(rw))]
-        line, = ax.plot(ep, rw, alpha=0.2, lw=0.6)
-        ax.plot(ep, ma, color=line.get_color(), lw=1.6, label=f"{lab} (moving average of {w})")
-    ax.set_xlabel("episode")
-    ax.set_ylabel("accumulated reward")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title("DDPG training: accumulated reward per episode")
+        succ = [1.0 if r["success"] == "1" else 0.0 for r in rows]
+        served = [int(r["served"]) / k if k else int(r["served"]) for r in rows]
+        wall = [fnum(r["wall_s"]) / 60 for r in rows]
+        w = max(1, min(100, len(rows) // 10))
+        line, = a_succ.plot(ep, moving(succ, w), lw=1.4, label=lab)
+        col = line.get_color()
+        a_served.plot(ep, moving(served, w), lw=1.4, color=col, label=lab)
+        a_wall.plot(wall, moving(succ, w), lw=1.4, color=col, label=lab)
+        ev_path = os.path.join(d, "eval.csv")
+        if os.path.exists(ev_path):
+            ev = read_csv(ev_path)
+            if ev:
+                e_ep = [int(r["episode"]) for r in ev]
+                a_eval.plot(e_ep, [fnum(r["success_rate"]) for r in ev], lw=1.4, color=col, label=f"{lab}: success")
+                if "served_mean" in ev[0] and k:
+                    a_eval.plot(e_ep, [fnum(r["served_mean"]) / k for r in ev], lw=1.0, ls="--", color=col,
+                                label=f"{lab}: GTs served")
+        a_succ.set_title(f"training episodes completed (moving mean of {w})", fontsize=9)
+    a_succ.set_xlabel("episode")
+    a_succ.set_ylabel("share of episodes completed")
+    a_served.set_xlabel("episode")
+    a_served.set_ylabel("share of GTs served per episode")
+    a_served.set_title("GTs served per training episode", fontsize=9)
+    a_wall.set_xlabel("training wall time (min)")
+    a_wall.set_ylabel("share of episodes completed")
+    a_wall.set_title("completed against wall time", fontsize=9)
+    a_eval.set_xlabel("episode")
+    a_eval.set_ylabel("share (noise-free actor)")
+    a_eval.set_title("evaluation on fixed held-out starts", fontsize=9)
+    for ax in axs.flat:
+        ax.grid(alpha=0.3)
+        ax.set_ylim(-0.03, 1.03)
+    handles, labs = a_succ.get_legend_handles_labels()
+    if len(handles) > 1:
+        a_succ.legend(fontsize=6)
+    a_eval.legend(fontsize=6)
+    fig.suptitle("DDPG training", fontsize=11)
     bottom = 0.03
     if len(metas) == 1:
         m = metas[0]
@@ -271,10 +318,9 @@ def plot_train(args):
                                    f"{m.get('command', '')}")
     elif metas:
         commits = ", ".join(dict.fromkeys(m.get("git_commit", "?") for m in metas))
-        worlds = ", ".join(m.get("world_hash", "?") for m in metas)
-        bottom = caption_text(fig, f"tdctm commit {commits}; worlds {worlds} ({', '.join(labels)}); "
-                                   "each run's command is in its meta.json")
-    fig.tight_layout(rect=(0, bottom, 1, 1))
+        bottom = caption_text(fig, f"tdctm commit {commits}; {', '.join(labels)}; "
+                                   "each run's command and world are in its meta.json")
+    fig.tight_layout(rect=(0, bottom, 1, 0.97))
     save(fig, args.out or os.path.join(args.dirs[0], "fig_training"))
 
 

@@ -38,10 +38,15 @@ def main():
     L.append(f"- K: {', '.join(map(str, ks))}" +
              ("" if ks == full else f" (a partial run: the paper's Fig. 3(a) has K = {', '.join(map(str, full))})"))
     ep = meta["ddpg_episodes_per_K"]
-    L.append(f"- DDPG: {ep} training episodes per K" +
+    L.append(f"- DDPG (`ddpg`, the default profile `tdctm`; its options beyond the paper are listed by "
+             f"`tdctm solvers` and in the top README): {ep} training episodes per K" +
              (" (the paper's 8000)" if ep == 8000 else " (**fewer than the paper's 8000**)") +
-             (f"; options beyond the paper's: `{meta['ddpg_options_beyond_paper']}`"
-              if meta["ddpg_options_beyond_paper"] else "; the paper's settings"))
+             (f"; more options: `{meta['ddpg_options_beyond_paper']}`"
+              if meta["ddpg_options_beyond_paper"] else ""))
+    if meta.get("paper_profile_K"):
+        L.append(f"- The paper's Algorithm 1 exactly (`ddpg:profile=paper`): trained "
+                 f"{meta.get('paper_profile_episodes')} episodes at K = "
+                 f"{', '.join(map(str, meta['paper_profile_K']))}, compared in `compare-paper/`")
     L.append(f"- Realizations per K: {meta['realizations']} (start position and fading seed), the same "
              "for every solver\n")
     L.append("## The paper's claims and ours\n")
@@ -85,6 +90,11 @@ def main():
             L.append(f"- K = {k}: the fastest solver that completed every mission is **{best}** "
                      f"({num(ok[best]['mission_time_mean_s']):.1f} s mean).")
         d = at.get("ddpg")
+        if d and "aco" in at and "greedy" in at and num(d["success_rate"]) > 0:
+            dt, at_, gt = (num(x["mission_time_mean_s"]) for x in (d, at["aco"], at["greedy"]))
+            L.append(f"- K = {k}: DDPG {d['successes']}/{d['runs']} missions, {dt:.1f} s mean; "
+                     f"{'below' if dt < at_ else 'above'} ACO ({at_:.1f} s) and "
+                     f"{'below' if dt < gt else 'above'} greedy ({gt:.1f} s).")
         if d:
             sr = num(d["success_rate"])
             if sr == 0:
@@ -99,13 +109,21 @@ def main():
             L.append(f"- K = {k}: Scan minus ACO is {num(at['scan']['mission_time_mean_s']) - num(at['aco']['mission_time_mean_s']):.1f} s"
                      + (" (the paper implies 211.2 s at K = 25: 291.5 - 80.3)." if k == 25 else "."))
     L.append("")
+    if os.path.exists(os.path.join(out, "compare-paper", "summary.md")):
+        L.append("## The paper's Algorithm 1 (`ddpg:profile=paper`) beside the default profile\n")
+        L.append("The same realizations; `compare-paper/` holds its runs and trajectories.\n")
+        L.append(open(os.path.join(out, "compare-paper", "summary.md")).read().strip() + "\n")
+    if os.path.exists(os.path.join(out, "ablation", "README.md")):
+        L.append("## Ablation and seeds (`scripts/ablation`)\n")
+        txt = open(os.path.join(out, "ablation", "README.md")).read().strip().split("\n", 1)[1]
+        L.append(txt.replace("](", "](ablation/") + "\n")
     L.append("## Every solver\n")
     L.append(open(os.path.join(out, "compare", "summary.md")).read().strip() + "\n")
     L.append("## Figures\n")
     for f, what in [("fig_trajectories_2d", "Fig. 2: trajectories from above (GTs coloured by when they were served)"),
                     ("fig_trajectories_3d", "Fig. 2: trajectories in 3D"),
                     ("fig_mission_time", "Fig. 3(a): mean mission time against K, 95 % confidence bars"),
-                    ("fig_training", "Fig. 3(b): accumulated reward against episode, per K"),
+                    ("fig_training", "Fig. 3(b), as curves a reader can judge: share of training episodes completed and of GTs served against episodes and wall time, and the noise-free evaluation on fixed held-out starts, per K (and the paper profile)"),
                     ("fig_served", "share of GTs served against K, every run (failed missions too)"),
                     ("fig_success", "success rates, Wilson 95 % intervals")]:
         if os.path.exists(os.path.join(out, "compare", f + ".png")):

@@ -5,5 +5,6 @@ tdctm_solver(aco)
 tdctm_solver(ddpg)
 tdctm_solver(random)
 tdctm_solver(ompl)
+tdctm_solver(greedy)
 # Libraries used by solvers, without a registration of their own.
 tdctm_solver_lib(refine)

@@ -397,6 +397,33 @@ TEST(Agent, LearnsOneStepBandit) {
 // Q of a constant reward 1 with gamma 0.5: 1 if every step is terminal, 1 / (1 - 0.5) = 2 if
 // none is (bootstrapping through the target networks). Actions cover the whole box so that the
 // critic is not queried outside its data.
+// TD3's target smoothing follows the per-output noise scale: with pitch_noise = 0.25 the
+// pitch target jitters by 0.25 x sigma and is clipped at 0.25 x clip. (Before the fix all three
+// outputs got sigma 0.2 and clip 0.5, +-18 degrees of pitch at 1 sigma.)
+TEST(Agent, Td3TargetSmoothingFollowsTheNoiseScaleOfEachOutput) {
+  const Index n = 20000;
+  Matrix a_next = Matrix::Zero(3, n), out(3, n);
+  util::Rng rng(5, 1);
+  smooth_target_actions(a_next, {1.0f, 0.25f, 1.0f}, 0.2f, 0.5f, rng, out);
+  for (Index i = 0; i < 3; ++i) {
+    const float scale = i == 1 ? 0.25f : 1.0f;
+    double sum2 = 0, maxabs = 0;
+    for (Index j = 0; j < n; ++j) {
+      sum2 += double(out(i, j)) * out(i, j);
+      maxabs = std::max(maxabs, std::abs(double(out(i, j))));
+    }
+    const double sd = std::sqrt(sum2 / n);
+    // A normal clipped at 2.5 sigma keeps 99 % of its std.
+    EXPECT_NEAR(sd, 0.2 * scale, 0.01 * scale) << "output " << i;
+    EXPECT_LE(maxabs, 0.5 * scale + 1e-6) << "output " << i;
+  }
+  // Without a scale every output gets sigma, and the result stays inside [-1, 1].
+  Matrix edge = Matrix::Constant(3, 100, 0.95f);
+  smooth_target_actions(edge, {}, 0.2f, 0.5f, rng, out.leftCols(100));
+  EXPECT_LE(out.leftCols(100).maxCoeff(), 1.0f);
+  EXPECT_LT(out.leftCols(100).minCoeff(), 0.95f);
+}
+
 TEST(Agent, TerminalStopsBootstrapping) {
   for (bool done : {true, false}) {
     AgentOptions o = small_options();

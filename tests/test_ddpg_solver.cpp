@@ -64,6 +64,27 @@ TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
       << r.summary[0].successes << " vs " << r.summary[1].successes;
 }
 
+// K = 6 in a 500 m area with four buildings: the default profile completes the mission after
+// 300 episodes where the paper's Algorithm 1 (profile=paper), trained the same 300 episodes
+// with the same network, completes nothing (measured: 24/25 against 0/25; random actions 1/25,
+// greedy 25/25). Small networks (64 wide, batch 64) keep it to seconds.
+TEST(DdpgSolver, DefaultProfileLearnsWhereThePaperProfileDoesNot) {
+  harness::CompareConfig cfg;
+  cfg.scenarios = {scenario::parse_scenario(
+      "[city]\narea_m = 500.0\nbuildings_per_km2 = 16.0\n[gts]\ncount = 6\n", "six")};
+  cfg.scenario_labels = {"six"};
+  const std::string common = ":episodes=300:hidden=64:batch=64:warmup=500:cache_dir=:models_dir=:progress=false";
+  cfg.solvers = harness::parse_solver_list("ddpg" + common + ",ddpg:profile=paper" + common + ",random");
+  cfg.realizations = 25;
+  cfg.jobs = 1;
+  cfg.progress = false;
+  const auto r = harness::run_compare(cfg);
+  ASSERT_EQ(r.summary.size(), 3u);
+  EXPECT_GE(r.summary[0].successes, 20) << "default profile";
+  EXPECT_LE(r.summary[1].successes, 5) << "paper profile";
+  EXPECT_GE(r.summary[0].successes, r.summary[2].successes + 15) << "against random";
+}
+
 TEST(DdpgTrainer, SameSeedsSameTrainingBitForBit) {
   const env::World w(small());
   ddpg::Trainer a(w, quick(6), 7), b(w, quick(6), 7), c(w, quick(6), 8);
@@ -194,15 +215,17 @@ TEST(DdpgSolver, ReusesAMatchingActorAndRefusesAMismatchedOne) {
   const env::World w(small());
   ddpg::Trainer t(w, ddpg::TrainOptions{}, 1);
   t.run(harness::Budget(harness::Budget::kNoTimeLimit, 1), dir, false);
-  // The actor file of this world is used as given.
-  auto s = harness::registry().create({"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}}});
+  // The actor file of this world is used as given (it has the paper's state: profile=paper).
+  auto s = harness::registry().create(
+      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}, {"profile", "paper"}}});
   const auto sum = s->prepare(w, harness::Budget());
   EXPECT_NE(sum.message.find("using the given actor"), std::string::npos) << sum.message;
   env::Env e(w.params, w.city, w.model);
   const auto real = env::make_realization(w.params, w.city, 0);
   const auto r1 = env::rollout(e, real, s->episode(w, real).policy);
   // Identical decisions from a second load (save and load round trip of the actor).
-  auto s2 = harness::registry().create({"ddpg", {{"checkpoint", dir + "/checkpoint.bin"}, {"progress", "false"}}});
+  auto s2 = harness::registry().create(
+      {"ddpg", {{"checkpoint", dir + "/checkpoint.bin"}, {"progress", "false"}, {"profile", "paper"}}});
   s2->prepare(w, harness::Budget());
   const auto r2 = env::rollout(e, real, s2->episode(w, real).policy);
   ASSERT_EQ(r1.trajectory.size(), r2.trajectory.size());
@@ -211,7 +234,8 @@ TEST(DdpgSolver, ReusesAMatchingActorAndRefusesAMismatchedOne) {
   auto p4 = small();
   p4.gts.count = 4;
   const env::World w4(p4);
-  auto s3 = harness::registry().create({"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}}});
+  auto s3 = harness::registry().create(
+      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}, {"profile", "paper"}}});
   try {
     s3->prepare(w4, harness::Budget());
     FAIL();
@@ -227,6 +251,9 @@ TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptions
   o.envs = 2;
   o.episodes = 2;
   o.eval_every = 0;
+  // The default profile's state and action definition, so that its network fits.
+  o.learner.state = ddpg::StateKind::kNearest;
+  o.learner.action = ddpg::ActionKind::kCartesian;
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), dir, false);
   const auto models = dir + "/models";
@@ -254,4 +281,118 @@ TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptions
   auto s3 = harness::registry().create(
       {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}, {"episodes", "1"}}});
   EXPECT_EQ(s3->prepare(w4, harness::Budget()).message.find("shipped"), std::string::npos);
+}
+
+// An actor file of another state or action definition is refused by name, before its bytes
+// are read into a network of another shape: in preflight (the CLI's exit 2), and in prepare.
+TEST(DdpgSolver, RefusesAnActorOfAnotherStateDefinition) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  ddpg::Trainer t(w, quick(1), 1);  // the paper's state (2K + 4 = 10 inputs)
+  t.run(harness::Budget(), dir, false);
+  auto s = harness::registry().create(
+      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}}});  // state=nearest
+  const auto why = s->preflight(w);
+  EXPECT_NE(why.find("another state or action definition"), std::string::npos) << why;
+  EXPECT_NE(why.find("state is \"paper\" in the file, \"nearest\" here"), std::string::npos) << why;
+  EXPECT_THROW(s->prepare(w, harness::Budget()), std::runtime_error);
+  // The same file with the options it was trained with is accepted.
+  auto ok = harness::registry().create(
+      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}, {"profile", "paper"},
+                {"hidden", "64"}}});
+  EXPECT_EQ(ok->preflight(w), "");
+  // Through the CLI: exit 2 with one error line.
+  const auto sc = test::write_file(
+      "small_learner.toml", "[city]\narea_m = 300.0\nbuildings_per_km2 = 20.0\n[gts]\ncount = 3\n");
+  const auto r = test::run_tdctm("compare --solvers ddpg:checkpoint=" + dir + "/actor.bin --scenario " +
+                                 sc + " --realizations 1 --out " + dir + "/cmp");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("another state or action definition"), std::string::npos) << r.err;
+}
+
+// profile=paper is SPEC 7 exactly; the default profile differs only in named options; an
+// option given explicitly wins over its profile, wherever it stands in the list.
+TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
+  auto paper = harness::registry().create({"ddpg", {{"profile", "paper"}}});
+  const auto j = paper->options().to_json();
+  EXPECT_EQ(j["state"], "paper");
+  EXPECT_EQ(j["action"], "polar");
+  EXPECT_EQ(j["gamma"], 0.99);
+  EXPECT_EQ(j["critic_lr"], 1e-3);
+  EXPECT_EQ(j["actor_lr"], 1e-4);
+  EXPECT_EQ(j["envs"], 1);
+  EXPECT_EQ(j["shaping"], 0.0);
+  EXPECT_EQ(j["noise_min"], 0.0);
+  EXPECT_EQ(j["pitch_noise"], 1.0);
+  EXPECT_EQ(j["noise"], 0.6);
+  EXPECT_EQ(j["noise_decay"], 0.999);
+  EXPECT_EQ(j["episodes"], 8000);
+  EXPECT_EQ(j["batch"], 256);
+  EXPECT_EQ(j["hidden"], 200);
+  auto def = harness::registry().create({"ddpg", {}});
+  EXPECT_EQ(def->options().to_json()["profile"], "tdctm");
+  EXPECT_EQ(def->options().to_json()["state"], "nearest");
+  EXPECT_EQ(def->options().to_json()["action"], "cartesian");
+  for (const auto& order :
+       {std::vector<std::pair<std::string, std::string>>{{"gamma", "0.9"}, {"profile", "paper"}},
+        std::vector<std::pair<std::string, std::string>>{{"profile", "paper"}, {"gamma", "0.9"}}}) {
+    auto s = harness::registry().create({"ddpg", order});
+    EXPECT_EQ(s->options().to_json()["gamma"], 0.9);
+    EXPECT_EQ(s->options().to_json()["critic_lr"], 1e-3);
+  }
+  // The paper profile's training identity is the one files had before profiles existed.
+  const env::World w(small());
+  const auto id = ddpg::Trainer(w, ddpg::TrainOptions{}, 1).identity();
+  for (const char* k : {"state", "action", "shaping", "noise_min", "envs", "pitch_noise", "nearest"})
+    EXPECT_FALSE(id.contains(k)) << k;
+}
+
+// n-step returns: R = r_t + g r_{t+1} + g^2 r_{t+2} with s_{t+3}; at the end of the episode the
+// pending transitions get the rewards left, terminal after a completed mission, bootstrapping
+// with g^m after a truncation (the replay's done column holds 1 - g^(m-1)).
+TEST(NStepQueue, StoresNStepReturnsAndFlushesAtTheEnd) {
+  for (bool success : {true, false}) {
+    ddpg::AgentOptions o;
+    o.state_dim = 1;
+    o.action_dim = 1;
+    o.hidden = {4};
+    o.replay_capacity = 16;
+    o.warmup = 8;
+    o.gamma = 0.5f;
+    ddpg::DdpgAgent agent(o);
+    ddpg::NStepQueue q(3, 1, 1, 0.5f);
+    for (int t = 0; t < 5; ++t) {
+      const float s = float(t), a = 0.1f * t, r = float(t + 1), next = float(t + 1);
+      q.push(&s, &a, r, &next, t == 4, t == 4 && success, agent);
+      EXPECT_EQ(agent.replay().size(), t < 2 ? 0 : t < 4 ? t - 1 : 5) << t;
+    }
+    EXPECT_EQ(q.pending(), 0);
+    const auto& rp = agent.replay();
+    const float want_r[5] = {1 + 0.5f * 2 + 0.25f * 3, 2 + 0.5f * 3 + 0.25f * 4,
+                             3 + 0.5f * 4 + 0.25f * 5, 4 + 0.5f * 5, 5};
+    const float want_next[5] = {3, 4, 5, 5, 5};
+    const float want_done[5] = {0.75f, 0.75f, success ? 1 : 0.75f, success ? 1 : 0.5f, success ? 1 : 0};
+    for (int i = 0; i < 5; ++i) {
+      EXPECT_FLOAT_EQ(rp.states()(0, i), float(i));
+      EXPECT_FLOAT_EQ(rp.actions()(0, i), 0.1f * i);
+      EXPECT_FLOAT_EQ(rp.rewards()(0, i), want_r[i]) << i;
+      EXPECT_FLOAT_EQ(rp.next_states()(0, i), want_next[i]) << i;
+      EXPECT_FLOAT_EQ(rp.dones()(0, i), want_done[i]) << i << " success " << success;
+    }
+  }
+  // n = 1 stores each transition as it comes, done = 1 only for a completed mission.
+  ddpg::AgentOptions o;
+  o.state_dim = 1;
+  o.action_dim = 1;
+  o.hidden = {4};
+  o.replay_capacity = 4;
+  o.warmup = 2;
+  ddpg::DdpgAgent agent(o);
+  ddpg::NStepQueue q(1, 1, 1, 0.99f);
+  const float s = 0, a = 0, next = 1;
+  q.push(&s, &a, 2.0f, &next, false, false, agent);
+  q.push(&s, &a, 3.0f, &next, true, true, agent);
+  EXPECT_EQ(agent.replay().dones()(0, 0), 0.0f);
+  EXPECT_EQ(agent.replay().dones()(0, 1), 1.0f);
+  EXPECT_EQ(agent.replay().rewards()(0, 1), 3.0f);
 }

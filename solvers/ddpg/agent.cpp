@@ -368,6 +368,19 @@ DdpgAgent::DdpgAgent(const AgentOptions& options)
   }
 }
 
+void smooth_target_actions(const Matrix& a_next, const std::vector<float>& noise_scale,
+                           float sigma, float clip, util::Rng& rng, MatrixRef out) {
+  // The smoothing noise follows the per-output exploration scale, as the exploration does: a
+  // pitch explored with 0.25 x the noise is smoothed with 0.25 x the noise and clip too.
+  for (Index j = 0; j < out.cols(); ++j)
+    for (Index i = 0; i < out.rows(); ++i) {
+      const float scale = i < static_cast<Index>(noise_scale.size()) ? noise_scale[i] : 1.0f;
+      const float noise =
+          std::clamp(scale * sigma * static_cast<float>(rng.normal()), -scale * clip, scale * clip);
+      out(i, j) = std::clamp(a_next(i, j) + noise, -1.0f, 1.0f);
+    }
+}
+
 void DdpgAgent::act(const float* state, float* action_out) {
   const Eigen::Map<const Matrix> s(state, state_dim_, 1);
   const Matrix& a = forward(actor_, act_ws_, s);
@@ -376,15 +389,27 @@ void DdpgAgent::act(const float* state, float* action_out) {
 
 void DdpgAgent::act_explore(const float* state, float noise_std, float* action_out) {
   act(state, action_out);
+  add_noise(noise_std, action_out);
+}
+
+void DdpgAgent::add_noise(float noise_std, float* action) {
   for (Index i = 0; i < action_dim_; ++i) {
     const float scale = i < static_cast<Index>(options_.noise_scale.size()) ? options_.noise_scale[i] : 1.0f;
-    const float a = action_out[i] + scale * noise_std * static_cast<float>(explore_rng_.normal());
-    action_out[i] = std::clamp(a, -1.0f, 1.0f);
+    const float a = action[i] + scale * noise_std * static_cast<float>(explore_rng_.normal());
+    action[i] = std::clamp(a, -1.0f, 1.0f);
   }
 }
 
 void DdpgAgent::store(const float* state, const float* action, float reward,
                       const float* next_state, bool done) {
+  replay_.store(state, action, reward, next_state, done);
+}
+
+void DdpgAgent::store_n_step(const float* state, const float* action, float reward,
+                             const float* next_state, bool terminal, int m) {
+  // y = r + gamma (1 - done) Q': done = 1 - gamma^(m-1) gives gamma^m; m = 1 gives done = 0.
+  const float done =
+      terminal ? 1.0f : 1.0f - static_cast<float>(std::pow(double(options_.gamma), m - 1));
   replay_.store(state, action, reward, next_state, done);
 }
 
@@ -402,12 +427,8 @@ bool DdpgAgent::update() {
   const Matrix& a_next = forward(target_actor_, target_actor_ws_, target_in_.topRows(s_dim));
   auto a_target = target_in_.bottomRows(a_dim);
   if (td3) {
-    const float sigma = options_.target_noise_std, clip = options_.target_noise_clip;
-    for (Index j = 0; j < a_target.cols(); ++j)
-      for (Index i = 0; i < a_dim; ++i) {
-        const float noise = std::clamp(sigma * static_cast<float>(rng_.normal()), -clip, clip);
-        a_target(i, j) = std::clamp(a_next(i, j) + noise, -1.0f, 1.0f);
-      }
+    smooth_target_actions(a_next, options_.noise_scale, options_.target_noise_std,
+                          options_.target_noise_clip, rng_, a_target);
   } else {
     a_target = a_next;
   }

@@ -75,6 +75,12 @@ float critic_loss_and_grad(const Mlp& critic, MlpWorkspace& ws, const ConstMatri
 float actor_loss_and_grad(const Mlp& actor, MlpWorkspace& actor_ws, const Mlp& critic,
                           MlpWorkspace& critic_ws, MatrixRef critic_in, Matrix& dq);
 
+// TD3's target policy smoothing: out = clip(a_next + clip(N(0, (s_i sigma)^2), -s_i clip,
+// s_i clip), -1, 1) per output i, with s_i = noise_scale[i] (1 where absent), the scale of
+// that output's exploration noise. out may alias a block of another matrix.
+void smooth_target_actions(const Matrix& a_next, const std::vector<float>& noise_scale,
+                           float sigma, float clip, util::Rng& rng, MatrixRef out);
+
 // One agent is used by one thread at a time (its networks share one GEMM scratch). With OpenMP
 // its matrix products use Eigen::nbThreads() threads; results do not depend on that number.
 class DdpgAgent {
@@ -91,10 +97,17 @@ class DdpgAgent {
   void act(const float* state, float* action_out);
   // mu(state) + N(0, noise_std^2) per component, clipped to [-1, 1] (the agent's noise stream).
   void act_explore(const float* state, float noise_std, float* action_out);
+  // action += N(0, (noise_scale_i noise_std)^2) per component, clipped to [-1, 1].
+  void add_noise(float noise_std, float* action);
   // Adds a transition. done: next_state is a true terminal (mission complete), after which the
   // target does not bootstrap; a time-limit truncation is NOT done.
   void store(const float* state, const float* action, float reward, const float* next_state,
              bool done);
+  // An m-step transition (n-step returns): reward = r_t + gamma r_{t+1} + ... + gamma^(m-1)
+  // r_{t+m-1}, next_state = s_{t+m}; its target is reward + gamma^m Q'(s_{t+m}, mu'(s_{t+m})),
+  // or reward alone when `terminal` (the mission was completed within the m steps).
+  void store_n_step(const float* state, const float* action, float reward,
+                    const float* next_state, bool terminal, int m);
   // True once the buffer holds more than options().warmup transitions.
   bool ready() const;
   // If ready(): samples a batch, takes one critic step (both critics for TD3) towards

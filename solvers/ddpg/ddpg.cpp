@@ -10,6 +10,9 @@
 
 #include "ddpg/trainer.hpp"
 #include "tdctm/harness/solver.hpp"
+#include "tdctm/plan/coverage.hpp"
+#include "tdctm/plan/follower.hpp"
+#include "tdctm/plan/hover.hpp"
 
 #ifndef TDCTM_SOURCE_DIR_STR
 #define TDCTM_SOURCE_DIR_STR "."
@@ -68,11 +71,58 @@ class Ddpg final : public Solver {
     set_.add("pitch_noise", &pitch_noise_, 0, 10,
              "factor on the exploration noise of the pitch output (paper: 1)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
+    set_.add("profile", &profile_, {"tdctm", "paper"},
+             "paper = Algorithm 1 exactly (SPEC 6-7); tdctm = the options that complete the "
+             "mission (README); an option given explicitly overrides its profile value");
+    set_.add("state", &state_, {"paper", "nearest", "gts"},
+             "state: the paper's flags and position, or the M nearest unserved GTs as relative "
+             "vectors with the UAV's own facts (fixed size), or every GT's vector by index");
+    set_.add("nearest", &t.learner.nearest, 1, ddpg::LearnerOptions::kMaxNearest,
+             "state=nearest: how many unserved GTs the state lists");
+    set_.add("action", &action_, {"polar", "cartesian"},
+             "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
+    set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
+             "action=cartesian: vertical reach per step as a share of a full step");
+    set_.add("shaping", &t.learner.shaping, 0, 1e6,
+             "weight of the potential-based shaping by GTs unserved and the distance to the nearest (paper: 0)");
+    set_.add("noise_min", &t.noise_min, 0, 10, "floor of the exploration noise std (paper: 0)");
+    set_.add("potential", &potential_, {"nearest", "tour"},
+             "shaping potential: GTs left and the way to the nearest, or the spanning tree of "
+             "the UAV and the GTs left (an estimate of the flight left)");
+    set_.add("n_step", &t.n_step, 1, 1000, "steps per stored return (n-step returns; paper: 1)");
+    set_.add("demos", &t.demos, 0, 100000000,
+             "first training episodes flown by the hover-point planner's route as demonstrations "
+             "(training only; paper: 0)");
+    set_.add("reward", &reward_, {"paper", "time"},
+             "reward trained on: the paper's pheromone level and completion bonus, or the "
+             "mission's cost (minus the step's duration in flight steps)");
+    finalize_options();
+  }
+  // Fills every profile option not given explicitly from the profile (the constructor applies
+  // the default profile, so `tdctm solvers` lists its values).
+  void finalize_options() override {
+    struct Value {
+      const char* key;
+      std::string paper, tdctm;
+    };
+    static const Value kProfile[] = {
+        {"state", "paper", "nearest"},     {"nearest", "8", "8"},
+        {"action", "polar", "cartesian"},  {"vertical_scale", "0.5", "0.5"},
+        {"reward", "paper", "time"},       {"shaping", "0", "1"},
+        {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
+        {"envs", "1", "4"},                {"gamma", "0.99", "0.99"},
+        {"pitch_noise", "1", "1"},         {"noise_min", "0", "0"},
+        {"n_step", "1", "1"},              {"demos", "0", "0"},
+    };
+    const bool paper = profile_ == "paper";
+    for (const auto& v : kProfile)
+      if (!set_.was_set(v.key)) set_.set(v.key, paper ? v.paper : v.tdctm, /*explicit_choice=*/false);
   }
   Capabilities capabilities() const override { return {true, true, false, false}; }
   OptionSet& options() override { return set_; }
   std::string validate_options() const override {
     if (o_.resume && o_.out.empty()) return "resume needs out=FOLDER (where checkpoint.bin is)";
+    if (std::string err; !learner_options().is_valid(&err)) return err;
     if (warmup_ >= replay_) return "warmup (" + std::to_string(warmup_) + ") must be < replay (" + std::to_string(replay_) + ")";
     return "";
   }
@@ -91,6 +141,9 @@ class Ddpg final : public Solver {
         return "checkpoint " + o_.checkpoint + ": trained for world " +
                h.value("world_hash", std::string("?")) + ", this scenario's world is " +
                w.world_hash + " (another city, GT layout, channel or MDP)";
+      if (const auto d = ddpg::definition_mismatch(h, definition_identity(w)); !d.empty())
+        return "checkpoint " + o_.checkpoint + ": another state or action definition (" + d +
+               "); give the options it was trained with (its header: " + h.dump() + ")";
     } catch (const std::runtime_error& e) {
       return e.what();
     }
@@ -109,8 +162,11 @@ class Ddpg final : public Solver {
     const auto id = trainer.identity();
     const std::string key = w.world_hash + "-" + options_key(id) + ".actor";
     auto use = [&](const std::string& path, const std::string& what) {
+      if (const auto d = ddpg::definition_mismatch(load_actor_header(path), id); !d.empty())
+        throw std::runtime_error(path + ": another state or action definition (" + d + ")");
       const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
       actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+      learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
                  {"model_key", key}};
@@ -126,7 +182,7 @@ class Ddpg final : public Solver {
       // trained it (they are in its header and printed): the shipped models are the toolkit's
       // answer for the default scenarios. Asking for any training option asks for that training.
       if (training_options_default())
-        if (const auto p = shipped_for_world(w.world_hash); !p.empty()) {
+        if (const auto p = shipped_for_world(w.world_hash, id); !p.empty()) {
           auto r = use(p, "shipped actor");
           const auto h = load_actor_header(p);
           std::string differs;
@@ -150,8 +206,23 @@ class Ddpg final : public Solver {
       std::cerr << "ddpg: no shipped or cached actor for world " << w.world_hash
                 << " with these options; training " << o_.train.episodes << " episodes\n";
     }
+    // Demonstrations: the coverage regions and hover points of the shared planner (plan/,
+    // los_only), flown through the shared follower. They exist during training only.
+    std::unique_ptr<plan::Coverage> cov;
+    std::unique_ptr<plan::HoverPlanner> hover;
+    if (o_.train.demos > 0 && trainer.episodes_done() < o_.train.demos) {
+      cov = std::make_unique<plan::Coverage>(w);
+      hover = std::make_unique<plan::HoverPlanner>(w, *cov);
+      const double z_top = w.params.uav.z_max_m;
+      trainer.set_demonstrator([h = hover.get(), z_top](const env::Realization& r) {
+        plan::Route route;
+        for (const auto& p : h->plan(r.start).points) route.push_back({p.position, p.gts});
+        return plan::follow_route(std::move(route), z_top);
+      });
+    }
     const int done = trainer.run(budget, o_.out, o_.progress);
     actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+    learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
     if (done >= o_.train.episodes && !o_.cache_dir.empty())
       ddpg::save_actor_file((fs::path(o_.cache_dir) / key).string(), trainer.agent(), id);
     s.status = done >= o_.train.episodes ? Status::kSolved : Status::kTimeout;
@@ -176,17 +247,17 @@ class Ddpg final : public Solver {
       std::shared_ptr<const ddpg::Mlp> actor;
       ddpg::MlpWorkspace ws;
       ddpg::Matrix x;
-      double vmax;
+      std::shared_ptr<const ddpg::Learner> learner;
     };
     auto st = std::make_shared<State>(State{actor_, ddpg::MlpWorkspace(*actor_, 1),
-                                            ddpg::Matrix(actor_->in_dim(), 1),
-                                            w.params.uav.max_speed_mps});
+                                            ddpg::Matrix(actor_->in_dim(), 1), learner_});
     Episode ep;
+    // The actor sees only the learner's state of the environment (no planner, map or channel
+    // query); its output is read by the same action map as in training.
     ep.policy = [st](const env::Env& e) {
-      const auto obs = e.observation();
-      for (Eigen::Index i = 0; i < st->x.rows(); ++i) st->x(i, 0) = obs[i];
+      st->learner->observe(e, st->x.data());
       const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
-      return ddpg::action_of(y.data(), st->vmax);
+      return st->learner->action(y.data());
     };
     return ep;
   }
@@ -203,28 +274,64 @@ class Ddpg final : public Solver {
     a.warmup = warmup_;
     a.final_layer_init = final_init_;
     a.noise_scale.clear();
-    if (pitch_noise_ != 1.0) a.noise_scale = {1.0f, static_cast<float>(pitch_noise_), 1.0f};
+    o_.train.learner = learner_options();
+    // pitch_noise scales the noise of the vertical output: the pitch (polar) or dz (cartesian).
+    if (pitch_noise_ != 1.0) {
+      a.noise_scale = {1.0f, 1.0f, 1.0f};
+      a.noise_scale[o_.train.learner.action == ddpg::ActionKind::kCartesian ? 2 : 1] =
+          static_cast<float>(pitch_noise_);
+    }
+  }
+  ddpg::LearnerOptions learner_options() const {
+    auto l = o_.train.learner;
+    l.state = state_ == "nearest" ? ddpg::StateKind::kNearest
+              : state_ == "gts"   ? ddpg::StateKind::kGts
+                                  : ddpg::StateKind::kPaper;
+    l.action = action_ == "cartesian" ? ddpg::ActionKind::kCartesian : ddpg::ActionKind::kPolar;
+    l.reward = reward_ == "time" ? ddpg::RewardKind::kTime : ddpg::RewardKind::kPaper;
+    l.potential = potential_ == "tour" ? ddpg::PotentialKind::kTour : ddpg::PotentialKind::kNearest;
+    return l;
+  }
+  // The identity of a training with these options in world w (what a file must match).
+  nlohmann::json definition_identity(const env::World& w) const {
+    auto self = const_cast<Ddpg*>(this);  // resolve() only derives fields from the options
+    self->resolve();
+    return ddpg::Trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed)).identity();
   }
   // True when no option that shapes a training differs from its default (the paper's).
   bool training_options_default() const {
     const Ddpg def;
     const auto& a = o_.train.agent;
     const auto& d = def.o_.train.agent;
-    return o_.variant == def.o_.variant && o_.hidden == def.o_.hidden && o_.seed == def.o_.seed &&
+    return profile_ == def.profile_ && state_ == def.state_ && action_ == def.action_ &&
+           reward_ == def.reward_ && potential_ == def.potential_ &&
+           o_.train.learner.nearest == def.o_.train.learner.nearest &&
+           o_.train.learner.vertical_scale == def.o_.train.learner.vertical_scale &&
+           o_.train.learner.shaping == def.o_.train.learner.shaping &&
+           o_.train.noise_min == def.o_.train.noise_min && o_.train.n_step == def.o_.train.n_step &&
+           o_.train.demos == def.o_.train.demos &&
+           o_.variant == def.o_.variant && o_.hidden == def.o_.hidden && o_.seed == def.o_.seed &&
            batch_ == def.batch_ && gamma_ == def.gamma_ && tau_ == def.tau_ &&
            replay_ == def.replay_ && warmup_ == def.warmup_ && a.actor_lr == d.actor_lr &&
            a.critic_lr == d.critic_lr && o_.train.noise_std == def.o_.train.noise_std &&
            o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs &&
            final_init_ == def.final_init_ && pitch_noise_ == def.pitch_noise_;
   }
-  // The shipped actor of this world (first by name if several), or "".
-  std::string shipped_for_world(const std::string& world_hash) const {
+  // The shipped actor of this world with this state and action definition (first by name if
+  // several), or "".
+  std::string shipped_for_world(const std::string& world_hash, const nlohmann::json& id) const {
     std::error_code ec;
     std::vector<std::string> found;
     for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
       const auto name = e.path().filename().string();
-      if (name.rfind(world_hash + "-", 0) == 0 && e.path().extension() == ".actor")
+      if (name.rfind(world_hash + "-", 0) == 0 && e.path().extension() == ".actor") {
+        try {
+          if (!ddpg::definition_mismatch(load_actor_header(e.path().string()), id).empty()) continue;
+        } catch (const std::runtime_error&) {
+          continue;  // unreadable: not a candidate (a file asked for by name is refused loudly)
+        }
         found.push_back(e.path().string());
+      }
     }
     std::sort(found.begin(), found.end());
     return found.empty() ? "" : found.front();
@@ -250,6 +357,9 @@ class Ddpg final : public Solver {
   DdpgSolverOptions o_;
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
   int threads_ = 1;
+  std::string profile_ = "tdctm", state_ = "nearest", action_ = "cartesian", reward_ = "paper",
+              potential_ = "nearest";
+  std::shared_ptr<const ddpg::Learner> learner_;
   double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3, pitch_noise_ = 1.0;
   OptionSet set_;
   std::shared_ptr<const ddpg::Mlp> actor_;

@@ -35,12 +35,17 @@ ReplayBuffer::ReplayBuffer(Index state_dim, Index action_dim, Index capacity) {
 
 void ReplayBuffer::store(const float* state, const float* action, float reward,
                          const float* next_state, bool done) {
+  store(state, action, reward, next_state, done ? 1.0f : 0.0f);
+}
+
+void ReplayBuffer::store(const float* state, const float* action, float reward,
+                         const float* next_state, float done) {
   const Index i = position_;
   states_.col(i) = Eigen::Map<const Vector>(state, state_dim());
   actions_.col(i) = Eigen::Map<const Vector>(action, action_dim());
   rewards_(0, i) = reward;
   next_states_.col(i) = Eigen::Map<const Vector>(next_state, state_dim());
-  dones_(0, i) = done ? 1.0f : 0.0f;
+  dones_(0, i) = done;
   position_ = (position_ + 1) % capacity();
   if (size_ < capacity()) ++size_;
 }

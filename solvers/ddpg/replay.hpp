@@ -17,7 +17,7 @@ struct ReplayBatch {
   Matrix actions;      // action_dim x batch
   Matrix rewards;      // 1 x batch
   Matrix next_states;  // state_dim x batch
-  Matrix dones;        // 1 x batch, 1 for a true terminal, else 0
+  Matrix dones;        // 1 x batch, 1 for a true terminal, 0 for a one-step bootstrap
 };
 
 class ReplayBuffer {
@@ -29,6 +29,11 @@ class ReplayBuffer {
   // oldest. done: s' is a true terminal (not a time-limit truncation).
   void store(const float* state, const float* action, float reward, const float* next_state,
              bool done);
+  // The same with the done column given as a number in [0, 1]: the target bootstraps with
+  // gamma (1 - done) Q'(s', mu'(s')). 1 - gamma^(m-1) makes that gamma^m for an m-step return
+  // (DdpgAgent::store_n_step).
+  void store(const float* state, const float* action, float reward, const float* next_state,
+             float done);
 
   // Draws out.cols() indices uniformly from the stored transitions (with replacement, by
   // rng.below(size())) and copies those columns into the outputs, whose column counts must

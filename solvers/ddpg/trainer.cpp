@@ -121,9 +121,69 @@ env::Action action_of(const float* u, double v_max) {
           (u[2] + 1.0) * std::numbers::pi};
 }
 
+NStepQueue::NStepQueue(int n, Index state_dim, Index action_dim, float gamma)
+    : n_(n), sd_(state_dim), ad_(action_dim), gamma_(gamma),
+      s_(static_cast<size_t>(n * state_dim)), a_(static_cast<size_t>(n * action_dim)), r_(n) {
+  if (n < 1) throw std::invalid_argument("n_step must be >= 1");
+}
+
+void NStepQueue::emit_oldest(const float* next, bool terminal, DdpgAgent& agent) {
+  float ret = 0, disc = 1;
+  for (int i = 0; i < count_; ++i) {
+    ret += disc * r_[(head_ + i) % n_];
+    disc *= gamma_;
+  }
+  agent.store_n_step(&s_[static_cast<size_t>(head_ * sd_)], &a_[static_cast<size_t>(head_ * ad_)],
+                     ret, next, terminal, count_);
+  head_ = (head_ + 1) % n_;
+  --count_;
+}
+
+void NStepQueue::push(const float* s, const float* a, float r, const float* next,
+                      bool episode_over, bool success, DdpgAgent& agent) {
+  const int slot = (head_ + count_) % n_;
+  std::copy(s, s + sd_, &s_[static_cast<size_t>(slot * sd_)]);
+  std::copy(a, a + ad_, &a_[static_cast<size_t>(slot * ad_)]);
+  r_[slot] = r;
+  ++count_;
+  if (episode_over) {
+    while (count_ > 0) emit_oldest(next, success, agent);
+    head_ = 0;
+  } else if (count_ == n_) {
+    emit_oldest(next, false, agent);
+  }
+}
+
+const nlohmann::json& identity_defaults() {
+  static const nlohmann::json d = {{"envs", 1},         {"pitch_noise", 1.0},
+                                   {"state", "paper"},   {"nearest", 8},
+                                   {"action", "polar"},  {"vertical_scale", 0.5},
+                                   {"shaping", 0.0},     {"noise_min", 0.0},
+                                   {"reward", "paper"},  {"n_step", 1},
+                                   {"demos", 0},         {"potential", "nearest"}};
+  return d;
+}
+
+std::string definition_mismatch(const nlohmann::json& header, const nlohmann::json& mine) {
+  const auto& d = identity_defaults();
+  std::string out;
+  auto field = [&](const nlohmann::json& j, const char* k) {
+    return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
+  };
+  for (const char* k : {"state", "nearest", "action", "state_dim", "hidden"}) {
+    if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
+    const auto a = field(header, k), b = field(mine, k);
+    if (a != b)
+      out += (out.empty() ? "" : ", ") + std::string(k) + " is " + (a.is_null() ? "missing" : a.dump()) +
+             " in the file, " + b.dump() + " here";
+  }
+  return out;
+}
+
 Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint64_t seed)
     : world_(world),
       o_(options),
+      learner_(world.params, options.learner),
       seed_(seed),
       train_params_(world.params),
       eval_params_(world.params),
@@ -131,15 +191,17 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
   // Training starts and fading draws come from their own seeds, never the evaluation's.
   train_params_.mission.seed = util::hash_draw(seed, 0x7a11);
   eval_params_.mission.seed = util::hash_draw(seed, 0xe7a1);
-  o_.agent.state_dim = env_.state_dim();
+  o_.agent.state_dim = learner_.state_dim(world.city.gt_count());
   o_.agent.action_dim = 3;
   o_.agent.seed = util::hash_draw(seed, 0xa9e);
   agent_ = std::make_unique<DdpgAgent>(o_.agent);
-  s_.resize(env_.state_dim());
-  s2_.resize(env_.state_dim());
+  s_.resize(o_.agent.state_dim);
+  s2_.resize(o_.agent.state_dim);
   u_.resize(3);
   if (o_.envs < 1) throw std::invalid_argument("envs must be >= 1");
   for (int i = 1; i < o_.envs; ++i) more_envs_.emplace_back(world.params, world.city, world.model);
+  for (int i = 0; i < o_.envs; ++i)
+    queues_.emplace_back(o_.n_step, o_.agent.state_dim, 3, o_.agent.gamma);
 }
 
 nlohmann::json Trainer::base_identity() const {
@@ -163,11 +225,28 @@ nlohmann::json Trainer::base_identity() const {
 
 nlohmann::json Trainer::identity() const {
   nlohmann::json id = base_identity();
-  // These two are written only when not at their default, so that a training using neither
-  // option has the same identity (and model key) as before the options existed.
-  if (o_.envs != 1) id["envs"] = o_.envs;
+  // Options beyond the paper are written only when not at the paper's value
+  // (identity_defaults()), so that a paper-profile training has the same identity (and model
+  // key) as before the options existed.
+  const auto& d = identity_defaults();
+  auto put_if = [&](const char* k, const nlohmann::json& v) {
+    if (v != d[k]) id[k] = v;
+  };
+  put_if("envs", o_.envs);
   const auto& ns = o_.agent.noise_scale;
-  if (ns.size() > 1 && ns[1] != 1.0f) id["pitch_noise"] = ns[1];
+  const auto& l = o_.learner;
+  const int vertical = l.action == ActionKind::kCartesian ? 2 : 1;
+  if (static_cast<int>(ns.size()) > vertical && ns[vertical] != 1.0f) id["pitch_noise"] = ns[vertical];
+  put_if("state", to_string(l.state));
+  if (l.state == StateKind::kNearest) id["nearest"] = l.nearest;
+  put_if("action", to_string(l.action));
+  if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
+  put_if("shaping", l.shaping);
+  put_if("noise_min", o_.noise_min);
+  put_if("reward", to_string(l.reward));
+  put_if("n_step", o_.n_step);
+  put_if("demos", o_.demos);
+  if (l.shaping != 0) put_if("potential", to_string(l.potential));
   return id;
 }
 
@@ -180,25 +259,40 @@ void Trainer::check_finite_action(const float* u, const char* phase) const {
                            "rates; the last checkpoint is from before)");
 }
 
+void Trainer::choose(const env::Env& e, const float* s, double noise, env::Policy* demo,
+                     float* u_out) {
+  if (!demo || !*demo) {
+    agent_->act_explore(s, static_cast<float>(noise), u_out);
+    return;
+  }
+  learner_.output_of((*demo)(e), u_out);
+  agent_->add_noise(static_cast<float>(noise), u_out);
+}
+
 void Trainer::episode() {
   const auto real = env::make_realization(train_params_, world_.city, episode_);
   env_.reset(real);
-  const double noise = o_.noise_std * std::pow(o_.noise_decay, episode_);
-  const double vmax = world_.params.uav.max_speed_mps;
+  const double noise = noise_at(episode_);
+  const double gamma = o_.agent.gamma;
   EpisodeLog row;
   row.episode = episode_;
   row.noise_std = noise;
   double loss_sum = 0;
   int updates = 0;
-  auto obs = env_.observation();
-  std::copy(obs.begin(), obs.end(), s_.begin());
+  learner_.observe(env_, s_.data());
+  double phi = learner_.potential(env_);
+  env::Policy demo;
+  if (episode_ < o_.demos && demonstrator_) demo = demonstrator_(real);
   while (!env_.done()) {
-    agent_->act_explore(s_.data(), static_cast<float>(noise), u_.data());
+    choose(env_, s_.data(), noise, &demo, u_.data());
     check_finite_action(u_.data(), "training");
-    const auto& info = env_.step(action_of(u_.data(), vmax));
-    obs = env_.observation();
-    std::copy(obs.begin(), obs.end(), s2_.begin());
-    agent_->store(s_.data(), u_.data(), static_cast<float>(info.reward), s2_.data(), info.success);
+    const auto& info = env_.step(learner_.action(u_.data()));
+    learner_.observe(env_, s2_.data());
+    const double phi2 = learner_.potential(env_);
+    const double r = learner_.train_reward(info, phi, phi2, gamma);
+    phi = phi2;
+    queues_[0].push(s_.data(), u_.data(), static_cast<float>(r), s2_.data(), info.done,
+                    info.success, *agent_);
     if (agent_->update()) {
       loss_sum += agent_->last_critic_loss();
       ++updates;
@@ -211,6 +305,7 @@ void Trainer::episode() {
   row.success = m.success;
   row.mission_time_s = m.mission_time_s;
   row.served = m.served;
+  row.distance_m = m.flight_distance_m;
   row.critic_loss = updates ? loss_sum / updates : std::numeric_limits<double>::quiet_NaN();
   log_.push_back(row);
   ++episode_;
@@ -221,21 +316,25 @@ void Trainer::round(int n) {
     env::Env* env;
     EpisodeLog row;
     std::vector<float> s;
-    double noise, loss_sum = 0;
+    double noise, phi = 0, loss_sum = 0;
+    env::Policy demo;
     int updates = 0;
     bool stepped = false;  // took part in the current joint step
   };
   std::vector<Slot> slots;
   slots.reserve(n);
-  const double vmax = world_.params.uav.max_speed_mps;
+  const double gamma = o_.agent.gamma;
   for (int i = 0; i < n; ++i) {
     env::Env* e = i == 0 ? &env_ : &more_envs_[i - 1];
-    e->reset(env::make_realization(train_params_, world_.city, episode_ + i));
-    Slot sl{e, {}, {}, o_.noise_std * std::pow(o_.noise_decay, episode_ + i)};
+    const auto real = env::make_realization(train_params_, world_.city, episode_ + i);
+    e->reset(real);
+    Slot sl{e, {}, {}, noise_at(episode_ + i)};
+    if (episode_ + i < o_.demos && demonstrator_) sl.demo = demonstrator_(real);
     sl.row.episode = episode_ + i;
     sl.row.noise_std = sl.noise;
-    const auto obs = e->observation();
-    sl.s.assign(obs.begin(), obs.end());
+    sl.s.resize(o_.agent.state_dim);
+    learner_.observe(*e, sl.s.data());
+    sl.phi = learner_.potential(*e);
     slots.push_back(std::move(sl));
   }
   for (bool any = true; any;) {
@@ -245,13 +344,15 @@ void Trainer::round(int n) {
     for (auto& sl : slots) {
       sl.stepped = !sl.env->done();
       if (!sl.stepped) continue;
-      agent_->act_explore(sl.s.data(), static_cast<float>(sl.noise), u_.data());
+      choose(*sl.env, sl.s.data(), sl.noise, &sl.demo, u_.data());
       check_finite_action(u_.data(), "training");
-      const auto& info = sl.env->step(action_of(u_.data(), vmax));
-      const auto obs = sl.env->observation();
-      std::copy(obs.begin(), obs.end(), s2_.begin());
-      agent_->store(sl.s.data(), u_.data(), static_cast<float>(info.reward), s2_.data(),
-                    info.success);
+      const auto& info = sl.env->step(learner_.action(u_.data()));
+      learner_.observe(*sl.env, s2_.data());
+      const double phi2 = learner_.potential(*sl.env);
+      const double r = learner_.train_reward(info, sl.phi, phi2, gamma);
+      sl.phi = phi2;
+      queues_[&sl - slots.data()].push(sl.s.data(), u_.data(), static_cast<float>(r), s2_.data(),
+                                       info.done, info.success, *agent_);
       sl.row.reward += info.reward;
       std::copy(s2_.begin(), s2_.end(), sl.s.begin());
       any = true;
@@ -270,6 +371,7 @@ void Trainer::round(int n) {
     sl.row.success = m.success;
     sl.row.mission_time_s = m.mission_time_s;
     sl.row.served = m.served;
+    sl.row.distance_m = m.flight_distance_m;
     sl.row.critic_loss =
         sl.updates ? sl.loss_sum / sl.updates : std::numeric_limits<double>::quiet_NaN();
     log_.push_back(sl.row);
@@ -280,20 +382,20 @@ void Trainer::round(int n) {
 void Trainer::evaluate() {
   EvalLog e;
   e.episode = episode_;
-  const double vmax = world_.params.uav.max_speed_mps;
   int ok = 0;
-  double tsum = 0, rsum = 0;
+  double tsum = 0, rsum = 0, served = 0;
   for (int i = 0; i < o_.eval_realizations; ++i) {
     env_.reset(env::make_realization(eval_params_, world_.city, i));
     while (!env_.done()) {
-      auto obs = env_.observation();
-      std::copy(obs.begin(), obs.end(), s_.begin());
+      learner_.observe(env_, s_.data());
       agent_->act(s_.data(), u_.data());
       check_finite_action(u_.data(), "evaluation");
-      rsum += env_.step(action_of(u_.data(), vmax)).reward;
+      rsum += env_.step(learner_.action(u_.data())).reward;
     }
     if (env_.metrics().success) ++ok, tsum += env_.metrics().mission_time_s;
+    served += env_.metrics().served;
   }
+  e.served_mean = o_.eval_realizations ? served / o_.eval_realizations : 0;
   e.success_rate = o_.eval_realizations ? double(ok) / o_.eval_realizations : 0;
   e.mission_time_mean_s = ok ? tsum / ok : std::numeric_limits<double>::quiet_NaN();
   e.reward_mean = o_.eval_realizations ? rsum / o_.eval_realizations : 0;
@@ -302,17 +404,19 @@ void Trainer::evaluate() {
 
 void Trainer::write_logs(const std::string& dir) const {
   std::string t =
-      "episode,reward,steps,success,served,mission_time_s,noise_std,critic_loss,wall_s\n";
+      "episode,reward,steps,success,served,mission_time_s,noise_std,critic_loss,wall_s,"
+      "distance_m\n";
   for (const auto& r : log_)
     t += std::to_string(r.episode) + "," + num(r.reward) + "," + std::to_string(r.steps) + "," +
          (r.success ? "1" : "0") + "," + std::to_string(r.served) + "," + num(r.mission_time_s) +
-         "," + num(r.noise_std) + "," +
-         num(r.critic_loss) + "," + num(r.wall_s) + "\n";
+         "," + num(r.noise_std) + "," + num(r.critic_loss) + "," + num(r.wall_s) + "," +
+         num(r.distance_m) + "\n";
   write_file_atomic(dir + "/train.csv", t);
-  std::string e = "episode,success_rate,mission_time_mean_s,reward_mean\n";
+  std::string e = "episode,success_rate,mission_time_mean_s,reward_mean,served_mean,wall_s\n";
   for (const auto& r : evals_)
     e += std::to_string(r.episode) + "," + num(r.success_rate) + "," +
-         num(r.mission_time_mean_s) + "," + num(r.reward_mean) + "\n";
+         num(r.mission_time_mean_s) + "," + num(r.reward_mean) + "," + num(r.served_mean) + "," +
+         num(r.wall_s) + "\n";
   write_file_atomic(dir + "/eval.csv", e);
 }
 
@@ -341,7 +445,10 @@ int Trainer::run(const harness::Budget& budget, const std::string& dir, bool pro
     }
     // With envs > 1 a round may step over a multiple of the period: act once when crossed.
     auto crossed = [&](int every) { return every > 0 && episode_ / every > before / every; };
-    if (crossed(o_.eval_every)) evaluate();
+    if (crossed(o_.eval_every)) {
+      evaluate();
+      evals_.back().wall_s = wall_offset_ + elapsed();
+    }
     if (!dir.empty() && crossed(o_.checkpoint_every)) save_all();
     const double el = elapsed();
     steps_per_s_ = el > 0 ? steps / el : 0;
@@ -377,24 +484,26 @@ void Trainer::save_checkpoint(const std::string& path) const {
   auto& lg = h["log"] = nlohmann::json::array();
   for (const auto& r : log_)
     lg.push_back({r.episode, r.reward, r.steps, r.success, r.mission_time_s, r.noise_std,
-                  std::isfinite(r.critic_loss) ? r.critic_loss : -1.0, r.wall_s, r.served});
+                  std::isfinite(r.critic_loss) ? r.critic_loss : -1.0, r.wall_s, r.served,
+                  r.distance_m});
   auto& ev = h["evals"] = nlohmann::json::array();
   for (const auto& e : evals_)
     ev.push_back({e.episode, e.success_rate,
                   std::isfinite(e.mission_time_mean_s) ? e.mission_time_mean_s : -1.0,
-                  e.reward_mean});
+                  e.reward_mean, e.served_mean, e.wall_s});
   write_file_atomic(path, pack(kCheckpointMagic, h, blob.str()));
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
   auto [h, blob] = unpack(path, kCheckpointMagic, "checkpoint");
   const auto mine = identity();
-  // Options written only when not at their default (envs) count as their default when absent.
-  for (const char* k : {"envs", "pitch_noise"})
-    if (h.value(k, 1.0) != mine.value(k, 1.0))
-      throw std::runtime_error(path + ": made for another training: " + k + " is " +
-                               h.value(k, nlohmann::json(1)).dump() + ", here " +
-                               mine.value(k, nlohmann::json(1)).dump());
+  // Options written only when not at the paper's value count as that value when absent.
+  for (const auto& [k, dv] : identity_defaults().items()) {
+    const auto a = h.contains(k) ? h[k] : dv, b = mine.contains(k) ? mine[k] : dv;
+    if (a != b)
+      throw std::runtime_error(path + ": made for another training: " + k + " is " + a.dump() +
+                               ", here " + b.dump());
+  }
   for (const auto& [k, v] : mine.items())
     if (!h.contains(k) || h[k] != v)
       throw std::runtime_error(path + ": made for another training: " + k + " is " +
@@ -416,12 +525,14 @@ void Trainer::load_checkpoint(const std::string& path) {
     e.critic_loss = r[6];
     e.wall_s = r[7];
     e.served = r.size() > 8 ? r[8].get<int>() : 0;
+    e.distance_m = r.size() > 9 ? r[9].get<double>() : 0.0;
     if (e.critic_loss < 0) e.critic_loss = std::numeric_limits<double>::quiet_NaN();
     log_.push_back(e);
   }
   evals_.clear();
   for (const auto& r : h["evals"]) {
-    EvalLog e{r[0], r[1], r[2], r[3]};
+    EvalLog e{r[0], r[1], r[2], r[3], r.size() > 4 ? r[4].get<double>() : 0.0,
+              r.size() > 5 ? r[5].get<double>() : 0.0};
     if (e.mission_time_mean_s < 0) e.mission_time_mean_s = std::numeric_limits<double>::quiet_NaN();
     evals_.push_back(e);
   }

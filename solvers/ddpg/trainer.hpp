@@ -2,6 +2,8 @@
 // RLtools): episode -> periodic evaluation -> checkpoint -> log. Checkpoints are versioned,
 // checksummed files written atomically; resuming from one continues bit-for-bit.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -11,16 +13,45 @@
 #include <nlohmann/json.hpp>
 
 #include "ddpg/agent.hpp"
+#include "ddpg/learner.hpp"
 #include "tdctm/env/env.hpp"
 #include "tdctm/env/world.hpp"
 #include "tdctm/harness/budget.hpp"
 
 namespace tdctm::ddpg {
 
+// Turns an episode's one-step transitions into n-step ones as they complete (n-step returns,
+// beyond the paper, which has n = 1): once n rewards are pending, the oldest transition is
+// stored with R = r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1} and s_{t+n}; when the
+// episode ends, every pending one is stored with the rewards left (m < n) and the last state,
+// terminal if the mission was completed (no bootstrap) and bootstrapping with gamma^m after a
+// time-limit truncation. With n = 1 it stores exactly what the one-step loop stored. Buffers
+// are allocated once.
+class NStepQueue {
+ public:
+  NStepQueue(int n, Index state_dim, Index action_dim, float gamma);
+  // A transition (s, a, r, s') of the current episode; episode_over: s' ends the episode
+  // (success: the mission is complete). Stores into agent what it completes.
+  void push(const float* s, const float* a, float r, const float* next, bool episode_over,
+            bool success, DdpgAgent& agent);
+  int pending() const { return count_; }
+
+ private:
+  void emit_oldest(const float* next, bool terminal, DdpgAgent& agent);
+  int n_;
+  Index sd_, ad_;
+  float gamma_;
+  std::vector<float> s_, a_, r_;  // ring of n entries
+  int head_ = 0, count_ = 0;
+};
+
 struct TrainOptions {
   int episodes = 8000;         // M
   double noise_std = 0.6;      // exploration std on u (variance 0.36)
   double noise_decay = 0.999;  // per episode
+  // Floor of the exploration std (beyond the paper, which has 0): 0.6 x 0.999^n is 0.03 by
+  // episode 3 000, after which the replay fills with near-greedy play.
+  double noise_min = 0;
   int eval_every = 100;        // episodes between evaluations without noise (0 = never)
   int eval_realizations = 5;   // fixed evaluation starts
   int checkpoint_every = 200;  // episodes between checkpoints (needs a folder)
@@ -28,7 +59,16 @@ struct TrainOptions {
   // run side by side; each joint step stores N transitions and makes one update, so updates
   // per transition fall to 1/N (as with vectorised environments in Stable-Baselines3).
   int envs = 1;
+  // Steps per stored return (n-step returns; paper: 1). The completion of the mission reaches
+  // the state n steps before it in one update instead of n.
+  int n_step = 1;
+  // Demonstrations (beyond the paper; after DDPGfD, Vecerik et al. 2017): the first `demos`
+  // training episodes are flown by the demonstrator (Trainer::set_demonstrator), its actions
+  // stored as the actor's output with the episode's exploration noise, and the updates run as
+  // usual. Training only: the trained actor acts alone.
+  int demos = 0;
   AgentOptions agent;          // state_dim is set from the world
+  LearnerOptions learner;      // the state, the action map and the reward shaping
 };
 
 struct EpisodeLog {
@@ -41,6 +81,7 @@ struct EpisodeLog {
   double noise_std = 0;
   double critic_loss = 0;  // mean over the episode's updates (NaN if none)
   double wall_s = 0;       // since the start of training (this process)
+  double distance_m = 0;   // flown in the episode
 };
 
 struct EvalLog {
@@ -48,10 +89,17 @@ struct EvalLog {
   double success_rate = 0;
   double mission_time_mean_s = 0;  // over successful evaluation runs (NaN if none)
   double reward_mean = 0;
+  double served_mean = 0;          // GTs served per evaluation run
+  double wall_s = 0;               // training wall time when it was taken
 };
 
-// Maps the actor's u in [-1, 1]^3 to (v, phi, theta) (SPEC 7).
+// Maps the actor's u in [-1, 1]^3 to (v, phi, theta) (SPEC 7, the paper's polar map).
 env::Action action_of(const float* u, double v_max);
+
+// The identity fields a training writes only when they differ from the paper's value, so that
+// a paper-profile file keeps the identity (and model key) it had before the option existed;
+// an absent field reads as this value.
+const nlohmann::json& identity_defaults();
 
 class Trainer {
  public:
@@ -67,7 +115,12 @@ class Trainer {
   // Throws std::runtime_error for a truncated, corrupted, foreign or mismatched file.
   void load_checkpoint(const std::string& path);
 
+  // A fresh demonstrating policy per realization (each with its own progress state), used for
+  // the first options.demos episodes.
+  using Demonstrator = std::function<env::Policy(const env::Realization&)>;
+  void set_demonstrator(Demonstrator d) { demonstrator_ = std::move(d); }
   DdpgAgent& agent() { return *agent_; }
+  const Learner& learner() const { return learner_; }
   int episodes_done() const { return episode_; }
   const std::vector<EpisodeLog>& log() const { return log_; }
   const std::vector<EvalLog>& evals() const { return evals_; }
@@ -80,17 +133,26 @@ class Trainer {
   void episode();
   void round(int n);  // n episodes side by side (envs > 1)
   void evaluate();
+  double noise_at(int episode) const {
+    return std::max(o_.noise_min, o_.noise_std * std::pow(o_.noise_decay, episode));
+  }
   // Numerical guard: a diverged actor stops training with a clear error, not a NaN step.
   void check_finite_action(const float* u, const char* phase) const;
   void write_logs(const std::string& dir) const;
 
   const env::World& world_;
   TrainOptions o_;
+  Learner learner_;
   std::uint64_t seed_;
   scenario::Params train_params_, eval_params_;  // their mission.seed differs from the world's
   std::unique_ptr<DdpgAgent> agent_;
   env::Env env_;
   std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
+  std::vector<NStepQueue> queues_;   // one per environment
+  Demonstrator demonstrator_;
+  // The actor's noisy output for state s, or (episode < demos) the demonstration's action
+  // as an output with the same noise; u_out gets 3 floats.
+  void choose(const env::Env& e, const float* s, double noise, env::Policy* demo, float* u_out);
   int episode_ = 0;
   std::vector<EpisodeLog> log_;
   std::vector<EvalLog> evals_;
@@ -102,6 +164,12 @@ class Trainer {
 void save_actor_file(const std::string& path, DdpgAgent& agent, const nlohmann::json& identity);
 // Loads into agent; returns the identity. Throws std::runtime_error (what is wrong).
 nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
+
+// "" when a file with this identity header holds a network of the state and action definition
+// that `mine` (a Trainer::identity()) asks for; else what differs (state, nearest, action,
+// state_dim, hidden), so that an actor of another definition is refused by name before its
+// bytes are read into a network of another shape.
+std::string definition_mismatch(const nlohmann::json& header, const nlohmann::json& mine);
 
 // Loads the actor of an actor file or of a full checkpoint into the trainer's agent; returns
 // the file's identity header. Throws std::runtime_error, first of all when the file was

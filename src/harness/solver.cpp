@@ -52,7 +52,7 @@ void OptionSet::add(const std::string& key, std::string* v, std::vector<std::str
   entries_.push_back({key, help, v, 0, 0, std::move(allowed)});
 }
 
-void OptionSet::set(const std::string& key, const std::string& value) {
+void OptionSet::set(const std::string& key, const std::string& value, bool explicit_choice) {
   const Entry* e = nullptr;
   for (const auto& x : entries_)
     if (x.key == key) e = &x;
@@ -63,6 +63,7 @@ void OptionSet::set(const std::string& key, const std::string& value) {
                       (known.empty() ? "(none)" : known));
   }
   const std::string where = "solver " + solver_ + ": option " + key + " = \"" + value + "\": ";
+  if (explicit_choice && !was_set(key)) explicit_.push_back(key);
   auto range = [&] { return "[" + fmt(e->lo) + ", " + fmt(e->hi) + "]"; };
   if (auto p = std::get_if<std::string*>(&e->ptr)) {
     if (!e->allowed.empty() &&
@@ -164,6 +165,7 @@ std::unique_ptr<Solver> Registry::create(const SolverSpec& spec) const {
   }
   auto s = it->second.factory();
   for (const auto& [k, v] : spec.options) s->options().set(k, v);
+  s->finalize_options();
   if (auto err = s->validate_options(); !err.empty())
     throw OptionError("solver " + spec.name + ": " + err);
   return s;

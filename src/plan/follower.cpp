@@ -96,10 +96,10 @@ env::Action step_for(FollowerState& st, const env::Env& e, const Vec3& q, const 
 }
 }  // namespace
 
-env::Policy follow_route(Route route) {
+env::Policy follow_route(Route route, double tail_altitude_m) {
   auto st = std::make_shared<FollowerState>();
   st->route = std::move(route);
-  return [st](const env::Env& e) -> env::Action {
+  return [st, tail_altitude_m](const env::Env& e) -> env::Action {
     const Vec3 q = e.position();
     auto& r = st->route;
     while (st->next < r.size()) {
@@ -114,14 +114,15 @@ env::Policy follow_route(Route route) {
     }
     if (st->next < r.size())
       return step_for(*st, e, q, r[st->next].position, static_cast<long long>(st->next));
-    // Route done: the nearest unserved GT, at the current altitude.
+    // Route done: the nearest unserved GT, at the tail altitude (or the current one).
+    const double z = std::isnan(tail_altitude_m) ? q.z : tail_altitude_m;
     double best = std::numeric_limits<double>::infinity();
     Vec3 target = q;
     int best_k = -1;
     for (int k = 0; k < e.gt_count(); ++k) {
       if (e.served(k)) continue;
       const Vec3 g = e.city().gt(k);
-      const Vec3 above{g.x, g.y, q.z};
+      const Vec3 above{g.x, g.y, z};
       const double d2 = dist2(q, above);
       if (d2 < best) best = d2, target = above, best_k = k;
     }

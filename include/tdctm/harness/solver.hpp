@@ -3,6 +3,7 @@
 // (plans or trains), and then gives, for each realization, a policy that the environment
 // rolls out. Options are plain structs, addressable by name through an OptionSet.
 #pragma once
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <memory>
@@ -63,10 +64,15 @@ class OptionSet {
   void add(const std::string& key, std::string* v, std::vector<std::string> allowed,
            const std::string& help);
   // Parses value into the field; throws OptionError naming the solver, key, value, allowed.
-  void set(const std::string& key, const std::string& value);
+  // explicit_choice = false: a value filled in by the solver (a profile), not the user's.
+  void set(const std::string& key, const std::string& value, bool explicit_choice = true);
   nlohmann::json to_json() const;
   std::string help() const;
   const std::string& solver() const { return solver_; }
+  // Whether set() was called for key (an explicit choice, which a profile must not override).
+  bool was_set(const std::string& key) const {
+    return std::find(explicit_.begin(), explicit_.end(), key) != explicit_.end();
+  }
 
  private:
   struct Entry {
@@ -77,6 +83,7 @@ class OptionSet {
   };
   std::string solver_;
   std::vector<Entry> entries_;
+  std::vector<std::string> explicit_;
 };
 
 // The per-realization part of a solver: its policy and what it cost to make.
@@ -91,6 +98,9 @@ class Solver {
   virtual ~Solver() = default;
   virtual Capabilities capabilities() const = 0;
   virtual OptionSet& options() = 0;
+  // Called once after every given option is set, before validate_options(): a solver whose
+  // options come in profiles fills in here what was not given explicitly.
+  virtual void finalize_options() {}
   // Cross-field checks after every option is set; "" = valid.
   virtual std::string validate_options() const { return ""; }
   // Before any work: can this solver run on this world with its options (files it would

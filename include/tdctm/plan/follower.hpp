@@ -1,5 +1,6 @@
 // The shared waypoint follower: every planner's route is flown the same way.
 #pragma once
+#include <limits>
 #include <vector>
 
 #include "tdctm/env/env.hpp"
@@ -21,9 +22,11 @@ using Route = std::vector<Waypoint>;
 env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target);
 
 // A policy that flies `route` in order (skipping waypoints whose GTs are all served), then,
-// while GTs remain unserved, flies toward the nearest unserved GT (at the current altitude).
-// Each returned policy has its own progress state.
-env::Policy follow_route(Route route);
+// while GTs remain unserved, flies toward the point above the nearest unserved GT, at
+// tail_altitude_m (NaN: the current altitude). Each returned policy has its own progress
+// state. follow_route({}, z_max) is the greedy yardstick: nearest unserved GT, at z_max.
+env::Policy follow_route(Route route,
+                         double tail_altitude_m = std::numeric_limits<double>::quiet_NaN());
 
 // Length of the polyline start -> waypoints (m).
 double route_length(const Vec3& start, const Route& route);

@@ -1,0 +1,184 @@
+#include "ddpg/learner.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <utility>
+
+namespace tdctm::ddpg {
+
+const char* to_string(StateKind s) {
+  return s == StateKind::kPaper ? "paper" : s == StateKind::kNearest ? "nearest" : "gts";
+}
+const char* to_string(ActionKind a) { return a == ActionKind::kPolar ? "polar" : "cartesian"; }
+const char* to_string(RewardKind r) { return r == RewardKind::kPaper ? "paper" : "time"; }
+const char* to_string(PotentialKind p) { return p == PotentialKind::kNearest ? "nearest" : "tour"; }
+
+bool LearnerOptions::is_valid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (nearest < 1 || nearest > kMaxNearest)
+    return fail("nearest = " + std::to_string(nearest) + ", allowed: [1, " +
+                std::to_string(kMaxNearest) + "]");
+  if (!(vertical_scale > 0 && vertical_scale <= 1))
+    return fail("vertical_scale = " + std::to_string(vertical_scale) + ", allowed: (0, 1]");
+  if (!(std::isfinite(shaping) && shaping >= 0))
+    return fail("shaping = " + std::to_string(shaping) + ", allowed: >= 0");
+  return true;
+}
+
+Learner::Learner(const scenario::Params& p, const LearnerOptions& o) : p_(&p), o_(o) {
+  mst_d_.reserve(static_cast<size_t>(p.gts.count));
+  mst_i_.reserve(static_cast<size_t>(p.gts.count));
+  std::string err;
+  if (!o_.is_valid(&err)) throw std::invalid_argument("ddpg: " + err);
+}
+
+int Learner::state_dim(int k) const {
+  switch (o_.state) {
+    case StateKind::kPaper: return 2 * k + 4;
+    case StateKind::kNearest: return kNearestFeatures * o_.nearest + 5;
+    case StateKind::kGts: return 3 * k + 5;
+  }
+  return 0;
+}
+
+void Learner::observe(const env::Env& e, float* out) const {
+  if (o_.state == StateKind::kPaper) {
+    const auto obs = e.observation();
+    std::copy(obs.begin(), obs.end(), out);
+    return;
+  }
+  const double D = p_->city.area_m;
+  const Vec3 q = e.position();
+  float* o = out;
+  if (o_.state == StateKind::kGts) {
+    for (int k = 0; k < e.gt_count(); ++k, o += 3) {
+      if (e.served(k)) {
+        o[0] = o[1] = o[2] = 0.0f;
+        continue;
+      }
+      const Vec3 g = e.city().gt(k);
+      o[0] = static_cast<float>((g.x - q.x) / D);
+      o[1] = static_cast<float>((g.y - q.y) / D);
+      o[2] = 1.0f;
+    }
+    write_own(e, o);
+    return;
+  }
+  const int m = o_.nearest;
+  // The M nearest unserved GTs by squared horizontal distance, kept sorted by insertion (M is
+  // small: O(K M) with no allocation; ties keep the lower index first).
+  std::array<std::pair<double, int>, LearnerOptions::kMaxNearest> best;
+  int found = 0;
+  for (int k = 0; k < e.gt_count(); ++k) {
+    if (e.served(k)) continue;
+    const Vec3 g = e.city().gt(k);
+    const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
+    if (found == m && d2 >= best[m - 1].first) continue;
+    int i = found < m ? found++ : m - 1;
+    while (i > 0 && best[i - 1].first > d2) {
+      best[i] = best[i - 1];
+      --i;
+    }
+    best[i] = {d2, k};
+  }
+  for (int i = 0; i < m; ++i, o += kNearestFeatures) {
+    if (i >= found) {
+      std::fill(o, o + kNearestFeatures, 0.0f);
+      continue;
+    }
+    const Vec3 g = e.city().gt(best[i].second);
+    o[0] = static_cast<float>((g.x - q.x) / D);
+    o[1] = static_cast<float>((g.y - q.y) / D);
+    o[2] = static_cast<float>(std::sqrt(best[i].first) / D);
+    o[3] = 1.0f;
+  }
+  write_own(e, o);
+}
+
+void Learner::write_own(const env::Env& e, float* o) const {
+  const double D = p_->city.area_m;
+  const Vec3 q = e.position();
+  const auto& u = p_->uav;
+  o[0] = static_cast<float>(q.x / D);
+  o[1] = static_cast<float>(q.y / D);
+  o[2] = static_cast<float>((q.z - u.z_min_m) / (u.z_max_m - u.z_min_m));
+  o[3] = static_cast<float>(static_cast<double>(e.step_index()) / p_->mission.max_steps);
+  o[4] = static_cast<float>(static_cast<double>(e.gt_count() - e.served_count()) /
+                            std::max(1, e.gt_count()));
+}
+
+env::Action Learner::action(const float* u) const {
+  const double vmax = p_->uav.max_speed_mps;
+  if (o_.action == ActionKind::kPolar)
+    return {(u[0] + 1.0) / 2.0 * vmax, (u[1] + 1.0) / 2.0 * std::numbers::pi,
+            (u[2] + 1.0) * std::numbers::pi};
+  const double dx = u[0], dy = u[1], dz = o_.vertical_scale * u[2];
+  const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+  if (!(len > 1e-9)) return {0.0, 0.0, 0.0};
+  const double f = std::min(1.0, len);  // share of a full step (v_max delta_ft)
+  double theta = std::atan2(dy, dx);
+  if (theta <= 0) theta += 2 * std::numbers::pi;
+  return {f * vmax, std::acos(std::clamp(dz / len, -1.0, 1.0)), theta};
+}
+
+void Learner::output_of(const env::Action& a, float* u) const {
+  const double vmax = p_->uav.max_speed_mps;
+  auto clip = [](double x) { return static_cast<float>(std::clamp(x, -1.0, 1.0)); };
+  const double theta = a.theta - 2 * std::numbers::pi * std::floor(a.theta / (2 * std::numbers::pi));
+  if (o_.action == ActionKind::kPolar) {
+    u[0] = clip(2 * a.v / vmax - 1);
+    u[1] = clip(2 * a.phi / std::numbers::pi - 1);
+    u[2] = clip((theta > 0 ? theta : 2 * std::numbers::pi) / std::numbers::pi - 1);
+    return;
+  }
+  const double f = std::clamp(a.v / vmax, 0.0, 1.0);  // share of a full step
+  u[0] = clip(f * std::sin(a.phi) * std::cos(theta));
+  u[1] = clip(f * std::sin(a.phi) * std::sin(theta));
+  u[2] = clip(f * std::cos(a.phi) / o_.vertical_scale);
+}
+
+double Learner::potential(const env::Env& e) const {
+  const int left = e.gt_count() - e.served_count();
+  if (left == 0) return 0.0;
+  const Vec3 q = e.position();
+  if (o_.potential == PotentialKind::kTour) {
+    // Prim's algorithm from the UAV over the unserved GTs (horizontal distances).
+    mst_d_.resize(e.gt_count());
+    mst_i_.clear();
+    for (int k = 0; k < e.gt_count(); ++k)
+      if (!e.served(k)) mst_i_.push_back(k);
+    const int n = static_cast<int>(mst_i_.size());
+    auto d = [&](double ax, double ay, int k) {
+      const Vec3 g = e.city().gt(k);
+      return std::hypot(g.x - ax, g.y - ay);
+    };
+    for (int j = 0; j < n; ++j) mst_d_[j] = d(q.x, q.y, mst_i_[j]);
+    double total = 0;
+    for (int left_n = n; left_n > 0; --left_n) {
+      int best = 0;
+      for (int j = 1; j < left_n; ++j)
+        if (mst_d_[j] < mst_d_[best]) best = j;
+      total += mst_d_[best];
+      const Vec3 g = e.city().gt(mst_i_[best]);
+      std::swap(mst_i_[best], mst_i_[left_n - 1]);
+      std::swap(mst_d_[best], mst_d_[left_n - 1]);
+      for (int j = 0; j < left_n - 1; ++j) mst_d_[j] = std::min(mst_d_[j], d(g.x, g.y, mst_i_[j]));
+    }
+    return -total / (p_->uav.max_speed_mps * p_->uav.flight_time_s);
+  }
+  double d2 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < e.gt_count(); ++k) {
+    if (e.served(k)) continue;
+    const Vec3 g = e.city().gt(k);
+    d2 = std::min(d2, (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y));
+  }
+  return -(left + std::sqrt(d2) / (std::sqrt(2.0) * p_->city.area_m));
+}
+
+}  // namespace tdctm::ddpg

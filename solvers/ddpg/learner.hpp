@@ -1,0 +1,127 @@
+// What the learner sees and how it acts (SPEC 7, "profiles"): the state vector built from the
+// environment, the map from the actor's output u in [-1, 1]^3 to an action (v, phi, theta), and
+// the potential of the reward shaping. None of it changes the environment: the move, the
+// service, the violation and the mission time are SPEC 6's for every profile; only the
+// learner's inputs, its action parameterisation and its training signal differ.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "tdctm/env/env.hpp"
+
+namespace tdctm::ddpg {
+
+enum class StateKind {
+  kPaper,    // SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)]
+  kNearest,  // egocentric, fixed size: the M nearest unserved GTs and the UAV's own facts
+  kGts,      // every GT by index: its vector from the UAV while unserved (zeros once served)
+};
+enum class ActionKind {
+  kPolar,      // SPEC 7: v = (u0+1)/2 v_max, phi = (u1+1)/2 pi, theta = (u2+1) pi
+  kCartesian,  // u read as a displacement (u0, u1, vertical_scale u2), length capped at one step
+};
+
+enum class RewardKind {
+  kPaper,  // SPEC 6: tanh(zeta_n / (2 K kappa_cov)), plus N_max - n when the last GT is served
+  kTime,   // the mission's own cost: -delta_n / delta_ft (the step's duration in flight steps);
+           // with gamma < 1 the return is a monotone function of the time left, so the optimum is
+           // the fastest mission. Serving is rewarded only through the shaping (potential()).
+};
+
+enum class PotentialKind {
+  kNearest,  // -(U + d_nearest / (sqrt(2) D)): GTs left, and the way to the nearest of them
+  kTour,     // -(MST of the UAV and the unserved GTs, horizontally) / (v_max delta_ft): an
+             // estimate of the flight steps left, which also prices GTs left behind
+};
+
+struct LearnerOptions {
+  StateKind state = StateKind::kPaper;
+  // kNearest: how many unserved GTs the state lists (nearest first). More sees further ahead
+  // at the cost of a wider input; M does not depend on K, so one network fits any K.
+  int nearest = 8;
+  ActionKind action = ActionKind::kPolar;
+  // kCartesian: the vertical component is u2 times this times one step (v_max delta_ft). Below
+  // 1 the vertical reach per step is smaller than the horizontal, so the same noise on u moves
+  // the UAV less across the thin flight band (50 m against a 1 km area).
+  double vertical_scale = 0.5;
+  // Weight of the potential-based shaping term w (gamma Phi(s') - Phi(s)) added to the reward
+  // the learner is trained on (Ng, Harada & Russell 1999: it leaves the optimal policy of the
+  // paper's reward unchanged); 0 = the paper's reward alone. See potential().
+  double shaping = 0;
+  RewardKind reward = RewardKind::kPaper;
+  PotentialKind potential = PotentialKind::kNearest;
+
+  static constexpr int kMaxNearest = 64;
+  bool is_valid(std::string* error) const;
+};
+
+const char* to_string(StateKind s);
+const char* to_string(ActionKind a);
+const char* to_string(RewardKind r);
+const char* to_string(PotentialKind p);
+
+// Features per listed GT in the kNearest state: dx/D, dy/D, horizontal distance/D, present.
+inline constexpr int kNearestFeatures = 4;
+
+class Learner {
+ public:
+  // Throws std::invalid_argument if !o.is_valid().
+  Learner(const scenario::Params& p, const LearnerOptions& o);
+
+  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest), 3K + 5 (kGts).
+  int state_dim(int k) const;
+  // Writes the state of e into out (state_dim(K) floats). Allocates nothing; const, so one
+  // Learner serves every thread.
+  //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
+  //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1, or four zeros when fewer than i + 1
+  //   GTs are unserved; then x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max and the share of
+  //   GTs still unserved.
+  //   kGts: for k = 1..K, (x_k - x)/D, (y_k - y)/D, 1 while GT k is unserved, three zeros once
+  //   it is served; then the same five own facts. The network sees the whole layout, so it can
+  //   plan the order; the size grows with K and the network belongs to one layout. A UAV that knows where its GTs are (the paper's UAV does: it plans
+  //   for them) knows all of it; no map, planner or channel query enters.
+  void observe(const env::Env& e, float* out) const;
+  // The action of the actor's output u (3 floats in [-1, 1]).
+  env::Action action(const float* u) const;
+  // The output u (clipped to [-1, 1]) whose action is closest to a (the inverse of action()
+  // where a is reachable): how a demonstration's action is stored as if the actor had chosen
+  // it.
+  void output_of(const env::Action& a, float* u) const;
+  // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
+  // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.
+  // Serving a GT raises Phi by 1 - (d' - d) / (sqrt(2) D) >= 0 even when the next nearest GT
+  // is farther, so the shaping never punishes a service; flying one step (L = v_max delta_ft)
+  // toward the nearest raises it by up to L / (sqrt(2) D). Kept in GT units (|Phi| <= K + 1) on
+  // purpose: with gamma < 1 the shaping adds (1 - gamma) |Phi| per step to every state's value,
+  // and a potential in steps (|Phi| ~ 28 K here) drowned the time cost in that offset (measured:
+  // GTs served per episode fell to 2, docs/experiments/notes.txt).
+  //   kTour: Phi(s) = -M(s) / L, M the length of a minimum spanning tree over the UAV's
+  //   horizontal position and the unserved GTs (Prim, O(K^2) per step, no allocation beyond
+  //   the buffers made at construction), L = v_max delta_ft. M is at least half the shortest
+  //   tour that visits them all, so -Phi tracks the flight steps left; a GT left far behind
+  //   keeps M long until it is served.
+  double potential(const env::Env& e) const;
+  // The reward the learner trains on for step `s`: the base reward of options().reward plus
+  // w (gamma Phi(s') - Phi(s)), with Phi(s') = 0 after the terminal step (mission complete), as
+  // the shaping theorem requires.
+  double train_reward(const env::StepInfo& s, double phi, double phi_next, double gamma) const {
+    const double base =
+        o_.reward == RewardKind::kPaper ? s.reward : -s.duration_s / p_->uav.flight_time_s;
+    return shaped(base, phi, phi_next, s.success, gamma);
+  }
+  double shaped(double reward, double phi, double phi_next, bool terminal, double gamma) const {
+    if (o_.shaping == 0) return reward;
+    return reward + o_.shaping * ((terminal ? 0.0 : gamma * phi_next) - phi);
+  }
+  const LearnerOptions& options() const { return o_; }
+
+ private:
+  mutable std::vector<double> mst_d_;  // Prim's distances (one Learner per thread for kTour)
+  mutable std::vector<int> mst_i_;
+  // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats.
+  void write_own(const env::Env& e, float* o) const;
+  const scenario::Params* p_;
+  LearnerOptions o_;
+};
+
+}  // namespace tdctm::ddpg

@@ -1,0 +1,234 @@
+// What the learner sees and how it acts (solvers/ddpg/learner.hpp): the nearest-GT state with
+// its sorting, masks and padding, the Cartesian action map, and the shaping potential.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "ddpg/learner.hpp"
+#include "tdctm/scenario/load.hpp"
+
+using namespace tdctm;
+
+namespace {
+struct World {
+  scenario::Params p;
+  city::City city;
+  channel::ChannelModel model;
+  World(scenario::Params pp, city::City c) : p(pp), city(std::move(c)), model(p, city) {}
+};
+
+scenario::Params los_only(int k) {
+  auto p = scenario::load_scenario("");
+  p.channel.fading = scenario::Fading::kLosOnly;
+  p.gts.count = k;
+  return p;
+}
+
+ddpg::LearnerOptions nearest(int m) {
+  ddpg::LearnerOptions o;
+  o.state = ddpg::StateKind::kNearest;
+  o.nearest = m;
+  return o;
+}
+
+// The UAV at (500, 500, 100); GTs at 300 m (east), 100 m (north), 700 m (west) and 100 m
+// (south) horizontally: sorted 1, 3 (a tie broken by index), 0, 2.
+World four_gts() {
+  return World(los_only(4),
+               city::City(1000.0, {}, {{800, 500}, {500, 600}, {-200 + 200, 500}, {500, 400}}));
+}
+}  // namespace
+
+TEST(Learner, NearestStateSortsByDistanceWithTiesByIndexAndPadsWithZeros) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  const ddpg::Learner l(w.p, nearest(6));
+  ASSERT_EQ(l.state_dim(4), 4 * 6 + 5);
+  std::vector<float> s(l.state_dim(4), -9.0f);
+  l.observe(e, s.data());
+  const float D = 1000.0f;
+  // slot: dx/D, dy/D, d/D, present
+  const std::vector<std::vector<float>> want = {
+      {0, 100 / D, 100 / D, 1}, {0, -100 / D, 100 / D, 1}, {300 / D, 0, 300 / D, 1},
+      {-500 / D, 0, 500 / D, 1}, {0, 0, 0, 0}, {0, 0, 0, 0}};
+  for (int i = 0; i < 6; ++i)
+    for (int f = 0; f < 4; ++f) EXPECT_FLOAT_EQ(s[4 * i + f], want[i][f]) << "slot " << i << " f " << f;
+  EXPECT_FLOAT_EQ(s[24], 0.5f);                  // x / D
+  EXPECT_FLOAT_EQ(s[25], 0.5f);                  // y / D
+  EXPECT_FLOAT_EQ(s[26], 25.0f / 50.0f);         // (z - z_min) / (z_max - z_min)
+  EXPECT_FLOAT_EQ(s[27], 0.0f);                  // n / N_max
+  EXPECT_FLOAT_EQ(s[28], 1.0f);                  // share unserved
+}
+
+TEST(Learner, NearestStateDropsServedGtsAndKeepsOnlyTheMNearest) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  // Hover: GTs 1 and 3 (100 m away horizontally, 141 m in all) wake in los_only; 0 and 2 not.
+  const auto& st = e.step({0, 0, 0});
+  ASSERT_EQ(st.woken.size(), 2u);
+  ASSERT_TRUE(e.served(1) && e.served(3) && !e.served(0) && !e.served(2));
+  const ddpg::Learner l(w.p, nearest(1));
+  std::vector<float> s(l.state_dim(4));
+  l.observe(e, s.data());
+  EXPECT_FLOAT_EQ(s[0], 0.3f);  // GT 0, now the nearest unserved
+  EXPECT_FLOAT_EQ(s[1], 0.0f);
+  EXPECT_FLOAT_EQ(s[3], 1.0f);
+  EXPECT_FLOAT_EQ(s[4 + 3], 1.0f / 200.0f);  // step 1 of 200
+  EXPECT_FLOAT_EQ(s[4 + 4], 0.5f);           // 2 of 4 unserved
+}
+
+TEST(Learner, PaperStateIsTheEnvironmentsObservation) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  e.step({0, 0, 0});
+  const ddpg::Learner l(w.p, ddpg::LearnerOptions{});
+  ASSERT_EQ(l.state_dim(4), e.state_dim());
+  std::vector<float> s(l.state_dim(4));
+  l.observe(e, s.data());
+  const auto o = e.observation();
+  for (size_t i = 0; i < s.size(); ++i) EXPECT_EQ(s[i], o[i]);
+}
+
+TEST(Learner, PolarActionIsTheSpecMap) {
+  const auto p = los_only(1);
+  const ddpg::Learner l(p, ddpg::LearnerOptions{});
+  const float u[3] = {0.5f, -0.5f, 0.25f};
+  const auto a = l.action(u);
+  EXPECT_DOUBLE_EQ(a.v, 0.75 * 20);
+  EXPECT_DOUBLE_EQ(a.phi, 0.25 * std::numbers::pi);
+  EXPECT_DOUBLE_EQ(a.theta, 1.25 * std::numbers::pi);
+}
+
+TEST(Learner, CartesianActionFliesTheDisplacementCappedAtOneStep) {
+  const auto p = los_only(1);
+  auto o = ddpg::LearnerOptions{};
+  o.action = ddpg::ActionKind::kCartesian;
+  o.vertical_scale = 0.5;
+  const ddpg::Learner l(p, o);
+  auto landing = [&](const float* u) {
+    const auto a = l.action(u);
+    const double m = 2.5 * a.v;
+    return Vec3{m * std::sin(a.phi) * std::cos(a.theta), m * std::sin(a.phi) * std::sin(a.theta),
+                m * std::cos(a.phi)};
+  };
+  // Inside the unit ball: the displacement is u (dz halved) times one step (50 m).
+  const float u1[3] = {0.3f, -0.4f, 0.2f};
+  const auto d1 = landing(u1);
+  EXPECT_NEAR(d1.x, 0.3f * 50.0, 1e-5);
+  EXPECT_NEAR(d1.y, -0.4f * 50.0, 1e-5);
+  EXPECT_NEAR(d1.z, 0.5 * 0.2f * 50.0, 1e-5);
+  // Outside it: the direction of u, one full step (v = v_max).
+  const float u2[3] = {1.0f, 1.0f, 0.0f};
+  const auto a2 = l.action(u2);
+  EXPECT_DOUBLE_EQ(a2.v, 20.0);
+  EXPECT_NEAR(a2.theta, std::numbers::pi / 4, 1e-12);
+  EXPECT_NEAR(a2.phi, std::numbers::pi / 2, 1e-12);
+  // Zero: hover, and no NaN from the direction of a zero vector.
+  const float u0[3] = {0, 0, 0};
+  const auto a0 = l.action(u0);
+  EXPECT_EQ(a0.v, 0.0);
+  EXPECT_TRUE(std::isfinite(a0.phi) && std::isfinite(a0.theta));
+}
+
+// output_of inverts action(): how a demonstration's action is stored as an actor output.
+TEST(Learner, OutputOfInvertsTheActionMap) {
+  const auto p = los_only(1);
+  for (auto kind : {ddpg::ActionKind::kPolar, ddpg::ActionKind::kCartesian}) {
+    auto o = ddpg::LearnerOptions{};
+    o.action = kind;
+    const ddpg::Learner l(p, o);
+    for (const auto& u : std::vector<std::array<float, 3>>{
+             {0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}, {0.6f, 0.6f, 0.0f}, {-0.9f, 0.2f, 0.9f}}) {
+      float back[3];
+      l.output_of(l.action(u.data()), back);
+      for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], u[i], 1e-5) << ddpg::to_string(kind) << " " << i;
+    }
+  }
+  // A demonstration's full step straight up in the Cartesian map: dz reach is half a step, so
+  // its output clips at u2 = 1 (the executed action is the clipped one).
+  auto o = ddpg::LearnerOptions{};
+  o.action = ddpg::ActionKind::kCartesian;
+  const ddpg::Learner l(p, o);
+  float u[3];
+  l.output_of({20.0, 0.0, 1.0}, u);
+  EXPECT_NEAR(u[0], 0.0f, 1e-6);
+  EXPECT_NEAR(u[1], 0.0f, 1e-6);
+  EXPECT_EQ(u[2], 1.0f);
+}
+
+TEST(Learner, PotentialRisesTowardTheNearestAndNeverFallsOnAService) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  auto o = nearest(4);
+  o.shaping = 1;
+  const ddpg::Learner l(w.p, o);
+  const double diag = std::sqrt(2.0) * 1000.0;
+  e.reset({0, {500, 520, 124}, 1});
+  // No step yet: 4 unserved, the nearest (GT 1) 80 m away.
+  EXPECT_NEAR(l.potential(e), -(4 + 80.0 / diag), 1e-12);
+
+  // Every service raises Phi, even though the next nearest GT is much farther.
+  double before = l.potential(e);
+  for (int i = 0; i < 200 && !e.done(); ++i) {
+    const int served_before = e.served_count();
+    e.step({20.0, std::numbers::pi / 2, 0.0});  // east, full speed
+    if (e.served_count() > served_before) {
+      EXPECT_GT(l.potential(e), before) << "step " << i;
+    }
+    before = l.potential(e);
+  }
+  // The shaped reward: r + w (gamma Phi' - Phi), and Phi' = 0 after the terminal step.
+  EXPECT_DOUBLE_EQ(l.shaped(1.0, -10.0, -8.0, false, 0.9), 1.0 + (0.9 * -8.0 + 10.0));
+  EXPECT_DOUBLE_EQ(l.shaped(1.0, -10.0, -8.0, true, 0.9), 1.0 + 10.0);
+  const ddpg::Learner off(w.p, nearest(4));
+  EXPECT_DOUBLE_EQ(off.shaped(1.0, -10.0, -8.0, false, 0.9), 1.0);
+}
+
+TEST(Learner, TimeRewardIsMinusTheStepsDurationInFlightSteps) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  auto o = nearest(4);
+  o.reward = ddpg::RewardKind::kTime;
+  const ddpg::Learner l(w.p, o);
+  const auto& s = e.step({0, 0, 0});  // GTs 1 and 3 served, with some hover time
+  ASSERT_EQ(s.woken.size(), 2u);
+  ASSERT_GT(s.hover_s, 0);
+  EXPECT_DOUBLE_EQ(l.train_reward(s, -1, -1, 0.95), -(2.5 + s.hover_s) / 2.5);
+  const auto& s2 = e.step({20.0, std::numbers::pi / 2, std::numbers::pi / 2});  // north, nothing new
+  ASSERT_EQ(s2.woken.size(), 0u);
+  EXPECT_DOUBLE_EQ(l.train_reward(s2, -1, -1, 0.95), -1.0);
+  // The paper reward is the environment's.
+  const ddpg::Learner p(w.p, nearest(4));
+  EXPECT_DOUBLE_EQ(p.train_reward(s2, -1, -1, 0.95), s2.reward);
+}
+
+TEST(Learner, PotentialIsZeroOnceEveryGtIsServed) {
+  World w(los_only(1), city::City(1000.0, {}, {{500, 500}}));
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  const ddpg::Learner l(w.p, nearest(2));
+  EXPECT_LT(l.potential(e), 0);
+  e.step({0, 0, 0});
+  ASSERT_TRUE(e.metrics().success);
+  EXPECT_EQ(l.potential(e), 0.0);
+}
+
+TEST(Learner, OptionsOutOfRangeAreRefusedByName) {
+  const auto p = los_only(1);
+  auto o = nearest(0);
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("nearest = 0"), std::string::npos) << err;
+  EXPECT_THROW(ddpg::Learner(p, o), std::invalid_argument);
+  o = nearest(4);
+  o.shaping = std::nan("");
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("shaping"), std::string::npos) << err;
+}
