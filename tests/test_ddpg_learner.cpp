@@ -144,7 +144,7 @@ TEST(Learner, OutputOfInvertsTheActionMap) {
     o.action = kind;
     const ddpg::Learner l(p, o);
     for (const auto& u : std::vector<std::array<float, 3>>{
-             {0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}, {0.6f, 0.6f, 0.0f}, {-0.9f, 0.2f, 0.9f}}) {
+             {0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}, {0.6f, 0.6f, 0.0f}, {-0.7f, 0.2f, 0.9f}}) {  // inside the unit ball: no cap
       float back[3];
       l.output_of(l.action(u.data()), back);
       for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], u[i], 1e-5) << ddpg::to_string(kind) << " " << i;

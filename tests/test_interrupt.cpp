@@ -113,7 +113,8 @@ TEST(TrainInterrupt, SigkillThenResumeLosesAtMostTheEpisodesSinceTheLastCheckpoi
   expect_episodes_0_to(got, kEpisodes);
   // Bit for bit (rewards at 10 significant digits, losses, steps, ...), wall time aside.
   EXPECT_EQ(without(got, {"wall_s"}), without(want, {"wall_s"}));
-  EXPECT_EQ(slurp(run + "/eval.csv"), slurp(ref + "/eval.csv"));
+  EXPECT_EQ(without(read_csv_rows(run + "/eval.csv"), {"wall_s"}),
+            without(read_csv_rows(ref + "/eval.csv"), {"wall_s"}));
   EXPECT_EQ(slurp(run + "/actor.bin"), slurp(ref + "/actor.bin"));
 }
 

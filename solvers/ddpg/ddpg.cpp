@@ -162,8 +162,11 @@ class Ddpg final : public Solver {
     const auto id = trainer.identity();
     const std::string key = w.world_hash + "-" + options_key(id) + ".actor";
     auto use = [&](const std::string& path, const std::string& what) {
-      if (const auto d = ddpg::definition_mismatch(load_actor_header(path), id); !d.empty())
-        throw std::runtime_error(path + ": another state or action definition (" + d + ")");
+      // The world first (another world's file is refused as such), then the definition.
+      const auto header = load_actor_header(path);
+      if (header.value("world_hash", std::string("?")) == w.world_hash)
+        if (const auto d = ddpg::definition_mismatch(header, id); !d.empty())
+          throw std::runtime_error(path + ": another state or action definition (" + d + ")");
       const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
       actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
       learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
@@ -336,11 +339,13 @@ class Ddpg final : public Solver {
     std::sort(found.begin(), found.end());
     return found.empty() ? "" : found.front();
   }
+  // The identity header of an actor file or of a full checkpoint.
   static nlohmann::json load_actor_header(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     std::ostringstream ss;
     ss << in.rdbuf();
-    return ddpg::parse_file_bytes(ss.str(), path, false).first;
+    const std::string bytes = ss.str();
+    return ddpg::parse_file_bytes(bytes, path, bytes.rfind("TDCTMCKP", 0) == 0).first;
   }
   // A short hash of what shapes a trained actor besides the world (options and seed).
   static std::string options_key(const nlohmann::json& id) {
