@@ -397,3 +397,44 @@ TEST(NStepQueue, StoresNStepReturnsAndFlushesAtTheEnd) {
   EXPECT_EQ(agent.replay().dones()(0, 1), 1.0f);
   EXPECT_EQ(agent.replay().rewards()(0, 1), 3.0f);
 }
+
+// keep_best: the deployed actor is the one of the evaluation with the most missions completed,
+// then the shortest mean mission time; actor.bin holds it; a resumed training keeps the same.
+TEST(DdpgTrainer, KeepBestDeploysTheBestEvaluationsActorAndSurvivesAResume) {
+  const env::World w(small());
+  auto o = quick(12);
+  o.keep_best = true;
+  o.eval_every = 2;
+  o.eval_realizations = 3;
+  const auto dir = test::temp_dir();
+  ddpg::Trainer whole(w, o, 5);
+  whole.run(harness::Budget(), dir, false);
+  ASSERT_EQ(whole.evals().size(), 6u);
+  // The rule, checked against the evaluation log.
+  const ddpg::EvalLog* best = nullptr;
+  for (const auto& e : whole.evals()) {
+    const double t = std::isnan(e.mission_time_mean_s) ? 1e300 : e.mission_time_mean_s;
+    const double bt = best && !std::isnan(best->mission_time_mean_s) ? best->mission_time_mean_s : 1e300;
+    if (!best || e.success_rate > best->success_rate || (e.success_rate == best->success_rate && t < bt))
+      best = &e;
+  }
+  EXPECT_EQ(whole.best_episode(), best->episode);
+  // actor.bin is the kept actor, and says which episode it is from.
+  ddpg::Trainer reader(w, o, 5);
+  const auto h = ddpg::load_actor_file(dir + "/actor.bin", reader.agent());
+  EXPECT_EQ(h["best_episode"], best->episode);
+  EXPECT_TRUE(reader.agent().actor().params() == whole.policy_actor().params());
+  // Interrupted after 6 episodes and resumed: the same kept actor.
+  const auto dir2 = test::temp_dir();
+  ddpg::Trainer first(w, o, 5);
+  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 6), dir2, false);
+  ddpg::Trainer second(w, o, 5);
+  second.load_checkpoint(dir2 + "/checkpoint.bin");
+  second.run(harness::Budget(), dir2, false);
+  EXPECT_EQ(second.best_episode(), whole.best_episode());
+  EXPECT_TRUE(second.policy_actor().params() == whole.policy_actor().params());
+  // Without keep_best the deployed actor is the last one.
+  ddpg::Trainer last(w, quick(4), 5);
+  last.run(harness::Budget(), "", false);
+  EXPECT_TRUE(last.policy_actor().params() == last.agent().actor().params());
+}

@@ -598,10 +598,15 @@ void DdpgAgent::load(std::istream& in) {
   explore_rng_.set_counter(rng_state[5]);
 }
 
-void DdpgAgent::save_actor(std::ostream& out) const {
+void DdpgAgent::save_actor(std::ostream& out) const { save_actor_params(out, actor_.params()); }
+
+void DdpgAgent::save_actor_params(std::ostream& out, const Vector& params) const {
+  if (params.size() != actor_.num_params())
+    throw std::invalid_argument("save_actor_params: " + std::to_string(params.size()) +
+                                " parameters, the actor has " + std::to_string(actor_.num_params()));
   std::string payload;
   Writer w(payload);
-  w.floats(actor_.params().data(), actor_.num_params());
+  w.floats(params.data(), actor_.num_params());
   write_file(out, kActorMagic, agent_dims(options_, true), payload, "DdpgAgent::save_actor");
 }
 

@@ -138,6 +138,8 @@ class DdpgAgent {
   // The actor's parameters alone (same header scheme, its own magic). load_actor() also sets the
   // target actor to the loaded actor, as at construction.
   void save_actor(std::ostream& out) const;
+  // The same file with other actor parameters (of this actor's shape), e.g. a kept snapshot.
+  void save_actor_params(std::ostream& out, const Vector& params) const;
   void load_actor(std::istream& in);
 
   const AgentOptions& options() const { return options_; }

@@ -90,6 +90,8 @@ class Ddpg final : public Solver {
              "shaping potential: GTs left and the way to the nearest, or the spanning tree of "
              "the UAV and the GTs left (an estimate of the flight left)");
     set_.add("n_step", &t.n_step, 1, 1000, "steps per stored return (n-step returns; paper: 1)");
+    set_.add("keep_best", &t.keep_best,
+             "deploy the actor of the best evaluation on the trainer's own starts (paper: the last)");
     set_.add("demos", &t.demos, 0, 100000000,
              "first training episodes flown by the hover-point planner's route as demonstrations "
              "(training only; paper: 0)");
@@ -112,7 +114,8 @@ class Ddpg final : public Solver {
         {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
         {"envs", "1", "4"},                {"gamma", "0.99", "0.99"},
         {"pitch_noise", "1", "1"},         {"noise_min", "0", "0"},
-        {"n_step", "1", "1"},              {"demos", "0", "0"},
+        {"n_step", "1", "1"},              {"demos", "0", "0"},              {"keep_best", "false", "true"},
+        {"eval_realizations", "5", "25"},
     };
     const bool paper = profile_ == "paper";
     for (const auto& v : kProfile)
@@ -224,10 +227,13 @@ class Ddpg final : public Solver {
       });
     }
     const int done = trainer.run(budget, o_.out, o_.progress);
-    actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+    actor_ = std::make_shared<ddpg::Mlp>(trainer.policy_actor());
     learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
-    if (done >= o_.train.episodes && !o_.cache_dir.empty())
-      ddpg::save_actor_file((fs::path(o_.cache_dir) / key).string(), trainer.agent(), id);
+    if (done >= o_.train.episodes && !o_.cache_dir.empty()) {
+      std::error_code ec;
+      fs::create_directories(o_.cache_dir, ec);
+      trainer.save_policy_actor((fs::path(o_.cache_dir) / key).string());
+    }
     s.status = done >= o_.train.episodes ? Status::kSolved : Status::kTimeout;
     s.iterations = done;
     s.message = std::to_string(done) + " episodes" +
@@ -312,7 +318,9 @@ class Ddpg final : public Solver {
            o_.train.learner.vertical_scale == def.o_.train.learner.vertical_scale &&
            o_.train.learner.shaping == def.o_.train.learner.shaping &&
            o_.train.noise_min == def.o_.train.noise_min && o_.train.n_step == def.o_.train.n_step &&
-           o_.train.demos == def.o_.train.demos &&
+           o_.train.demos == def.o_.train.demos && o_.train.keep_best == def.o_.train.keep_best &&
+           o_.train.eval_realizations == def.o_.train.eval_realizations &&
+           o_.train.eval_every == def.o_.train.eval_every &&
            o_.variant == def.o_.variant && o_.hidden == def.o_.hidden && o_.seed == def.o_.seed &&
            batch_ == def.batch_ && gamma_ == def.gamma_ && tau_ == def.tau_ &&
            replay_ == def.replay_ && warmup_ == def.warmup_ && a.actor_lr == d.actor_lr &&

@@ -160,7 +160,8 @@ const nlohmann::json& identity_defaults() {
                                    {"action", "polar"},  {"vertical_scale", 0.5},
                                    {"shaping", 0.0},     {"noise_min", 0.0},
                                    {"reward", "paper"},  {"n_step", 1},
-                                   {"demos", 0},         {"potential", "nearest"}};
+                                   {"demos", 0},         {"potential", "nearest"},
+                                   {"keep_best", false}};
   return d;
 }
 
@@ -246,6 +247,12 @@ nlohmann::json Trainer::identity() const {
   put_if("reward", to_string(l.reward));
   put_if("n_step", o_.n_step);
   put_if("demos", o_.demos);
+  if (o_.keep_best) {
+    // What the choice depends on: how often and on how many starts it evaluates.
+    id["keep_best"] = true;
+    id["eval_every"] = o_.eval_every;
+    id["eval_realizations"] = o_.eval_realizations;
+  }
   if (l.shaping != 0) put_if("potential", to_string(l.potential));
   return id;
 }
@@ -399,6 +406,15 @@ void Trainer::evaluate() {
   e.success_rate = o_.eval_realizations ? double(ok) / o_.eval_realizations : 0;
   e.mission_time_mean_s = ok ? tsum / ok : std::numeric_limits<double>::quiet_NaN();
   e.reward_mean = o_.eval_realizations ? rsum / o_.eval_realizations : 0;
+  if (o_.keep_best && o_.eval_realizations > 0) {
+    const double t = ok ? tsum / ok : std::numeric_limits<double>::infinity();
+    if (e.success_rate > best_success_ || (e.success_rate == best_success_ && t < best_time_s_)) {
+      best_success_ = e.success_rate;
+      best_time_s_ = t;
+      best_episode_ = episode_;
+      best_params_ = agent_->actor().params();
+    }
+  }
   evals_.push_back(e);
 }
 
@@ -432,7 +448,7 @@ int Trainer::run(const harness::Budget& budget, const std::string& dir, bool pro
     if (dir.empty()) return;
     save_checkpoint(dir + "/checkpoint.bin");
     write_logs(dir);
-    save_actor_file(dir + "/actor.bin", *agent_, identity());
+    save_policy_actor(dir + "/actor.bin");
   };
   const int start_episode = episode_;
   while (episode_ < o_.episodes && !budget.should_stop(episode_ - start_episode)) {
@@ -474,10 +490,33 @@ int Trainer::run(const harness::Budget& budget, const std::string& dir, bool pro
   return episode_;
 }
 
+Mlp Trainer::policy_actor() const {
+  Mlp m = agent_->actor();
+  if (o_.keep_best && best_episode_ >= 0) m.params() = best_params_;
+  return m;
+}
+
+void Trainer::save_policy_actor(const std::string& path) const {
+  nlohmann::json id = identity();
+  if (o_.keep_best && best_episode_ >= 0) {
+    id["best_episode"] = best_episode_;
+    std::ostringstream blob;
+    agent_->save_actor_params(blob, best_params_);
+    id["kind"] = "actor";
+    write_file_atomic(path, pack(kActorMagic, id, blob.str()));
+    return;
+  }
+  save_actor_file(path, *agent_, id);
+}
+
 void Trainer::save_checkpoint(const std::string& path) const {
   std::ostringstream blob;
   agent_->save(blob);
   nlohmann::json h = identity();
+  if (best_episode_ >= 0)
+    h["best"] = {{"episode", best_episode_}, {"success", best_success_},
+                 {"time_s", std::isfinite(best_time_s_) ? best_time_s_ : -1.0},
+                 {"params", std::vector<float>(best_params_.data(), best_params_.data() + best_params_.size())}};
   h["kind"] = "checkpoint";
   h["episode"] = episode_;
   h["wall_s"] = wall_offset_;
@@ -511,6 +550,20 @@ void Trainer::load_checkpoint(const std::string& path) {
                                (k == "world_hash" ? " (another scenario)" : ""));
   std::istringstream in(blob);
   agent_->load(in);
+  best_episode_ = -1;
+  if (h.contains("best")) {
+    const auto& b = h["best"];
+    const auto p = b["params"].get<std::vector<float>>();
+    if (static_cast<Index>(p.size()) != agent_->actor().num_params())
+      throw std::runtime_error(path + ": the kept best actor has " + std::to_string(p.size()) +
+                               " parameters, this actor " +
+                               std::to_string(agent_->actor().num_params()));
+    best_params_ = Eigen::Map<const Vector>(p.data(), static_cast<Index>(p.size()));
+    best_episode_ = b["episode"];
+    best_success_ = b["success"];
+    best_time_s_ = b["time_s"].get<double>() < 0 ? std::numeric_limits<double>::infinity()
+                                                 : b["time_s"].get<double>();
+  }
   episode_ = h["episode"];
   wall_offset_ = h["wall_s"];
   log_.clear();

@@ -67,6 +67,11 @@ struct TrainOptions {
   // stored as the actor's output with the episode's exploration noise, and the updates run as
   // usual. Training only: the trained actor acts alone.
   int demos = 0;
+  // Keep the actor of the best evaluation (most evaluation missions completed, then the shortest
+  // mean mission time; beyond the paper, which keeps the last), as Stable-Baselines3's
+  // EvalCallback keeps its best model. The evaluation starts are the trainer's own, disjoint
+  // from compare's realizations, so the choice never sees the test.
+  bool keep_best = false;
   AgentOptions agent;          // state_dim is set from the world
   LearnerOptions learner;      // the state, the action map and the reward shaping
 };
@@ -120,6 +125,12 @@ class Trainer {
   using Demonstrator = std::function<env::Policy(const env::Realization&)>;
   void set_demonstrator(Demonstrator d) { demonstrator_ = std::move(d); }
   DdpgAgent& agent() { return *agent_; }
+  // The actor to deploy: the best evaluation's if keep_best and one was taken, else the last.
+  Mlp policy_actor() const;
+  int best_episode() const { return best_episode_; }
+  // Writes policy_actor() as an actor file with this training's identity (and best_episode
+  // when the best evaluation's actor is kept).
+  void save_policy_actor(const std::string& path) const;
   const Learner& learner() const { return learner_; }
   int episodes_done() const { return episode_; }
   const std::vector<EpisodeLog>& log() const { return log_; }
@@ -150,6 +161,9 @@ class Trainer {
   std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
   std::vector<NStepQueue> queues_;   // one per environment
   Demonstrator demonstrator_;
+  Vector best_params_;
+  int best_episode_ = -1;
+  double best_success_ = -1, best_time_s_ = 0;
   // The actor's noisy output for state s, or (episode < demos) the demonstration's action
   // as an output with the same noise; u_out gets 3 floats.
   void choose(const env::Env& e, const float* s, double noise, env::Policy* demo, float* u_out);
