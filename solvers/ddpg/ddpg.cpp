@@ -84,7 +84,7 @@ class Ddpg final : public Solver {
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
-             "weight of the potential-based shaping by GTs unserved and the distance to the nearest (paper: 0)");
+             "weight of the potential-based shaping term (see potential; paper: 0)");
     set_.add("noise_min", &t.noise_min, 0, 10, "floor of the exploration noise std (paper: 0)");
     set_.add("potential", &potential_, {"nearest", "tour"},
              "shaping potential: GTs left and the way to the nearest, or the spanning tree of "
@@ -171,7 +171,14 @@ class Ddpg final : public Solver {
         if (const auto d = ddpg::definition_mismatch(header, id); !d.empty())
           throw std::runtime_error(path + ": another state or action definition (" + d + ")");
       const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
-      actor_ = std::make_shared<ddpg::Mlp>(trainer.agent().actor());
+      ddpg::Mlp deployed = trainer.agent().actor();
+      // A full checkpoint of a keep_best training deploys its kept actor, as its actor.bin does.
+      if (o_.train.keep_best && h.contains("best")) {
+        const auto p = h["best"]["params"].get<std::vector<float>>();
+        if (static_cast<Eigen::Index>(p.size()) == deployed.num_params())
+          deployed.params() = Eigen::Map<const ddpg::Vector>(p.data(), deployed.num_params());
+      }
+      actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
       learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
@@ -272,8 +279,11 @@ class Ddpg final : public Solver {
   }
 
  private:
-  void resolve() {
-    auto& a = o_.train.agent;
+  void resolve() { o_.train = resolved_train(); }
+  // The training options with every field derived from the solver's options.
+  ddpg::TrainOptions resolved_train() const {
+    ddpg::TrainOptions t = o_.train;
+    auto& a = t.agent;
     a.variant = o_.variant == "td3" ? ddpg::Variant::kTd3 : ddpg::Variant::kDdpg;
     a.hidden = {o_.hidden, o_.hidden};
     a.batch_size = batch_;
@@ -283,13 +293,14 @@ class Ddpg final : public Solver {
     a.warmup = warmup_;
     a.final_layer_init = final_init_;
     a.noise_scale.clear();
-    o_.train.learner = learner_options();
+    t.learner = learner_options();
     // pitch_noise scales the noise of the vertical output: the pitch (polar) or dz (cartesian).
     if (pitch_noise_ != 1.0) {
       a.noise_scale = {1.0f, 1.0f, 1.0f};
-      a.noise_scale[o_.train.learner.action == ddpg::ActionKind::kCartesian ? 2 : 1] =
+      a.noise_scale[t.learner.action == ddpg::ActionKind::kCartesian ? 2 : 1] =
           static_cast<float>(pitch_noise_);
     }
+    return t;
   }
   ddpg::LearnerOptions learner_options() const {
     auto l = o_.train.learner;
@@ -303,9 +314,7 @@ class Ddpg final : public Solver {
   }
   // The identity of a training with these options in world w (what a file must match).
   nlohmann::json definition_identity(const env::World& w) const {
-    auto self = const_cast<Ddpg*>(this);  // resolve() only derives fields from the options
-    self->resolve();
-    return ddpg::Trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed)).identity();
+    return ddpg::Trainer(w, resolved_train(), static_cast<std::uint64_t>(o_.seed)).identity();
   }
   // True when no option that shapes a training differs from its default (the paper's).
   bool training_options_default() const {
