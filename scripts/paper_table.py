@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The paper's numbers beside ours, from a reproduce output folder (Markdown on stdout).
 
-usage: paper_table.py OUT EPISODES [DDPG_OPTIONS]
+usage: paper_table.py OUT EPISODES [DDPG_OPTIONS [PAPER_PROFILE_EPISODES]]
 """
 import csv
 import math
@@ -37,6 +37,7 @@ def settle_episode(train_csv, window=200, frac=0.95):
 def main():
     out, episodes = sys.argv[1], int(sys.argv[2])
     opts = sys.argv[3] if len(sys.argv) > 3 else ""
+    paper_episodes = sys.argv[4] if len(sys.argv) > 4 else "8000"
     rows = read(os.path.join(out, "compare", "summary.csv"))
     by = {(r["K"], r["solver"].split(":")[0]): r for r in rows}
     t = lambda k, s: num(by[(k, s)]["mission_time_mean_s"]) if (k, s) in by else math.nan
@@ -52,7 +53,7 @@ def main():
     print(f"DDPG (the default profile) trained {episodes} episodes per K (the paper: 8000)"
           + (f", with options: {opts}" if opts else "")
           + "; `ddpg:profile=paper` is the paper's Algorithm 1 exactly"
-          + (f", trained 8000 episodes at K = {paper['K']}" if paper else "") + ".\n")
+          + (f", trained {paper_episodes} episodes at K = {paper['K']}" if paper else "") + ".\n")
     print("| claim (K = 25 unless stated) | paper | ours: ddpg (default profile) | ours: ddpg:profile=paper |")
     print("| --- | --- | --- | --- |")
     pa = f(t(k, "aco") - pt) if paper else "not run"

@@ -92,10 +92,10 @@ def main():
         d = at.get("ddpg")
         if d and "aco" in at and "greedy" in at and num(d["success_rate"]) > 0:
             dt, at_, gt = (num(x["mission_time_mean_s"]) for x in (d, at["aco"], at["greedy"]))
-            L.append(f"- K = {k}: DDPG {d['successes']}/{d['runs']} missions, {dt:.1f} s mean; "
-                     f"{'below' if dt < at_ else 'above'} ACO ({at_:.1f} s) and "
+            L.append(f"- K = {k}: DDPG completed {d['successes']}/{d['runs']} missions, {dt:.1f} s mean "
+                     f"over them; {'below' if dt < at_ else 'above'} ACO ({at_:.1f} s) and "
                      f"{'below' if dt < gt else 'above'} greedy ({gt:.1f} s).")
-        if d:
+        elif d:
             sr = num(d["success_rate"])
             if sr == 0:
                 L.append(f"- K = {k}: DDPG completed no mission in {d['runs']} realizations "

@@ -31,7 +31,8 @@ assert "shipped actor" in text, "compare did not use the shipped actors"
 m = json.load(open(os.path.join(out, "meta.json")))
 assert m["ddpg_episodes_per_K"] == 100 and m["paper_episodes_per_K"] == 8000, m
 table = open(os.path.join(out, "paper_vs_ours.md")).read()
-assert "DDPG trained 100 episodes per K (the paper: 8000)" in table, table
+assert "DDPG (the default profile) trained 100 episodes per K (the paper: 8000)" in table, table
+assert "trained 100 episodes at K = 25" in table, table
 assert "| 80.3 |" in table and "| 291.5 |" in table, table
 # The paper's Algorithm 1 beside the default profile, on the same realizations.
 pp = list(csv.DictReader(open(os.path.join(out, "compare-paper", "summary.csv"))))
