@@ -287,7 +287,7 @@ def plot_train(args):
             ev = read_csv(ev_path)
             if ev:
                 e_ep = [int(r["episode"]) for r in ev]
-                a_eval.plot(e_ep, [fnum(r["success_rate"]) for r in ev], lw=1.4, color=col, label=f"{lab}: success")
+                a_eval.plot(e_ep, [fnum(r["success_rate"]) for r in ev], lw=1.4, marker="o", ms=2, color=col, label=f"{lab}: success")
                 if "served_mean" in ev[0] and k:
                     a_eval.plot(e_ep, [fnum(r["served_mean"]) / k for r in ev], lw=1.0, ls="--", color=col,
                                 label=f"{lab}: GTs served")
