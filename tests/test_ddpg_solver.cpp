@@ -438,3 +438,22 @@ TEST(DdpgTrainer, KeepBestDeploysTheBestEvaluationsActorAndSurvivesAResume) {
   last.run(harness::Budget(), "", false);
   EXPECT_TRUE(last.policy_actor().params() == last.agent().actor().params());
 }
+
+// The exploration schedule: std x decay^episode, floored at noise_min (0 = the paper's).
+TEST(DdpgTrainer, NoiseScheduleDecaysPerEpisodeDownToTheFloor) {
+  const env::World w(small());
+  auto o = quick(5);
+  o.eval_every = 0;
+  o.noise_std = 0.6;
+  o.noise_decay = 0.5;
+  o.noise_min = 0.1;
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), "", false);
+  const double want[5] = {0.6, 0.3, 0.15, 0.1, 0.1};
+  ASSERT_EQ(t.log().size(), 5u);
+  for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(t.log()[i].noise_std, want[i]) << i;
+  o.noise_min = 0;
+  ddpg::Trainer p(w, o, 1);
+  p.run(harness::Budget(), "", false);
+  EXPECT_DOUBLE_EQ(p.log()[4].noise_std, 0.6 * 0.0625);
+}
