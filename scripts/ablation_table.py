@@ -50,6 +50,8 @@ def main():
         for r in csv.DictReader(open(pc)):
             if "profile=paper" in r["solver"]:
                 paper_row = r
+    kb = [r for r in rows if r["name"] == "keep_best_false"]
+    rows = [r for r in rows if r["name"] != "keep_best_false"]
     ks = list(dict.fromkeys(r["K"] for r in rows if r["name"] != "seed"))
     L.append("| taken back | K | episodes | missions completed | GTs served | mission time (s) | training (min) |")
     L.append("| --- | --- | --- | --- | --- | --- | --- |")
@@ -80,6 +82,18 @@ def main():
             L.append(f"| {label} | {k} | {r['episodes']} | {r['success']} | {r['served']} | "
                      f"{mt if mt != 'nan' else '-'} | {r['train_min']} |")
     L.append("")
+    if kb:
+        L.append("## keep_best: the kept actor against the last one of the same training\n")
+        L.append("The training is the same either way (evaluations touch no random stream); "
+                 "`keep_best` only chooses which actor ships. The last actor comes from the "
+                 "training's checkpoint. Both on the 25 realizations of `compare`.\n")
+        L.append("| K | kept actor (best evaluation): completed, mission time (s) | last actor: completed, mission time (s) |")
+        L.append("| --- | --- | --- |")
+        for r in sorted(kb, key=lambda r: int(r["K"])):
+            f = full_from_results(r["K"])
+            kept = f"{f['success']}, {f['mission_time_s']}" if f else "-"
+            L.append(f"| {r['K']} | {kept} | {r['success']}, {r['mission_time_s']} |")
+        L.append("")
     full = [r for r in rows if r["name"] == "seed" and r["K"] == ks[0]]
     first = full_from_results(ks[0])
     if first:
