@@ -39,7 +39,7 @@ def main():
          "Each row trains the default profile (`ddpg`, options in `tdctm solvers`), or the same "
          "with one of its changes beyond the paper taken back to the paper's value, for the same "
          "number of episodes (fewer than the profile's own, to fit the machine; the paper profile's "
-         "row is its full 8000-episode training), seed 1, then evaluates the noise-free actor on the 25 realizations of "
+         "row is its own training of results/, with its episode count), seed 1, then evaluates the noise-free actor on the 25 realizations of "
          "`tdctm compare` (the starts and fading every solver meets). Mission time is the mean "
          "over the successful runs; GTs served is the mean over all 25. Training minutes are "
          "wall time on this 2-core machine with two or three runs side by side (one core each at "
@@ -58,21 +58,22 @@ def main():
     for k in ks:
         if paper_row and paper_row["K"] == k:
             tr = f"results/train/K{k}-paper/train.csv"
-            mins = ""
+            mins, peps = "", "?"
             if os.path.exists(tr):
                 t = list(csv.DictReader(open(tr)))
                 if t:
                     mins = f"{float(t[-1]['wall_s']) / 60:.1f}"
+                    peps = str(len(t))
             served = ""
             runs = "results/compare-paper/runs.csv"
             if os.path.exists(runs):
                 sv = [int(x["served"]) for x in csv.DictReader(open(runs)) if x["solver"] == paper_row["solver"]]
                 served = f"{st.mean(sv):.1f}" if sv else ""
             mt = paper_row["mission_time_mean_s"]
-            L.append(f"| everything (profile=paper, Algorithm 1) | {k} | 8000 | "
+            L.append(f"| everything (profile=paper, Algorithm 1) | {k} | {peps} | "
                      f"{paper_row['successes']}/{paper_row['runs']} | {served} | "
                      f"{float(mt):.1f} | {mins} |" if mt else
-                     f"| everything (profile=paper, Algorithm 1) | {k} | 8000 | "
+                     f"| everything (profile=paper, Algorithm 1) | {k} | {peps} | "
                      f"{paper_row['successes']}/{paper_row['runs']} | {served} | - | {mins} |")
         for r in rows:
             if r["K"] != k or r["seed"] != "1" or r["name"] == "seed":
