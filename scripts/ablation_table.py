@@ -70,10 +70,10 @@ def main():
                 sv = [int(x["served"]) for x in csv.DictReader(open(runs)) if x["solver"] == paper_row["solver"]]
                 served = f"{st.mean(sv):.1f}" if sv else ""
             mt = paper_row["mission_time_mean_s"]
-            L.append(f"| everything (profile=paper, Algorithm 1) | {k} | {peps} | "
+            L.append(f"| everything (profile=paper, Algorithm 1; its wall time includes time it was paused) | {k} | {peps} | "
                      f"{paper_row['successes']}/{paper_row['runs']} | {served} | "
                      f"{float(mt):.1f} | {mins} |" if mt else
-                     f"| everything (profile=paper, Algorithm 1) | {k} | {peps} | "
+                     f"| everything (profile=paper, Algorithm 1; its wall time includes time it was paused) | {k} | {peps} | "
                      f"{paper_row['successes']}/{paper_row['runs']} | {served} | - | {mins} |")
         for r in rows:
             if r["K"] != k or r["seed"] != "1" or r["name"] == "seed":
@@ -97,12 +97,19 @@ def main():
         L.append("")
     full = [r for r in rows if r["name"] == "seed" and r["K"] == ks[0]]
     first = full_from_results(ks[0])
-    if first:
+    if full and first:
         full.insert(0, first)
+        seeds_note = ("Seed 1 is the training of `results/` (its row in `results/compare/`); the "
+                      "others differ only in the training seed (initialisation, noise, starts).\n")
+    else:
+        # No full-length seeds: the spread of the ablation's own full-profile runs.
+        full = [r for r in rows if r["name"] == "full" and r["K"] == ks[0]]
+        seeds_note = ("At the ablation's episode count, not the profile's 8000 (time did not allow "
+                      "three full-length trainings); the runs differ only in the training seed "
+                      "(initialisation, noise, training starts).\n")
     if len(full) > 1:
         L.append(f"## The full profile over seeds, K = {ks[0]}, {full[0]['episodes']} episodes\n")
-        L.append("Seed 1 is the training of `results/` (its row in `results/compare/`); the others "
-                 "differ only in the training seed (initialisation, noise, training starts).\n")
+        L.append(seeds_note)
         L.append("| seed | missions completed | GTs served | mission time (s) | training (min) |")
         L.append("| --- | --- | --- | --- | --- |")
         for r in sorted(full, key=lambda r: int(r["seed"])):
