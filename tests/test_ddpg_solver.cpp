@@ -433,6 +433,13 @@ TEST(DdpgTrainer, KeepBestDeploysTheBestEvaluationsActorAndSurvivesAResume) {
   second.run(harness::Budget(), dir2, false);
   EXPECT_EQ(second.best_episode(), whole.best_episode());
   EXPECT_TRUE(second.policy_actor().params() == whole.policy_actor().params());
+  // keep_best changes no step of the training: its checkpoint resumes without it, deploying
+  // the last actor.
+  auto plain = o;
+  plain.keep_best = false;
+  ddpg::Trainer third(w, plain, 5);
+  ASSERT_NO_THROW(third.load_checkpoint(dir2 + "/checkpoint.bin"));
+  EXPECT_TRUE(third.policy_actor().params() == second.agent().actor().params());
   // Without keep_best the deployed actor is the last one.
   ddpg::Trainer last(w, quick(4), 5);
   last.run(harness::Budget(), "", false);

@@ -114,7 +114,7 @@ class Ddpg final : public Solver {
         {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
         {"envs", "1", "4"},                {"gamma", "0.99", "0.99"},
         {"pitch_noise", "1", "1"},         {"noise_min", "0", "0"},
-        {"n_step", "1", "1"},              {"demos", "0", "0"},              {"keep_best", "false", "true"},
+        {"n_step", "1", "1"},              {"demos", "0", "0"},              {"keep_best", "false", "false"},
         {"eval_realizations", "5", "25"},
     };
     const bool paper = profile_ == "paper";

@@ -536,15 +536,22 @@ void Trainer::save_checkpoint(const std::string& path) const {
 void Trainer::load_checkpoint(const std::string& path) {
   auto [h, blob] = unpack(path, kCheckpointMagic, "checkpoint");
   const auto mine = identity();
+  // keep_best and the evaluation settings change no step of the training (evaluations touch
+  // no random stream and no replay), only which actor is deployed: a checkpoint resumes under
+  // another choice.
+  auto deploy_only = [](const std::string& k) {
+    return k == "keep_best" || k == "eval_every" || k == "eval_realizations";
+  };
   // Options written only when not at the paper's value count as that value when absent.
   for (const auto& [k, dv] : identity_defaults().items()) {
+    if (deploy_only(k)) continue;
     const auto a = h.contains(k) ? h[k] : dv, b = mine.contains(k) ? mine[k] : dv;
     if (a != b)
       throw std::runtime_error(path + ": made for another training: " + k + " is " + a.dump() +
                                ", here " + b.dump());
   }
   for (const auto& [k, v] : mine.items())
-    if (!h.contains(k) || h[k] != v)
+    if (!deploy_only(k) && (!h.contains(k) || h[k] != v))
       throw std::runtime_error(path + ": made for another training: " + k + " is " +
                                (h.contains(k) ? h[k].dump() : "missing") + ", here " + v.dump() +
                                (k == "world_hash" ? " (another scenario)" : ""));
