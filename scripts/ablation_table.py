@@ -50,8 +50,8 @@ def main():
         for r in csv.DictReader(open(pc)):
             if "profile=paper" in r["solver"]:
                 paper_row = r
-    kb = [r for r in rows if r["name"] == "keep_best_false"]
-    rows = [r for r in rows if r["name"] != "keep_best_false"]
+    kb = [r for r in rows if r["name"] == "keep_best_true"]
+    rows = [r for r in rows if r["name"] not in ("keep_best_true", "keep_best_false")]
     ks = list(dict.fromkeys(r["K"] for r in rows if r["name"] != "seed"))
     L.append("| taken back | K | episodes | missions completed | GTs served | mission time (s) | training (min) |")
     L.append("| --- | --- | --- | --- | --- | --- | --- |")
@@ -86,9 +86,10 @@ def main():
     if kb:
         L.append("## keep_best: the kept actor against the last one of the same training\n")
         L.append("The training is the same either way (evaluations touch no random stream); "
-                 "`keep_best` only chooses which actor ships. The last actor comes from the "
-                 "training's checkpoint. Both on the 25 realizations of `compare`.\n")
-        L.append("| K | kept actor (best evaluation): completed, mission time (s) | last actor: completed, mission time (s) |")
+                 "`keep_best` only chooses which actor ships. The kept actor comes from the "
+                 "training's checkpoint, the last one is the actor of `results/`. Both on the 25 "
+                 "realizations of `compare`.\n")
+        L.append("| K | last actor (the default, results/): completed, mission time (s) | kept actor (keep_best): completed, mission time (s) |")
         L.append("| --- | --- | --- |")
         for r in sorted(kb, key=lambda r: int(r["K"])):
             f = full_from_results(r["K"])
