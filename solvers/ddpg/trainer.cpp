@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
-#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -114,11 +113,6 @@ std::pair<nlohmann::json, std::string> parse_file_bytes(const std::string& bytes
 
 void write_file_atomic(const std::string& path, const std::string& content) {
   util::write_file_atomic(path, content);
-}
-
-env::Action action_of(const float* u, double v_max) {
-  return {(u[0] + 1.0) / 2.0 * v_max, (u[1] + 1.0) / 2.0 * std::numbers::pi,
-          (u[2] + 1.0) * std::numbers::pi};
 }
 
 NStepQueue::NStepQueue(int n, Index state_dim, Index action_dim, float gamma)

@@ -98,8 +98,6 @@ struct EvalLog {
   double wall_s = 0;               // training wall time when it was taken
 };
 
-// Maps the actor's u in [-1, 1]^3 to (v, phi, theta) (SPEC 7, the paper's polar map).
-env::Action action_of(const float* u, double v_max);
 
 // The identity fields a training writes only when they differ from the paper's value, so that
 // a paper-profile file keeps the identity (and model key) it had before the option existed;
