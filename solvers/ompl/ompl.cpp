@@ -96,6 +96,10 @@ struct OmplOptions {
   // Hover candidates: every n-th node in x and y; improvement rounds of the hover plan.
   int candidate_stride = 2;
   int improve_rounds = 10;
+  // Iterated local search of the hover plan: perturbations per start, points removed by each
+  // at most (plan/hover.hpp).
+  int ils_iterations = 300;
+  int ils_remove_max = 4;
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
   // Informed RRT* build one informed set per sample, so a few dozen keep them fast).
   int goal_samples = 32;
@@ -106,6 +110,9 @@ struct OmplOptions {
   bool simplify = true;
   // Skip OMPL when a straight segment reaches the goal region clear of buildings.
   bool straight = true;
+  // Choose each straight leg's landing point priced in whole steps from the UAV's position
+  // (HoverPlanner::landing): measured in README.
+  bool landing = true;
   // Move the hover points continuously before the legs are planned (solvers/refine):
   // none | ipopt | nlopt | nlopt_cobyla | ceres. The solvers ompl+ipopt, ompl+nlopt and
   // ompl+ceres are this solver with refine set.
@@ -128,6 +135,8 @@ struct OmplOptions {
           range("deep_margin_db", deep_margin_db, 0, 30), range("cell_m", cell_m, 0.5, 100),
           range("layer_m", layer_m, 0.5, 100), range("candidate_stride", candidate_stride, 1, 100),
           range("improve_rounds", improve_rounds, 0, 1000), range("retries", retries, 0, 100),
+          range("ils_iterations", ils_iterations, 0, 1000000),
+          range("ils_remove_max", ils_remove_max, 1, 1000),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000)})
       if (!e.empty()) return e;
@@ -239,12 +248,18 @@ class Ompl final : public Solver {
     set_.add("layer_m", &o.layer_m, 0.5, 100, "coverage grid: vertical node spacing, m");
     set_.add("candidate_stride", &o.candidate_stride, 1, 100, "hover candidates: every n-th node");
     set_.add("improve_rounds", &o.improve_rounds, 0, 1000, "hover plan improvement rounds");
+    set_.add("ils_iterations", &o.ils_iterations, 0, 1000000,
+             "hover plan: iterated-local-search perturbations per start (0 = none)");
+    set_.add("ils_remove_max", &o.ils_remove_max, 1, 1000,
+             "hover plan: at most this many consecutive points removed per perturbation");
     set_.add("goal_samples", &o.goal_samples, 1, 100000, "goal states the planners may sample");
     set_.add("range_m", &o.range_m, 0, 1e5, "RRT* extension length, m; 0 = OMPL's default");
     set_.add("visible_tries", &o.visible_tries, 0, 1000000,
              "visible goal nodes tried before OMPL (nearest first)");
     set_.add("simplify", &o.simplify, "PathSimplifier on OMPL's paths");
     set_.add("straight", &o.straight, "skip OMPL when a straight segment reaches the goal");
+    set_.add("landing", &o.landing,
+             "land each straight leg where whole steps + hover + the way on are least");
     set_.add("refine", &o.refine, {"none", "ipopt", "nlopt", "nlopt_cobyla", "ceres"},
              "refine the hover points with this backend before planning the legs");
   }
@@ -265,6 +280,8 @@ class Ompl final : public Solver {
     plan::HoverOptions ho;
     ho.candidate_stride = o_.candidate_stride;
     ho.improve_rounds = o_.improve_rounds;
+    ho.ils_iterations = o_.ils_iterations;
+    ho.ils_remove_max = o_.ils_remove_max;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;
     Summary s;
@@ -349,10 +366,21 @@ class Ompl final : public Solver {
           if (!served[k]) out.push_back(k);
         return out;
       };
-      for (const auto& h : hp.points) {
+      for (size_t hi = 0; hi < hp.points.size(); ++hi) {
+        const auto& h = hp.points[hi];
         std::vector<int> gts = unserved(h);
         if (gts.empty()) continue;
-        Leg leg = plan_leg(w, pos, gts, h.position);
+        Vec3 target = h.position;
+        if (o_.landing && obs_->segment_free(pos, target)) {
+          // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
+          const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
+          double cost = 0;
+          const int c = hover_->landing(
+              pos, gts, next, [&](const Vec3& q) { return obs_->segment_free(pos, q); }, &cost);
+          if (c >= 0 && cost < hover_->landing_cost(pos, gts, next, target) - 1e-9)
+            target = hover_->candidate(c);
+        }
+        Leg leg = plan_leg(w, pos, gts, target);
         if (!leg.ok) {
           legs.push_back(std::move(leg));
           continue;

@@ -1,12 +1,16 @@
 #include "tdctm/plan/hover.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <unordered_map>
+
+#include "tdctm/util/rng.hpp"
 
 namespace tdctm::plan {
 
@@ -27,6 +31,10 @@ std::string HoverOptions::validate() const {
     return bad("candidate_stride", candidate_stride, "in [1, 1000]");
   if (improve_rounds < 0 || improve_rounds > 1000)
     return bad("improve_rounds", improve_rounds, "in [0, 1000]");
+  if (ils_iterations < 0 || ils_iterations > 1000000)
+    return bad("ils_iterations", ils_iterations, "in [0, 1000000]");
+  if (ils_remove_max < 1 || ils_remove_max > 1000)
+    return bad("ils_remove_max", ils_remove_max, "in [1, 1000]");
   return tour.validate();
 }
 
@@ -40,6 +48,7 @@ nlohmann::json HoverPlan::to_json() const {
   j["flight_time_s"] = flight_time_s;
   j["hover_time_s"] = hover_time_s;
   j["rounds"] = rounds;
+  j["ils_accepted"] = ils_accepted;
   return j;
 }
 
@@ -73,9 +82,21 @@ HoverPlanner::HoverPlanner(const env::World& world, const Coverage& cov, const H
             (world.params.channel.bandwidth_hz *
              std::log2(1 + cov.threshold() * world.params.channel.antennas));
   by_gt_.assign(k_, {});
-  for (int c = 0; c < candidate_count(); ++c)
+  by_gt_coarse_.assign(k_, {});
+  for (int c = 0; c < candidate_count(); ++c) {
+    // Coarse: every other candidate in x, y and z (node indices i / s, j / s, l even).
+    const long i = std::lround(pos_[c].x / cov.dx()) / s, j = std::lround(pos_[c].y / cov.dy()) / s;
+    const long l = cov.dz() > 0 ? std::lround((pos_[c].z - world.params.uav.z_min_m) / cov.dz()) : 0;
+    const bool coarse = i % 2 == 0 && j % 2 == 0 && l % 2 == 0;
     for (int k = 0; k < k_; ++k)
-      if (bits(c)[k / 64] >> (k % 64) & 1) by_gt_[k].push_back(c);
+      if (bits(c)[k / 64] >> (k % 64) & 1) {
+        by_gt_[k].push_back(c);
+        if (coarse) by_gt_coarse_[k].push_back(c);
+      }
+  }
+  // A GT whose region holds no coarse candidate keeps all of its candidates there.
+  for (int k = 0; k < k_; ++k)
+    if (by_gt_coarse_[k].empty()) by_gt_coarse_[k] = by_gt_[k];
 
   // Greedy set cover: most new GTs, ties to the least hover time for them.
   Bits left(words_, 0);
@@ -167,12 +188,53 @@ double HoverPlanner::hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
   return channel::serve(m, ws, q, gts.data(), r, g, n, 0, 0, bits, bw).hover_s;
 }
 
-void HoverPlanner::order(const Vec3& start, std::vector<HoverPoint>& pts) const {
+double HoverPlanner::landing_cost(const Vec3& from, const std::vector<int>& gts,
+                                  const Vec3* next, const Vec3& q) const {
+  const auto& u = w_->params.uav;
+  const double step_m = u.max_speed_mps * u.flight_time_s;
+  const double steps = std::max(1.0, std::ceil(dist(from, q) / step_m - 1e-9));
+  return steps * u.flight_time_s + hover_time_s(q, gts) +
+         (next ? dist(q, *next) / u.max_speed_mps : 0.0);
+}
+
+int HoverPlanner::landing(const Vec3& from, const std::vector<int>& gts, const Vec3* next,
+                          const std::function<bool(const Vec3&)>& reachable,
+                          double* cost) const {
+  const auto& u = w_->params.uav;
+  const double step_m = u.max_speed_mps * u.flight_time_s;
+  channel::ServiceWorkspace ws(k_, w_->params.channel.antennas);
+  std::vector<std::pair<double, int>> by_flight;
+  double f_min = kInf;
+  const auto cands = candidates_serving(gts);
+  auto flight = [&](int c) {
+    const double steps = std::max(1.0, std::ceil(dist(from, pos_[c]) / step_m - 1e-9));
+    return steps * u.flight_time_s + (next ? dist(pos_[c], *next) / u.max_speed_mps : 0.0);
+  };
+  for (int c : cands) f_min = std::min(f_min, flight(c));
+  // As in the plan's search: no candidate's hover exceeds |gts| h_edge.
+  const double cap = f_min + static_cast<double>(gts.size()) * h_edge_;
+  for (int c : cands)
+    if (const double f = flight(c); f <= cap) by_flight.emplace_back(f, c);
+  std::sort(by_flight.begin(), by_flight.end());
+  double best = kInf;
+  int pick = -1;
+  for (const auto& [f, c] : by_flight) {
+    if (f >= best) break;
+    if (!reachable(pos_[c])) continue;
+    const double t = f + hover_time_ws(ws, pos_[c], gts);
+    if (t < best) best = t, pick = c;
+  }
+  if (cost) *cost = best;
+  return pick;
+}
+
+void HoverPlanner::order(const Vec3& start, std::vector<HoverPoint>& pts,
+                         const TourOptions& tour) const {
   if (pts.size() < 2) return;
   std::vector<Point3> p;
   for (const auto& h : pts) p.push_back({h.position.x, h.position.y, h.position.z});
   const auto cost = CostMatrix::from_points({start.x, start.y, start.z}, p);
-  TourOptions t = o_.tour;
+  TourOptions t = tour;
   t.initial_order.resize(pts.size());
   std::iota(t.initial_order.begin(), t.initial_order.end(), 0);
   const auto res = solve_tour(cost, t);
@@ -197,137 +259,399 @@ void HoverPlanner::fill_totals(const Vec3& start, HoverPlan& p) const {
 HoverPlan HoverPlanner::ordered_cover(const Vec3& start) const {
   HoverPlan p;
   p.points = cover_;
-  order(start, p.points);
+  order(start, p.points, o_.tour);
   fill_totals(start, p);
   return p;
 }
 
-HoverPlan HoverPlanner::plan(const Vec3& start) const {
-  const double v = w_->params.uav.max_speed_mps;
-  channel::ServiceWorkspace ws(k_, w_->params.channel.antennas);
-  std::vector<HoverPoint> pts = cover_;
-  auto at = [&](int i) { return i < 0 ? start : pts[i].position; };
+// The search of plan(): the points in visiting order and the moves on them. A plan's cost is
+// the sum over its points of (flight in) / v_max + hover, with each GT given to the first point
+// of the order whose candidate serves it.
+struct HoverPlanner::Search {
+  using Pts = std::vector<HoverPoint>;
+  const HoverPlanner& hp;
+  Vec3 start;
+  double v;
+  channel::ServiceWorkspace ws;
+  std::vector<std::pair<double, int>> by_flight;
+  std::vector<int> stamp;
+  int stamp_id = 0;
+  TourOptions tour;  // the ordering of settle()
 
-  // Each GT goes to the first point of the order whose candidate serves it.
-  auto reassign = [&] {
-    Bits done(words_, 0);
-    std::vector<HoverPoint> kept;
-    for (auto& h : pts) {
+  // Memos of the search (a plan revisits the same GT sets, points and neighbours many times):
+  // key = GT set as a bit mask, a candidate (or -1) and up to two positions.
+  struct Key {
+    Bits mask;
+    int c = -1;
+    std::array<double, 7> xyz{};
+    bool operator==(const Key&) const = default;
+  };
+  struct KeyHash {
+    size_t operator()(const Key& k) const {
+      std::uint64_t h = util::mix64(static_cast<std::uint64_t>(k.c));
+      for (auto w : k.mask) h = util::mix64(h ^ w);
+      for (double d : k.xyz) h = util::mix64(h ^ std::bit_cast<std::uint64_t>(d));
+      return static_cast<size_t>(h);
+    }
+  };
+  struct Best {
+    double cost;
+    int c;
+    double h;
+  };
+  std::unordered_map<Key, double, KeyHash> hover_memo;
+  std::unordered_map<Key, std::vector<int>, KeyHash> serving_memo;
+  std::unordered_map<Key, Best, KeyHash> best_memo;
+
+  Bits mask_of(const std::vector<int>& gts) const {
+    Bits m(hp.words_, 0);
+    for (int k : gts) m[k / 64] |= std::uint64_t{1} << (k % 64);
+    return m;
+  }
+  double hover_of(int c, const std::vector<int>& gts) {
+    Key key{mask_of(gts), c, {}};
+    const auto it = hover_memo.find(key);
+    if (it != hover_memo.end()) return it->second;
+    const double h = hp.hover_time_ws(ws, hp.pos_[c], gts);
+    hover_memo.emplace(std::move(key), h);
+    return h;
+  }
+  const std::vector<int>& serving(const std::vector<int>& gts) {
+    Key key{mask_of(gts), -1, {}};
+    auto it = serving_memo.find(key);
+    if (it == serving_memo.end()) it = serving_memo.emplace(key, hp.candidates_serving(gts)).first;
+    return it->second;
+  }
+
+  Search(const HoverPlanner& h, const Vec3& s)
+      : hp(h),
+        start(s),
+        v(h.w_->params.uav.max_speed_mps),
+        ws(h.k_, h.w_->params.channel.antennas),
+        stamp(h.candidate_count(), 0),
+        tour(h.o_.tour) {}
+
+  bool has(int c, int k) const { return hp.bits(c)[k / 64] >> (k % 64) & 1; }
+  Vec3 at(const Pts& p, int i) const { return i < 0 ? start : p[i].position; }
+
+  double total(const Pts& p) const {
+    double t = 0;
+    for (int i = 0; i < static_cast<int>(p.size()); ++i)
+      t += dist(at(p, i - 1), at(p, i)) / v + p[i].hover_s;
+    return t;
+  }
+
+  // Each GT goes to the first point of the order whose candidate serves it; points left with
+  // none are dropped.
+  void reassign(Pts& p) {
+    Bits done(hp.words_, 0);
+    Pts kept;
+    for (auto& h : p) {
       std::vector<int> mine;
-      for (int k = 0; k < k_; ++k) {
-        const bool here = bits(h.candidate)[k / 64] >> (k % 64) & 1;
-        if (here && !(done[k / 64] >> (k % 64) & 1)) mine.push_back(k);
-      }
-      for (int w = 0; w < words_; ++w) done[w] |= bits(h.candidate)[w];
+      for (int k = 0; k < hp.k_; ++k)
+        if (has(h.candidate, k) && !(done[k / 64] >> (k % 64) & 1)) mine.push_back(k);
+      for (int w = 0; w < hp.words_; ++w) done[w] |= hp.bits(h.candidate)[w];
       if (mine.empty()) continue;
-      if (mine != h.gts) h.hover_s = hover_time_ws(ws, h.position, mine);
+      if (mine != h.gts) h.hover_s = hover_of(h.candidate, mine);
       h.gts = std::move(mine);
       kept.push_back(std::move(h));
     }
-    pts = std::move(kept);
-  };
-  auto total = [&] {
-    double t = 0;
-    for (int i = 0; i < static_cast<int>(pts.size()); ++i)
-      t += dist(at(i - 1), at(i)) / v + pts[i].hover_s;
-    return t;
-  };
+    p = std::move(kept);
+  }
+
+  // Order, then reassign; again while reassigning drops points (so the kept order is the tour
+  // builder's for exactly the points returned).
+  void settle(Pts& p) {
+    for (size_t n = 0; n != p.size();) {
+      n = p.size();
+      hp.order(start, p, tour);
+      reassign(p);
+    }
+  }
+
   // The candidate serving gts with the least (|a c| + |c b|) / v + hover; b optional. Hover
   // times are evaluated in order of increasing flight time until flight alone is worse.
-  std::vector<std::pair<double, int>> by_flight;
-  auto best_for = [&](const std::vector<int>& gts, const Vec3& a, const Vec3* b, int& best_c,
-                      double& best_h) {
+  double best_for(const std::vector<int>& gts, const Vec3& a, const Vec3* b, int& best_c,
+                  double& best_h) {
+    Key key{mask_of(gts), b ? 1 : 0,
+            {a.x, a.y, a.z, b ? b->x : 0.0, b ? b->y : 0.0, b ? b->z : 0.0, 0.0}};
+    if (const auto it = best_memo.find(key); it != best_memo.end()) {
+      best_c = it->second.c;
+      best_h = it->second.h;
+      return it->second.cost;
+    }
     by_flight.clear();
-    const auto serving = candidates_serving(gts);
+    best_c = -1;
+    best_h = kInf;
+    const auto& cands = serving(gts);
     double f_min = kInf;
-    for (int c : serving) {
-      const double f = (dist(a, pos_[c]) + (b ? dist(pos_[c], *b) : 0.0)) / v;
+    for (int c : cands) {
+      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) / v;
       f_min = std::min(f_min, f);
     }
     // The best total is at most f_min + |gts| h_edge (a point serves its GTs, each with SNR at
     // least the region's threshold: groups never cost more than serving them one by one).
-    const double cap = f_min + static_cast<double>(gts.size()) * h_edge_;
-    for (int c : serving) {
-      const double f = (dist(a, pos_[c]) + (b ? dist(pos_[c], *b) : 0.0)) / v;
+    const double cap = f_min + static_cast<double>(gts.size()) * hp.h_edge_;
+    for (int c : cands) {
+      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) / v;
       if (f <= cap) by_flight.emplace_back(f, c);
     }
     std::sort(by_flight.begin(), by_flight.end());
     double best = kInf;
-    best_c = -1;
-    best_h = kInf;
     for (const auto& [f, c] : by_flight) {
       if (f >= best) break;
-      const double h = hover_time_ws(ws, pos_[c], gts);
+      const double h = hover_of(c, gts);
       if (f + h < best) best = f + h, best_c = c, best_h = h;
     }
+    best_memo.emplace(std::move(key), Best{best, best_c, best_h});
     return best;
-  };
+  }
 
-  // Order, then reassign; again while reassigning drops points (so the kept order is the tour
-  // builder's for exactly the points returned).
-  auto settle = [&] {
-    for (size_t n = 0; n != pts.size();) {
-      n = pts.size();
-      order(start, pts);
-      reassign();
-    }
-  };
-  settle();
-  double best_cost = total();
-  std::vector<HoverPoint> best_pts = pts;
-  int rounds = 0;
-  for (; rounds < o_.improve_rounds; ++rounds) {
-    // Merge consecutive pairs.
-    for (int i = 0; i + 1 < static_cast<int>(pts.size());) {
-      std::vector<int> both = pts[i].gts;
-      both.insert(both.end(), pts[i + 1].gts.begin(), pts[i + 1].gts.end());
+  // Merge consecutive pairs into the best candidate serving both.
+  bool merge_consecutive(Pts& p) {
+    bool changed = false;
+    for (int i = 0; i + 1 < static_cast<int>(p.size());) {
+      std::vector<int> both = p[i].gts;
+      both.insert(both.end(), p[i + 1].gts.begin(), p[i + 1].gts.end());
       std::sort(both.begin(), both.end());
-      const bool has_next = i + 2 < static_cast<int>(pts.size());
-      const Vec3 a = at(i - 1);
-      const Vec3 b = has_next ? at(i + 2) : Vec3{};
-      const double now =
-          (dist(a, at(i)) + dist(at(i), at(i + 1)) + (has_next ? dist(at(i + 1), b) : 0.0)) / v +
-          pts[i].hover_s + pts[i + 1].hover_s;
+      const bool has_next = i + 2 < static_cast<int>(p.size());
+      const Vec3 a = at(p, i - 1);
+      const Vec3 b = has_next ? at(p, i + 2) : Vec3{};
+      const double now = (dist(a, at(p, i)) + dist(at(p, i), at(p, i + 1)) +
+                          (has_next ? dist(at(p, i + 1), b) : 0.0)) / v +
+                         p[i].hover_s + p[i + 1].hover_s;
       int c;
       double h;
       const double cand = best_for(both, a, has_next ? &b : nullptr, c, h);
       if (c >= 0 && cand < now - 1e-9) {
-        pts[i] = {pos_[c], both, h, c};
-        pts.erase(pts.begin() + i + 1);
+        p[i] = {hp.pos_[c], both, h, c};
+        p.erase(p.begin() + i + 1);
+        changed = true;
       } else {
         ++i;
       }
     }
-    // Move each point within the candidates serving its GTs.
-    for (int i = 0; i < static_cast<int>(pts.size()); ++i) {
-      const bool has_next = i + 1 < static_cast<int>(pts.size());
-      const Vec3 a = at(i - 1);
-      const Vec3 b = has_next ? at(i + 1) : Vec3{};
-      const double now = (dist(a, at(i)) + (has_next ? dist(at(i), b) : 0.0)) / v + pts[i].hover_s;
+    return changed;
+  }
+
+  // Whether some candidate can serve the GTs of both points: every pair of their GTs lies
+  // within twice the wake range (a quick test before the candidate search).
+  bool may_share(const HoverPoint& x, const HoverPoint& y) const {
+    const double r2 = 4 * hp.cov_->wake_range_m() * hp.cov_->wake_range_m();
+    for (int k : x.gts)
+      for (int l : y.gts) {
+        const Vec3 a = hp.w_->city.gt(k), b = hp.w_->city.gt(l);
+        if ((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) > r2) return false;
+      }
+    return true;
+  }
+
+  // Merge any two points i < j into one candidate, at i's place or j's, when cheaper.
+  bool merge_any(Pts& p) {
+    bool changed = false;
+    for (int i = 0; i < static_cast<int>(p.size()); ++i)
+      for (int j = i + 1; j < static_cast<int>(p.size()); ++j) {
+        if (!may_share(p[i], p[j])) continue;
+        std::vector<int> both = p[i].gts;
+        both.insert(both.end(), p[j].gts.begin(), p[j].gts.end());
+        std::sort(both.begin(), both.end());
+        const double now = total(p);
+        for (int slot : {i, j}) {
+          Pts t = p;
+          t.erase(t.begin() + (slot == i ? j : i));
+          const int s = slot == i ? i : j - 1;
+          const bool has_next = s + 1 < static_cast<int>(t.size());
+          const Vec3 a = at(t, s - 1);
+          const Vec3 b = has_next ? at(t, s + 1) : Vec3{};
+          int c;
+          double h;
+          best_for(both, a, has_next ? &b : nullptr, c, h);
+          if (c < 0) break;  // no candidate serves both (the same for either slot)
+          t[s] = {hp.pos_[c], both, h, c};
+          if (total(t) < now - 1e-9) {
+            p = std::move(t);
+            changed = true;
+            break;
+          }
+        }
+      }
+    return changed;
+  }
+
+  // Drop a point whose GTs the other points' candidates serve, when that is cheaper.
+  bool drop(Pts& p) {
+    bool changed = false;
+    for (int i = 0; i < static_cast<int>(p.size()) && p.size() > 1;) {
+      Bits other(hp.words_, 0);
+      for (int j = 0; j < static_cast<int>(p.size()); ++j)
+        if (j != i)
+          for (int w = 0; w < hp.words_; ++w) other[w] |= hp.bits(p[j].candidate)[w];
+      const bool covered = std::all_of(p[i].gts.begin(), p[i].gts.end(), [&](int k) {
+        return other[k / 64] >> (k % 64) & 1;
+      });
+      if (covered) {
+        Pts t = p;
+        t.erase(t.begin() + i);
+        reassign(t);
+        if (total(t) < total(p) - 1e-9) {
+          p = std::move(t);
+          changed = true;
+          continue;
+        }
+      }
+      ++i;
+    }
+    return changed;
+  }
+
+  // Move each point within the candidates serving its GTs.
+  bool relocate(Pts& p) {
+    bool changed = false;
+    for (int i = 0; i < static_cast<int>(p.size()); ++i) {
+      const bool has_next = i + 1 < static_cast<int>(p.size());
+      const Vec3 a = at(p, i - 1);
+      const Vec3 b = has_next ? at(p, i + 1) : Vec3{};
+      const double now =
+          (dist(a, at(p, i)) + (has_next ? dist(at(p, i), b) : 0.0)) / v + p[i].hover_s;
       int c;
       double h;
-      const double cand = best_for(pts[i].gts, a, has_next ? &b : nullptr, c, h);
+      const double cand = best_for(p[i].gts, a, has_next ? &b : nullptr, c, h);
       if (c >= 0 && cand < now - 1e-9) {
-        pts[i].position = pos_[c];
-        pts[i].candidate = c;
-        pts[i].hover_s = h;
+        p[i].position = hp.pos_[c];
+        p[i].candidate = c;
+        p[i].hover_s = h;
+        changed = true;
       }
     }
-    settle();
-    const double t = total();
-    if (t < best_cost - 1e-9) {
-      best_cost = t;
-      best_pts = pts;
-    } else {
-      ++rounds;
-      break;
+    return changed;
+  }
+
+  // Rounds of merge, drop, relocate and settle until one gains nothing (at most `rounds`).
+  // Returns the rounds done; p is the best plan seen.
+  int improve(Pts& p, int rounds) {
+    settle(p);
+    double best_cost = total(p);
+    Pts best = p;
+    int r = 0;
+    for (; r < rounds; ++r) {
+      merge_consecutive(p);
+      merge_any(p);
+      drop(p);
+      relocate(p);
+      settle(p);
+      const double t = total(p);
+      if (t < best_cost - 1e-9) {
+        best_cost = t;
+        best = p;
+      } else {
+        ++r;
+        break;
+      }
+    }
+    p = std::move(best);
+    return r;
+  }
+
+  // Greedy insertion: until every GT of `left` is covered, insert the candidate (at its best
+  // place in the order) with the least (added flight + hover) / (GTs of left it serves), among
+  // the coarse candidates (every other one in x, y and z: relocate() refines the place). The
+  // hover time is computed for the 12 best by added flight per GT.
+  void recover(Pts& p, Bits left) {
+    auto any = [&] { return std::any_of(left.begin(), left.end(), [](auto x) { return x != 0; }); };
+    struct Option {
+      double est;
+      int c, slot, fresh;
+      double detour;
+    };
+    std::vector<Option> opts;
+    std::vector<int> gts;
+    while (any()) {
+      ++stamp_id;
+      opts.clear();
+      for (int k = 0; k < hp.k_; ++k) {
+        if (!(left[k / 64] >> (k % 64) & 1)) continue;
+        for (int c : hp.by_gt_coarse_[k]) {
+          if (stamp[c] == stamp_id) continue;
+          stamp[c] = stamp_id;
+          int fresh = 0;
+          for (int w = 0; w < hp.words_; ++w) fresh += std::popcount(hp.bits(c)[w] & left[w]);
+          const Vec3& q = hp.pos_[c];
+          double best = kInf;
+          int slot = 0;
+          for (int s = 0; s <= static_cast<int>(p.size()); ++s) {
+            const Vec3 a = at(p, s - 1);
+            const double d = s < static_cast<int>(p.size())
+                                 ? dist(a, q) + dist(q, p[s].position) - dist(a, p[s].position)
+                                 : dist(a, q);
+            if (d < best) best = d, slot = s;
+          }
+          opts.push_back({best / v / fresh, c, slot, fresh, best});
+        }
+      }
+      const size_t m = std::min<size_t>(12, opts.size());
+      std::partial_sort(opts.begin(), opts.begin() + m, opts.end(),
+                        [](const Option& a, const Option& b) {
+                          return a.est < b.est || (a.est == b.est && a.c < b.c);
+                        });
+      double pick_score = kInf, pick_h = 0;
+      const Option* pick = nullptr;
+      std::vector<int> pick_gts;
+      for (size_t i = 0; i < m; ++i) {
+        gts.clear();
+        for (int k = 0; k < hp.k_; ++k)
+          if (has(opts[i].c, k) && (left[k / 64] >> (k % 64) & 1)) gts.push_back(k);
+        const double h = hover_of(opts[i].c, gts);
+        const double score = (opts[i].detour / v + h) / opts[i].fresh;
+        if (score < pick_score) pick_score = score, pick = &opts[i], pick_h = h, pick_gts = gts;
+      }
+      p.insert(p.begin() + pick->slot, HoverPoint{hp.pos_[pick->c], pick_gts, pick_h, pick->c});
+      for (int w = 0; w < hp.words_; ++w) left[w] &= ~hp.bits(pick->c)[w];
     }
   }
-  HoverPlan p;
-  p.points = std::move(best_pts);
-  p.rounds = rounds;
-  fill_totals(start, p);
-  return p;
+};
+
+HoverPlan HoverPlanner::plan(const Vec3& start) const {
+  Search s(*this, start);
+  std::vector<HoverPoint> best = cover_;
+  HoverPlan out;
+  out.rounds = s.improve(best, o_.improve_rounds);
+  double best_cost = s.total(best);
+  // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
+  // about 3 ms, and a plan is ordered a few times per perturbation), by 2-opt + Or-opt from the
+  // current order beyond; the result is ordered with the full options at the end.
+  s.tour.exact_max_points = std::min(o_.tour.exact_max_points, 7);
+  // The perturbations: a pure function of the seed and the start.
+  util::Rng rng(util::hash_draw(o_.ils_seed, std::bit_cast<std::uint64_t>(start.x),
+                                std::bit_cast<std::uint64_t>(start.y),
+                                std::bit_cast<std::uint64_t>(start.z)));
+  for (int it = 0; it < o_.ils_iterations && !best.empty(); ++it) {
+    std::vector<HoverPoint> p = best;
+    const int n = static_cast<int>(p.size());
+    const int r = 1 + static_cast<int>(rng.below(std::min(o_.ils_remove_max, n)));
+    const int at = static_cast<int>(rng.below(n - r + 1));
+    p.erase(p.begin() + at, p.begin() + at + r);
+    // The GTs that no kept point's candidate serves (and some candidate does).
+    Bits left(words_, 0);
+    for (int k = 0; k < k_; ++k)
+      if (!by_gt_[k].empty()) left[k / 64] |= std::uint64_t{1} << (k % 64);
+    for (const auto& h : p)
+      for (int w = 0; w < words_; ++w) left[w] &= ~bits(h.candidate)[w];
+    s.recover(p, std::move(left));
+    s.improve(p, o_.improve_rounds);
+    const double t = s.total(p);
+    if (t < best_cost - 1e-9) {
+      best_cost = t;
+      best = std::move(p);
+      ++out.ils_accepted;
+    }
+  }
+  if (out.ils_accepted > 0) {
+    s.tour = o_.tour;
+    s.improve(best, o_.improve_rounds);
+  }
+  out.points = std::move(best);
+  fill_totals(start, out);
+  return out;
 }
 
 LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route, int stop_after) {

@@ -12,9 +12,16 @@
 //    to the first point of the order that serves it and drop points left with none; merge two
 //    consecutive points into one candidate serving both sets when that is cheaper; move each
 //    point to the candidate serving its GTs that minimises (flight in + flight out) / v_max +
-//    hover time. Until a round gains nothing.
+//    hover time; drop a point whose GTs other points serve; merge any two points into one
+//    candidate serving both. Until a round gains nothing.
+// 4. Iterated local search (per start, seeded): remove a few consecutive points of the best
+//    plan, re-cover their GTs by greedy insertion (the candidate and place in the order with
+//    the least added flight + hover time per GT newly covered), improve by the rounds of 3,
+//    and keep the result when it is cheaper. The hover-point set itself changes this way, which
+//    the rounds of 3 alone never do (they start from one greedy cover).
 #pragma once
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -35,6 +42,13 @@ struct HoverOptions {
   // Improvement rounds per plan (each: order, reassign, merge, relocate). Plans usually
   // settle in 3 to 5; 0 = the greedy cover, ordered.
   int improve_rounds = 10;
+  // Iterated-local-search perturbations per plan (4. above); 0 = the rounds of 3 only.
+  // Measured on the default scenario (K = 25, 25 starts, los_only plan cost): see README.
+  int ils_iterations = 300;
+  // At most this many consecutive points removed by a perturbation (at least 1).
+  int ils_remove_max = 4;
+  // Seed of the perturbations (the plan is a pure function of the world, the start and this).
+  std::uint64_t ils_seed = 1;
   // Ordering of the points (exact up to tour.exact_max_points, local search beyond).
   TourOptions tour;
 
@@ -54,7 +68,8 @@ struct HoverPlan {
   double flight_m = 0;             // length of start -> points
   double flight_time_s = 0;        // flight_m / v_max
   double hover_time_s = 0;         // sum of the points' hover_s
-  int rounds = 0;                  // improvement rounds done
+  int rounds = 0;                  // improvement rounds done (of the first local search)
+  int ils_accepted = 0;            // perturbations that gave a cheaper plan
   double cost_s() const { return flight_time_s + hover_time_s; }
   nlohmann::json to_json() const;
 };
@@ -79,6 +94,17 @@ class HoverPlanner {
   // The cover, ordered for this start by the tour builder, not improved.
   HoverPlan ordered_cover(const Vec3& start) const;
 
+  // The landing point of a leg from `from` that serves gts, priced in whole steps: the
+  // candidate c (reachable(c) true) with the least ceil(|from c| / (v_max delta_ft)) delta_ft +
+  // hover time of gts at c + |c next| / v_max (no last term without next). A straight leg to a
+  // hover point wastes the rest of its last step; this spends it on the way to the next point,
+  // or saves the step by serving from nearer. -1 when no candidate qualifies.
+  int landing(const Vec3& from, const std::vector<int>& gts, const Vec3* next,
+              const std::function<bool(const Vec3&)>& reachable, double* cost = nullptr) const;
+  // The same price for the point q itself.
+  double landing_cost(const Vec3& from, const std::vector<int>& gts, const Vec3* next,
+                      const Vec3& q) const;
+
   // Hover time (s) to serve gts from q in the los_only model (SPEC 5: greedy ZF groups).
   double hover_time_s(const Vec3& q, const std::vector<int>& gts) const;
 
@@ -87,7 +113,8 @@ class HoverPlanner {
   const std::uint64_t* bits(int c) const { return &bits_[static_cast<size_t>(c) * words_]; }
   double hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
                        const std::vector<int>& gts) const;
-  void order(const Vec3& start, std::vector<HoverPoint>& pts) const;
+  void order(const Vec3& start, std::vector<HoverPoint>& pts, const TourOptions& tour) const;
+  struct Search;
   void fill_totals(const Vec3& start, HoverPlan& p) const;
 
   const env::World* w_;
@@ -98,6 +125,7 @@ class HoverPlanner {
   std::vector<Vec3> pos_;
   Bits bits_;                            // candidate GT sets, words_ per candidate
   std::vector<std::vector<int>> by_gt_;  // candidates serving each GT
+  std::vector<std::vector<int>> by_gt_coarse_;  // the same, every other one in x, y and z
   std::vector<HoverPoint> cover_;
   std::vector<int> uncovered_;
 };
