@@ -250,3 +250,35 @@ TEST(Hover, PlanIsShorterThanTheOrderedCover) {
   }
   EXPECT_LT(after, 0.95 * before);
 }
+
+TEST(Hover, SearchIsNeverWorseThanTheRoundsAloneAndRepeatable) {
+  // The iterated local search keeps a perturbed plan only when it is cheaper, so it never loses
+  // to the rounds alone (ils_iterations = 0), and on the default scenario it gains; the plan is
+  // a pure function of the world, the start and the seed.
+  const auto p = params();
+  const env::World w(p);
+  const Coverage cov(w, coverage_options());
+  HoverOptions o;
+  o.ils_iterations = 100;
+  const HoverPlanner hp(w, cov, o);
+  double rounds = 0, searched = 0;
+  for (int r = 0; r < 4; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto a = hp.plan(real.start, 0), b = hp.plan(real.start);
+    expect_covers(cov, b.points, p.gts.count, "searched plan");
+    EXPECT_LE(b.cost_s(), a.cost_s() + 1e-9) << r;
+    EXPECT_EQ(b.cost_s(), hp.plan(real.start).cost_s()) << r;
+    rounds += a.cost_s();
+    searched += b.cost_s();
+  }
+  EXPECT_LT(searched, 0.97 * rounds);
+}
+
+TEST(Hover, SearchOptionsAreChecked) {
+  HoverOptions o;
+  o.ils_remove_max = 0;
+  EXPECT_NE(o.validate().find("ils_remove_max = 0"), std::string::npos) << o.validate();
+  o = {};
+  o.ils_iterations = -1;
+  EXPECT_NE(o.validate().find("ils_iterations"), std::string::npos) << o.validate();
+}

@@ -112,7 +112,7 @@ struct OmplOptions {
   bool straight = true;
   // Choose each straight leg's landing point priced in whole steps from the UAV's position
   // (HoverPlanner::landing): measured in README.
-  bool landing = true;
+  bool landing = false;
   // Move the hover points continuously before the legs are planned (solvers/refine):
   // none | ipopt | nlopt | nlopt_cobyla | ceres. The solvers ompl+ipopt, ompl+nlopt and
   // ompl+ceres are this solver with refine set.
@@ -435,6 +435,25 @@ class Ompl final : public Solver {
       return Planned{std::move(route), std::move(legs), replanned, sim};
     };
     Planned best = plan_route(hp_plain);
+    // The search's plan is cheaper by its own measure (straight-line flight), but where legs
+    // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
+    // 209.6 s against 203.2 s without the search): the route of the plan without the search is
+    // built too, and the faster los_only flight is kept.
+    nlohmann::json searched = nullptr, plan_info = hp.to_json();
+    if (o_.ils_iterations > 0 && !obs_->empty()) {
+      const auto hp_local = hover_->plan(r.start, 0);
+      Planned alt = plan_route(hp_local);
+      const bool keep = alt.sim.served_count > best.sim.served_count ||
+                        (alt.sim.served_count == best.sim.served_count &&
+                         alt.sim.mission_time_s < best.sim.mission_time_s);
+      searched = {{"flown_with_search_s", best.sim.mission_time_s},
+                  {"flown_without_search_s", alt.sim.mission_time_s},
+                  {"kept", keep ? "without_search" : "with_search"}};
+      if (keep) {
+        best = std::move(alt);
+        plan_info = hp_local.to_json();
+      }
+    }
     nlohmann::json refined_info = refined;
     if (!refined.is_null()) {
       // Keep the refined plan only if the los_only flight of it is no slower: the refinement's
@@ -467,8 +486,9 @@ class Ompl final : public Solver {
     }
     nlohmann::json jr = nlohmann::json::array();
     for (const auto& wp : route) jr.push_back({{"position", vec(wp.position)}, {"gts", wp.gts}});
-    ep.info = {{"hover_plan", hp.to_json()},
+    ep.info = {{"hover_plan", plan_info},
                {"refine", refined_info},
+               {"search_check", searched},
                {"hover_plan_s", hover_plan_s},
                {"legs", jl},
                {"ompl_legs", ompl_legs},

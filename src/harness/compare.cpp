@@ -1,5 +1,7 @@
 #include "tdctm/harness/compare.hpp"
 
+#include "tdctm/harness/bound.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -108,10 +110,11 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
   SummaryRow s;
   s.scenario = sc;
   s.solver = so;
-  std::vector<double> times, dist, hover, steps, viol, plan, dec;
+  std::vector<double> times, dist, hover, steps, viol, plan, dec, bound, ratio;
   for (const auto& r : runs) {
     if (r.scenario != sc || r.solver != so) continue;
     ++s.runs;
+    bound.push_back(r.lower_bound_s);
     plan.push_back(r.plan_s);
     dec.push_back(r.decision_us);
     if (!r.success()) continue;
@@ -121,6 +124,7 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
     hover.push_back(r.metrics.hover_time_s);
     steps.push_back(r.metrics.steps);
     viol.push_back(r.metrics.violations);
+    ratio.push_back(r.ratio_to_bound());
   }
   s.success_rate = s.runs ? double(s.successes) / s.runs : 0;
   const auto w = wilson(s.successes, s.runs);
@@ -140,6 +144,8 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
   s.prepare_s = prepare_s;
   s.plan_s_mean = mean_ci(plan).mean;
   s.decision_us_mean = mean_ci(dec).mean;
+  s.bound_mean = mean_ci(bound).mean;
+  s.ratio_mean = mean_ci(ratio).mean;
   return s;
 }
 
@@ -328,6 +334,23 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (auto& k : kept) out.runs.push_back(std::move(k));
       break;
     }
+    // The lower bound of each realization (one per realization, shared by the solvers), and the
+    // check that no run beat it: a run below its bound means the bound is wrong, never the run.
+    {
+      std::vector<double> lb(cfg.realizations);
+      for (int r = 0; r < cfg.realizations; ++r)
+        lb[r] = mission_lower_bound(world, env::make_realization(world.params, world.city, r)).time_s;
+      for (size_t i = first; i < out.runs.size(); ++i) {
+        auto& rec = out.runs[i];
+        rec.lower_bound_s = lb[rec.realization];
+        if (rec.success() && rec.metrics.mission_time_s < rec.lower_bound_s * (1 - 1e-12))
+          std::fprintf(stderr,
+                       "tdctm: warning: %s, %s, realization %d: mission time %.17g s is below "
+                       "the lower bound %.17g s (a bug in harness/bound.cpp; please report)\n",
+                       cfg.scenario_labels[sc].c_str(), cfg.solvers[rec.solver].label().c_str(),
+                       rec.realization, rec.metrics.mission_time_s, rec.lower_bound_s);
+      }
+    }
     for (int so = 0; so < nsol; ++so)
       out.summary.push_back(summarise(out.runs, static_cast<int>(sc), so, recs[so].summary.wall_s));
   }
@@ -351,27 +374,40 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
   std::string s;
   char buf[512];
   s += "| scenario | solver | runs | success (95 % CI) | mission time s: mean [95 % CI] | "
-       "median (IQR) | distance m | hover s | steps | violations | prepare s | decision us |\n";
-  s += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+       "median (IQR) | distance m | hover s | steps | violations | prepare s | decision us | "
+       "x bound |\n";
+  s += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& row : r.summary) {
     const auto& label = cfg.scenario_labels[row.scenario];
     const auto& solver = r.solvers[row.scenario][row.solver].spec.label();
     if (row.successes == 0) {
       std::snprintf(buf, sizeof buf,
-                    "| %s | %s | %d | %d/%d [%.2f, %.2f] | - | - | - | - | - | - | %.2f | %.1f |\n",
+                    "| %s | %s | %d | %d/%d [%.2f, %.2f] | - | - | - | - | - | - | %.2f | %.1f | - |\n",
                     label.c_str(), solver.c_str(), row.runs, row.successes, row.runs,
                     row.success_lo, row.success_hi, row.prepare_s, row.decision_us_mean);
     } else {
       std::snprintf(buf, sizeof buf,
                     "| %s | %s | %d | %d/%d [%.2f, %.2f] | %.1f [%.1f, %.1f] | %.1f (%.1f-%.1f) | "
-                    "%.0f | %.1f | %.1f | %.2f | %.2f | %.1f |\n",
+                    "%.0f | %.1f | %.1f | %.2f | %.2f | %.1f | %.2f |\n",
                     label.c_str(), solver.c_str(), row.runs, row.successes, row.runs,
                     row.success_lo, row.success_hi, row.time_mean, row.time_lo, row.time_hi,
                     row.time_median, row.time_q1, row.time_q3, row.distance_mean, row.hover_mean,
-                    row.steps_mean, row.violations_mean, row.prepare_s, row.decision_us_mean);
+                    row.steps_mean, row.violations_mean, row.prepare_s, row.decision_us_mean,
+                    row.ratio_mean);
     }
     s += buf;
   }
+  // The lower bound of each scenario: the mean over its realizations.
+  for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
+    for (const auto& row : r.summary)
+      if (row.scenario == static_cast<int>(sc)) {
+        std::snprintf(buf, sizeof buf,
+                      "| %s | lower bound (harness/bound.hpp) | %d | - | %.1f | - | - | - | - | - "
+                      "| - | - | 1.00 |\n",
+                      cfg.scenario_labels[sc].c_str(), row.runs, row.bound_mean);
+        s += buf;
+        break;
+      }
   return s;
 }
 

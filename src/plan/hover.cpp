@@ -610,7 +610,8 @@ struct HoverPlanner::Search {
   }
 };
 
-HoverPlan HoverPlanner::plan(const Vec3& start) const {
+HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
+  if (ils_iterations < 0) ils_iterations = o_.ils_iterations;
   Search s(*this, start);
   std::vector<HoverPoint> best = cover_;
   HoverPlan out;
@@ -624,7 +625,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start) const {
   util::Rng rng(util::hash_draw(o_.ils_seed, std::bit_cast<std::uint64_t>(start.x),
                                 std::bit_cast<std::uint64_t>(start.y),
                                 std::bit_cast<std::uint64_t>(start.z)));
-  for (int it = 0; it < o_.ils_iterations && !best.empty(); ++it) {
+  for (int it = 0; it < ils_iterations && !best.empty(); ++it) {
     std::vector<HoverPoint> p = best;
     const int n = static_cast<int>(p.size());
     const int r = 1 + static_cast<int>(rng.below(std::min(o_.ils_remove_max, n)));

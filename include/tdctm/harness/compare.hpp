@@ -2,6 +2,7 @@
 // spread over threads with results independent of the thread count; tables, trajectories,
 // an SQLite database and provenance are written to one folder.
 #pragma once
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,13 @@ struct RunRecord {
   double plan_s = 0;      // making this realization's policy
   double act_s = 0;       // the rollout (every decision and step)
   double decision_us = 0; // mean wall time of one decision
+  // The realization's mission-time lower bound (harness/bound.hpp; the same for every solver)
+  // and mission_time_s / it for a successful run (else NaN).
+  double lower_bound_s = std::numeric_limits<double>::quiet_NaN();
+  double ratio_to_bound() const {
+    return success() ? metrics.mission_time_s / lower_bound_s
+                     : std::numeric_limits<double>::quiet_NaN();
+  }
   std::vector<env::TrajectoryPoint> trajectory;
   bool success() const { return status == "ok" && metrics.success; }
 };
@@ -69,6 +77,8 @@ struct SummaryRow {
   double time_mean = 0, time_lo = 0, time_hi = 0, time_median = 0, time_q1 = 0, time_q3 = 0;
   double distance_mean = 0, hover_mean = 0, steps_mean = 0, violations_mean = 0;
   double prepare_s = 0, plan_s_mean = 0, decision_us_mean = 0;
+  // Mean lower bound over the scenario's realizations; mean ratio to it over successful runs.
+  double bound_mean = 0, ratio_mean = 0;
 };
 
 struct CompareResult {

@@ -90,7 +90,8 @@ class HoverPlanner {
   const std::vector<HoverPoint>& cover() const { return cover_; }
   const std::vector<int>& uncovered() const { return uncovered_; }
   // The cover improved and ordered for this start. Thread-safe (const).
-  HoverPlan plan(const Vec3& start) const;
+  // ils_iterations >= 0 overrides the option (0: the rounds of 3 only).
+  HoverPlan plan(const Vec3& start, int ils_iterations = -1) const;
   // The cover, ordered for this start by the tour builder, not improved.
   HoverPlan ordered_cover(const Vec3& start) const;
 

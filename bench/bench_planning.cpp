@@ -1,0 +1,82 @@
+// Planning time per realization of the `ompl` solver's hover planner (the iterated local search
+// of plan/hover.hpp at its defaults, and without it) and of the harness's lower bound, on the
+// paper's city for K = 10, 25, 40 and the first realizations of `compare`. The plan's cost
+// (flight / v_max + hover, s) is reported as a counter, so speed and quality read side by side.
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <memory>
+
+#include "tdctm/env/world.hpp"
+#include "tdctm/harness/bound.hpp"
+#include "tdctm/plan/coverage.hpp"
+#include "tdctm/plan/hover.hpp"
+#include "tdctm/scenario/load.hpp"
+
+namespace {
+
+using namespace tdctm;
+constexpr int kRealizations = 5;  // each iteration plans the first 5 realizations of compare
+
+struct Setup {
+  scenario::Params p;
+  std::unique_ptr<env::World> w;
+  std::unique_ptr<plan::Coverage> cov;
+  std::unique_ptr<plan::HoverPlanner> hp;
+};
+
+// The solver's own settings (ompl's defaults: 1 dB margin, 5 m grid, 2 m clearance).
+Setup& setup(int K) {
+  static std::map<int, Setup> cache;
+  auto& s = cache[K];
+  if (!s.w) {
+    s.p = scenario::load_scenario("");
+    s.p.gts.count = K;
+    s.w = std::make_unique<env::World>(s.p);
+    plan::CoverageOptions co;
+    co.clearance_m = 2.0;
+    s.cov = std::make_unique<plan::Coverage>(*s.w, co);
+    s.hp = std::make_unique<plan::HoverPlanner>(*s.w, *s.cov);
+  }
+  return s;
+}
+
+void BM_HoverPlan(benchmark::State& state, int ils) {
+  auto& s = setup(static_cast<int>(state.range(0)));
+  double cost = 0;
+  for (auto _ : state) {
+    cost = 0;
+    for (int r = 0; r < kRealizations; ++r) {
+      const auto plan = s.hp->plan(env::make_realization(s.p, s.w->city, r).start, ils);
+      cost += plan.cost_s() / kRealizations;
+      benchmark::DoNotOptimize(plan.points.data());
+    }
+  }
+  state.counters["plan_cost_s"] = cost;
+  state.counters["s_per_realization"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kRealizations),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_LowerBound(benchmark::State& state) {
+  auto& s = setup(static_cast<int>(state.range(0)));
+  double lb = 0;
+  for (auto _ : state) {
+    lb = 0;
+    for (int r = 0; r < kRealizations; ++r)
+      lb += harness::mission_lower_bound(*s.w, env::make_realization(s.p, s.w->city, r)).time_s /
+            kRealizations;
+  }
+  state.counters["bound_s"] = lb;
+  state.counters["s_per_realization"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kRealizations),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_HoverPlan, search, -1)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LowerBound)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
