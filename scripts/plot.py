@@ -124,6 +124,16 @@ def plot_compare(args):
         err = [[max(0, a - b) if not math.isnan(b) else 0 for a, b in zip(y, lo)],
                [max(0, b - a) if not math.isnan(b) else 0 for a, b in zip(y, hi)]]
         ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=short(so, solvers))
+    # The harness's lower bound (mean over the realizations; the same for every solver).
+    if "lower_bound_mean_s" in summary[0]:
+        seen = {}
+        for r in summary:
+            seen.setdefault(r["scenario"], fnum(r["lower_bound_mean_s"]))
+        bx = [int(r["K"]) if xs_are_k else scen.index(r["scenario"])
+              for r in summary if r["solver"] == solvers[0]]
+        by = [seen[r["scenario"]] for r in summary if r["solver"] == solvers[0]]
+        if not all(math.isnan(v) for v in by):
+            ax.plot(bx, by, "k--", lw=1, label="lower bound (no policy is faster)")
     # A solver without a single successful run has no point here: say so on the figure.
     never = [short(so, solvers) for so in solvers
              if all(math.isnan(fnum(r["mission_time_mean_s"])) for r in summary if r["solver"] == so)]
