@@ -252,26 +252,34 @@ TEST(Hover, PlanIsShorterThanTheOrderedCover) {
 }
 
 TEST(Hover, SearchIsNeverWorseThanTheRoundsAloneAndRepeatable) {
-  // The iterated local search keeps a perturbed plan only when it is cheaper, so it never loses
-  // to the rounds alone (ils_iterations = 0), and on the default scenario it gains; the plan is
-  // a pure function of the world, the start and the seed.
+  // The iterated local search keeps a perturbed plan only when it scores better, so it never
+  // loses to the rounds alone (ils_iterations = 0) by its own score: the model cost
+  // (ils_flown = false) or the los_only flight of the plan's route (ils_flown = true); on the
+  // default scenario it gains; the plan is a pure function of the world, the start and the seed.
   const auto p = params();
   const env::World w(p);
   const Coverage cov(w, coverage_options());
-  HoverOptions o;
-  o.ils_iterations = 100;
-  const HoverPlanner hp(w, cov, o);
-  double rounds = 0, searched = 0;
-  for (int r = 0; r < 4; ++r) {
-    const auto real = env::make_realization(p, w.city, r);
-    const auto a = hp.plan(real.start, 0), b = hp.plan(real.start);
-    expect_covers(cov, b.points, p.gts.count, "searched plan");
-    EXPECT_LE(b.cost_s(), a.cost_s() + 1e-9) << r;
-    EXPECT_EQ(b.cost_s(), hp.plan(real.start).cost_s()) << r;
-    rounds += a.cost_s();
-    searched += b.cost_s();
+  for (bool flown : {false, true}) {
+    HoverOptions o;
+    o.ils_iterations = 100;
+    o.ils_flown = flown;
+    const HoverPlanner hp(w, cov, o);
+    auto score = [&](const HoverPlan& plan, const Vec3& start) {
+      return flown ? fly_los_only(w, start, route_of(plan)).mission_time_s : plan.cost_s();
+    };
+    double rounds = 0, searched = 0;
+    for (int r = 0; r < 4; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto a = hp.plan(real.start, 0), b = hp.plan(real.start);
+      expect_covers(cov, b.points, p.gts.count, "searched plan");
+      EXPECT_TRUE(fly_los_only(w, real.start, route_of(b)).done);
+      EXPECT_LE(score(b, real.start), score(a, real.start) + 1e-9) << flown << " " << r;
+      EXPECT_EQ(b.cost_s(), hp.plan(real.start).cost_s()) << r;
+      rounds += score(a, real.start);
+      searched += score(b, real.start);
+    }
+    EXPECT_LT(searched, 0.97 * rounds) << flown;
   }
-  EXPECT_LT(searched, 0.97 * rounds);
 }
 
 TEST(Hover, SearchOptionsAreChecked) {

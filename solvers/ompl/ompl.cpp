@@ -100,6 +100,7 @@ struct OmplOptions {
   // at most (plan/hover.hpp).
   int ils_iterations = 300;
   int ils_remove_max = 4;
+  bool ils_flown = true;
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
   // Informed RRT* build one informed set per sample, so a few dozen keep them fast).
   int goal_samples = 32;
@@ -252,6 +253,9 @@ class Ompl final : public Solver {
              "hover plan: iterated-local-search perturbations per start (0 = none)");
     set_.add("ils_remove_max", &o.ils_remove_max, 1, 1000,
              "hover plan: at most this many consecutive points removed per perturbation");
+    set_.add("ils_flown", &o.ils_flown,
+             "hover plan: keep a perturbed plan when its los_only flight is faster (else: when "
+             "its model cost is lower)");
     set_.add("goal_samples", &o.goal_samples, 1, 100000, "goal states the planners may sample");
     set_.add("range_m", &o.range_m, 0, 1e5, "RRT* extension length, m; 0 = OMPL's default");
     set_.add("visible_tries", &o.visible_tries, 0, 1000000,
@@ -282,6 +286,7 @@ class Ompl final : public Solver {
     ho.improve_rounds = o_.improve_rounds;
     ho.ils_iterations = o_.ils_iterations;
     ho.ils_remove_max = o_.ils_remove_max;
+    ho.ils_flown = o_.ils_flown;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;
     Summary s;

@@ -616,7 +616,18 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
   std::vector<HoverPoint> best = cover_;
   HoverPlan out;
   out.rounds = s.improve(best, o_.improve_rounds);
-  double best_cost = s.total(best);
+  // A plan's score: its model cost (flight / v_max + hover), or with ils_flown the los_only
+  // flight of its route through the shared follower (whole steps, GTs woken en route, skipped
+  // waypoints), GTs left unserved first; ties to the model cost.
+  auto score = [&](const std::vector<HoverPoint>& p) -> std::pair<double, double> {
+    const double model = s.total(p);
+    if (!o_.ils_flown) return {model, model};
+    Route route;
+    for (const auto& h : p) route.push_back({h.position, h.gts});
+    const auto f = fly_los_only(*w_, start, route);
+    return {1e6 * (k_ - f.served_count) + f.mission_time_s, model};
+  };
+  auto best_score = score(best);
   // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
   // about 3 ms, and a plan is ordered a few times per perturbation), by 2-opt + Or-opt from the
   // current order beyond; the result is ordered with the full options at the end.
@@ -639,16 +650,20 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
       for (int w = 0; w < words_; ++w) left[w] &= ~bits(h.candidate)[w];
     s.recover(p, std::move(left));
     s.improve(p, o_.improve_rounds);
-    const double t = s.total(p);
-    if (t < best_cost - 1e-9) {
-      best_cost = t;
+    const auto sc = score(p);
+    if (sc.first < best_score.first - 1e-9 ||
+        (sc.first <= best_score.first + 1e-9 && sc.second < best_score.second - 1e-9)) {
+      best_score = sc;
       best = std::move(p);
       ++out.ils_accepted;
     }
   }
   if (out.ils_accepted > 0) {
+    // The full ordering; kept only if it scores no worse.
+    auto full = best;
     s.tour = o_.tour;
-    s.improve(best, o_.improve_rounds);
+    s.improve(full, o_.improve_rounds);
+    if (score(full) <= best_score) best = std::move(full);
   }
   out.points = std::move(best);
   fill_totals(start, out);

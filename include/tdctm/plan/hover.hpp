@@ -49,6 +49,10 @@ struct HoverOptions {
   int ils_remove_max = 4;
   // Seed of the perturbations (the plan is a pure function of the world, the start and this).
   std::uint64_t ils_seed = 1;
+  // Keep a perturbed plan when the los_only flight of its route (the shared follower, whole
+  // steps, GTs woken en route) is faster, instead of when its model cost is lower. Measured in
+  // README (issue 13): faster in los_only at every K, in rician at 6 of the 7 K of Fig. 3(a).
+  bool ils_flown = true;
   // Ordering of the points (exact up to tour.exact_max_points, local search beyond).
   TourOptions tour;
 
