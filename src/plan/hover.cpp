@@ -88,6 +88,7 @@ HoverPlanner::HoverPlanner(const env::World& world, const Coverage& cov, const H
     const long i = std::lround(pos_[c].x / cov.dx()) / s, j = std::lround(pos_[c].y / cov.dy()) / s;
     const long l = cov.dz() > 0 ? std::lround((pos_[c].z - world.params.uav.z_min_m) / cov.dz()) : 0;
     const bool coarse = i % 2 == 0 && j % 2 == 0 && l % 2 == 0;
+    coarse_.push_back(coarse);
     for (int k = 0; k < k_; ++k)
       if (bits(c)[k / 64] >> (k % 64) & 1) {
         by_gt_[k].push_back(c);
@@ -608,6 +609,53 @@ struct HoverPlanner::Search {
       for (int w = 0; w < hp.words_; ++w) left[w] &= ~hp.bits(pick->c)[w];
     }
   }
+
+  // Places the points, in their order and with their GTs, by dynamic programming over whole
+  // steps: each point may move to a coarse candidate serving its GTs within 2 steps' reach of
+  // where it is; the cost is sum over legs of max(1, ceil(|leg| / (v_max delta_ft))) delta_ft +
+  // hover, i.e. what the follower flies when no GT wakes en route. The straight-line model of
+  // the rest of the search wastes the rest of every leg's last step.
+  void step_positions(Pts& p) {
+    const int n = static_cast<int>(p.size());
+    if (n == 0) return;
+    const auto& u = hp.w_->params.uav;
+    const double step_m = u.max_speed_mps * u.flight_time_s, reach = 2 * step_m;
+    auto steps = [&](const Vec3& a, const Vec3& b) {
+      return std::max(1.0, std::ceil(dist(a, b) / step_m - 1e-9));
+    };
+    std::vector<std::vector<int>> opt(n);
+    std::vector<std::vector<double>> hov(n), cost(n);
+    std::vector<std::vector<int>> from(n);
+    for (int i = 0; i < n; ++i) {
+      opt[i].push_back(p[i].candidate);
+      for (int c : serving(p[i].gts))
+        if (c != p[i].candidate && hp.coarse_[c] && dist(hp.pos_[c], p[i].position) <= reach)
+          opt[i].push_back(c);
+      for (int c : opt[i]) hov[i].push_back(hover_of(c, p[i].gts));
+      cost[i].assign(opt[i].size(), kInf);
+      from[i].assign(opt[i].size(), -1);
+    }
+    for (size_t j = 0; j < opt[0].size(); ++j)
+      cost[0][j] = steps(start, hp.pos_[opt[0][j]]) * u.flight_time_s + hov[0][j];
+    for (int i = 1; i < n; ++i)
+      for (size_t j = 0; j < opt[i].size(); ++j) {
+        const Vec3& q = hp.pos_[opt[i][j]];
+        for (size_t l = 0; l < opt[i - 1].size(); ++l) {
+          const double c = cost[i - 1][l] + steps(hp.pos_[opt[i - 1][l]], q) * u.flight_time_s;
+          if (c < cost[i][j]) cost[i][j] = c, from[i][j] = static_cast<int>(l);
+        }
+        cost[i][j] += hov[i][j];
+      }
+    int j = static_cast<int>(std::min_element(cost[n - 1].begin(), cost[n - 1].end()) -
+                             cost[n - 1].begin());
+    for (int i = n - 1; i >= 0; --i) {
+      const int c = opt[i][j];
+      p[i].candidate = c;
+      p[i].position = hp.pos_[c];
+      p[i].hover_s = hov[i][j];
+      j = from[i][j];
+    }
+  }
 };
 
 HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
@@ -664,6 +712,12 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
     s.tour = o_.tour;
     s.improve(full, o_.improve_rounds);
     if (score(full) <= best_score) best = std::move(full);
+  }
+  if (o_.step_positions && !best.empty()) {
+    // Whole-step placement (Search::step_positions), kept if it scores no worse.
+    auto placed = best;
+    s.step_positions(placed);
+    if (score(placed) <= score(best)) best = std::move(placed);
   }
   out.points = std::move(best);
   fill_totals(start, out);

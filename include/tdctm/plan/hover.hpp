@@ -53,6 +53,9 @@ struct HoverOptions {
   // steps, GTs woken en route) is faster, instead of when its model cost is lower. Measured in
   // README (issue 13): faster in los_only at every K, in rician at 6 of the 7 K of Fig. 3(a).
   bool ils_flown = true;
+  // After the search, place the points by dynamic programming over whole steps (the flight's
+  // real unit), kept when the plan scores no worse.
+  bool step_positions = true;
   // Ordering of the points (exact up to tour.exact_max_points, local search beyond).
   TourOptions tour;
 
@@ -131,6 +134,7 @@ class HoverPlanner {
   Bits bits_;                            // candidate GT sets, words_ per candidate
   std::vector<std::vector<int>> by_gt_;  // candidates serving each GT
   std::vector<std::vector<int>> by_gt_coarse_;  // the same, every other one in x, y and z
+  std::vector<char> coarse_;                    // whether candidate c is one of those
   std::vector<HoverPoint> cover_;
   std::vector<int> uncovered_;
 };
