@@ -142,7 +142,13 @@ class PyEnv {
       throw py::value_error("step: action must have shape (3,) (v m/s, phi rad, theta rad); got " +
                             shape_text(action));
     if (e_.done()) throw std::runtime_error("step: the episode is over; call reset()");
-    const auto& s = e_.step(to_action(action.data()));  // NaN: std::invalid_argument -> ValueError
+    const env::Action act = to_action(action.data());
+    const env::StepInfo* step = nullptr;
+    {
+      py::gil_scoped_release nogil;  // C++ steps without the GIL
+      step = &e_.step(act);  // NaN: std::invalid_argument -> ValueError
+    }
+    const auto& s = *step;
     last_ = &s;
     const bool terminated = s.done && s.success, truncated = s.done && !s.success;
     return py::make_tuple(obs(), s.reward, terminated, truncated, info());
