@@ -173,6 +173,7 @@ class PyEnv {
     d["moved"] = last_ ? last_->moved : true;
     d["woken"] = last_ ? std::vector<int>(last_->woken.begin(), last_->woken.end()) : std::vector<int>{};
     d["success"] = e_.metrics().success;
+    d["energy_j"] = e_.metrics().energy_j;  // propulsion energy so far
     return d;
   }
 
@@ -504,6 +505,7 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
     d["served"] = x.metrics.served;
     d["gts"] = p.gts.count;
     d["violations"] = x.metrics.violations;
+    d["energy_j"] = x.metrics.energy_j;
     d["lower_bound_s"] = num_or_none(x.lower_bound_s);
     d["ratio_to_bound"] = num_or_none(x.ratio_to_bound());
     d["prepare_s"] = sr.summary.wall_s;

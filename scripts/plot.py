@@ -143,6 +143,18 @@ def plot_compare(args):
     finish_against_k(fig, ax, xs_are_k, scen, "mean mission time (s), 95 % CI",
                      "Mission completion time (successful runs)", meta, os.path.join(d, "fig_mission_time"))
 
+    # Propulsion energy against K (successful runs; scenario [energy], Zeng et al. 2019).
+    if "energy_mean_j" in summary[0]:
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for so in solvers:
+            rows = [r for r in summary if r["solver"] == so and not math.isnan(fnum(r["energy_mean_j"]))]
+            if not rows:
+                continue
+            x = [int(r["K"]) if xs_are_k else scen.index(r["scenario"]) for r in rows]
+            ax.plot(x, [fnum(r["energy_mean_j"]) / 1000 for r in rows], marker="o", label=short(so, solvers))
+        finish_against_k(fig, ax, xs_are_k, scen, "mean propulsion energy (kJ)",
+                         "Mission energy (successful runs)", meta, os.path.join(d, "fig_energy"))
+
     # Success rates.
     fig, ax = plt.subplots(figsize=(6, 4))
     width = 0.8 / max(1, len(solvers))

@@ -141,7 +141,7 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
   const auto a = read_csv(dir + "/j1/runs.csv"), b = read_csv(dir + "/j2/runs.csv");
   // Header + scenarios x solvers x realizations rows.
   ASSERT_EQ(a.size(), 1u + 2 * 3 * 6);
-  EXPECT_EQ(a[0].size(), 25u);
+  EXPECT_EQ(a[0].size(), 26u);
   EXPECT_EQ(a[0][0], "scenario");
   EXPECT_EQ(a[0][12], "mission_time_s");
   EXPECT_EQ(deterministic_part(a), deterministic_part(b));

@@ -51,6 +51,7 @@ def test_bit_for_bit_with_the_cli_rollout(tmp_path, fading):
         assert reward == s["reward"] and info["hover_s"] == s["hover_s"] and info["woken"] == s["woken"]
         assert (terminated or truncated) == s["done"]
     assert info["mission_time_s"] == want["metrics"]["mission_time_s"]
+    assert info["energy_j"] == want["metrics"]["energy_j"]
 
 
 def test_city_and_inspect_match_the_cli():

@@ -134,13 +134,14 @@ void run_rollout(const RolloutArgs& a) {
     steps.push_back({{"n", s.n}, {"position", vec(s.position)}, {"moved", s.moved},
                      {"woken", std::vector<int>(s.woken.begin(), s.woken.end())},
                      {"groups", s.groups}, {"hover_s", s.hover_s}, {"duration_s", s.duration_s},
-                     {"zeta", s.zeta}, {"reward", s.reward}, {"done", s.done}});
+                     {"zeta", s.zeta}, {"reward", s.reward}, {"done", s.done},
+                     {"energy_j", s.energy_j}});
   }
   const auto& mt = e.metrics();
   j["metrics"] = {{"success", mt.success}, {"mission_time_s", mt.mission_time_s},
                   {"steps", mt.steps}, {"flight_distance_m", mt.flight_distance_m},
                   {"hover_time_s", mt.hover_time_s}, {"served", mt.served},
-                  {"violations", mt.violations}};
+                  {"violations", mt.violations}, {"energy_j", mt.energy_j}};
   if (a.json) return print_json(j);
   std::printf("scenario %s  realization %d  fading %s  start (%.2f, %.2f, %.2f)\n",
               j["scenario_hash"].get<std::string>().c_str(), a.realization,

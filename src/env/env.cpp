@@ -100,7 +100,10 @@ const StepInfo& Env::step(const Action& a) {
   ++n_;
   info_.n = n_;
   info_.moved = admissible_move(q_, next);
+  double moved_m = 0, dz = 0;
   if (info_.moved) {
+    moved_m = std::hypot(next.x - q_.x, next.y - q_.y);  // horizontal, for Zeng's level flight
+    dz = next.z - q_.z;
     metrics_.flight_distance_m += dist(q_, next);
     q_ = next;
   } else {
@@ -141,6 +144,7 @@ const StepInfo& Env::step(const Action& a) {
   info_.groups = sr.groups;
   info_.hover_s = sr.hover_s;
   info_.duration_s = u.flight_time_s + sr.hover_s;
+  info_.energy_j = step_energy_j(p_->energy, moved_m, dz, u.flight_time_s, sr.hover_s);
 
   const double kappa_dis = woken > 0 ? sr.hover_s : ms.kappa_dis;
   zeta_ += woken * ms.kappa_cov - kappa_dis - (info_.moved ? 0.0 : ms.boundary_penalty);
@@ -154,10 +158,27 @@ const StepInfo& Env::step(const Action& a) {
   metrics_.steps = n_;
   metrics_.mission_time_s += info_.duration_s;
   metrics_.hover_time_s += sr.hover_s;
+  metrics_.energy_j += info_.energy_j;
   metrics_.served = served_count_;
   metrics_.success = info_.success;
   write_observation();
   return info_;
+}
+
+double propulsion_power_w(const scenario::EnergyParams& e, double v) {
+  const double v2 = v * v, v0sq = e.induced_velocity_mps * e.induced_velocity_mps;
+  const double blade = e.blade_power_w * (1 + 3 * v2 / (e.tip_speed_mps * e.tip_speed_mps));
+  const double induced =
+      e.induced_power_w * std::sqrt(std::sqrt(1 + v2 * v2 / (4 * v0sq * v0sq)) - v2 / (2 * v0sq));
+  const double parasite =
+      0.5 * e.fuselage_drag_ratio * e.air_density * e.rotor_solidity * e.rotor_area_m2 * v2 * v;
+  return blade + induced + parasite;
+}
+
+double step_energy_j(const scenario::EnergyParams& e, double horizontal_m, double dz_m,
+                     double flight_time_s, double hover_s) {
+  return propulsion_power_w(e, horizontal_m / flight_time_s) * flight_time_s +
+         propulsion_power_w(e, 0.0) * hover_s + e.weight_n * std::max(0.0, dz_m);
 }
 
 double pheromone_reward(double zeta, int k, double kappa_cov) {
@@ -175,7 +196,7 @@ RolloutResult rollout(Env& env, const Realization& r, const Policy& policy) {
     const auto& s = env.step(policy(env));
     out.trajectory.push_back(
         {s.n, s.position, env.served_count(), s.hover_s, env.metrics().mission_time_s,
-         std::vector<int>(s.woken.begin(), s.woken.end())});
+         std::vector<int>(s.woken.begin(), s.woken.end()), env.metrics().energy_j});
   }
   out.metrics = env.metrics();
   return out;

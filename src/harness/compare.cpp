@@ -110,7 +110,7 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
   SummaryRow s;
   s.scenario = sc;
   s.solver = so;
-  std::vector<double> times, dist, hover, steps, viol, plan, dec, bound, ratio;
+  std::vector<double> times, dist, hover, steps, viol, plan, dec, bound, ratio, energy;
   for (const auto& r : runs) {
     if (r.scenario != sc || r.solver != so) continue;
     ++s.runs;
@@ -125,6 +125,7 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
     steps.push_back(r.metrics.steps);
     viol.push_back(r.metrics.violations);
     ratio.push_back(r.ratio_to_bound());
+    energy.push_back(r.metrics.energy_j);
   }
   s.success_rate = s.runs ? double(s.successes) / s.runs : 0;
   const auto w = wilson(s.successes, s.runs);
@@ -141,6 +142,7 @@ SummaryRow summarise(const std::vector<RunRecord>& runs, int sc, int so, double 
   s.hover_mean = mean_ci(hover).mean;
   s.steps_mean = mean_ci(steps).mean;
   s.violations_mean = mean_ci(viol).mean;
+  s.energy_mean = mean_ci(energy).mean;
   s.prepare_s = prepare_s;
   s.plan_s_mean = mean_ci(plan).mean;
   s.decision_us_mean = mean_ci(dec).mean;
@@ -374,25 +376,25 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
   std::string s;
   char buf[512];
   s += "| scenario | solver | runs | success (95 % CI) | mission time s: mean [95 % CI] | "
-       "median (IQR) | distance m | hover s | steps | violations | prepare s | decision us | "
-       "x bound |\n";
-  s += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+       "median (IQR) | distance m | hover s | energy kJ | steps | violations | prepare s | "
+       "decision us | x bound |\n";
+  s += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& row : r.summary) {
     const auto& label = cfg.scenario_labels[row.scenario];
     const auto& solver = r.solvers[row.scenario][row.solver].spec.label();
     if (row.successes == 0) {
       std::snprintf(buf, sizeof buf,
-                    "| %s | %s | %d | %d/%d [%.2f, %.2f] | - | - | - | - | - | - | %.2f | %.1f | - |\n",
+                    "| %s | %s | %d | %d/%d [%.2f, %.2f] | - | - | - | - | - | - | - | %.2f | %.1f | - |\n",
                     label.c_str(), solver.c_str(), row.runs, row.successes, row.runs,
                     row.success_lo, row.success_hi, row.prepare_s, row.decision_us_mean);
     } else {
       std::snprintf(buf, sizeof buf,
                     "| %s | %s | %d | %d/%d [%.2f, %.2f] | %.1f [%.1f, %.1f] | %.1f (%.1f-%.1f) | "
-                    "%.0f | %.1f | %.1f | %.2f | %.2f | %.1f | %.2f |\n",
+                    "%.0f | %.1f | %.1f | %.1f | %.2f | %.2f | %.1f | %.2f |\n",
                     label.c_str(), solver.c_str(), row.runs, row.successes, row.runs,
                     row.success_lo, row.success_hi, row.time_mean, row.time_lo, row.time_hi,
                     row.time_median, row.time_q1, row.time_q3, row.distance_mean, row.hover_mean,
-                    row.steps_mean, row.violations_mean, row.prepare_s, row.decision_us_mean,
+                    row.energy_mean / 1000, row.steps_mean, row.violations_mean, row.prepare_s, row.decision_us_mean,
                     row.ratio_mean);
     }
     s += buf;
@@ -403,7 +405,7 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
       if (row.scenario == static_cast<int>(sc)) {
         std::snprintf(buf, sizeof buf,
                       "| %s | lower bound (harness/bound.hpp) | %d | - | %.1f | - | - | - | - | - "
-                      "| - | - | 1.00 |\n",
+                      "| - | - | - | 1.00 |\n",
                       cfg.scenario_labels[sc].c_str(), row.runs, row.bound_mean);
         s += buf;
         break;

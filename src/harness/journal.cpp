@@ -35,7 +35,8 @@ json run_json(const std::string& sh, const std::string& solver, const RunRecord&
   json traj = json::array();
   for (const auto& t : r.trajectory)
     traj.push_back(
-        {t.n, t.position.x, t.position.y, t.position.z, t.served, t.hover_s, t.time_s, t.woken});
+        {t.n, t.position.x, t.position.y, t.position.z, t.served, t.hover_s, t.time_s, t.woken,
+         t.energy_j});
   return {{"type", "run"},
           {"scenario", sh},
           {"solver", solver},
@@ -51,7 +52,8 @@ json run_json(const std::string& sh, const std::string& solver, const RunRecord&
             {"flight_distance_m", m.flight_distance_m},
             {"hover_time_s", m.hover_time_s},
             {"served", m.served},
-            {"violations", m.violations}}},
+            {"violations", m.violations},
+            {"energy_j", m.energy_j}}},
           {"plan_s", r.plan_s},
           {"act_s", r.act_s},
           {"decision_us", r.decision_us},
@@ -74,6 +76,7 @@ RunRecord run_of(const json& j) {
   r.metrics.hover_time_s = num(m.at("hover_time_s"));
   r.metrics.served = m.at("served").get<int>();
   r.metrics.violations = m.at("violations").get<int>();
+  r.metrics.energy_j = m.contains("energy_j") ? num(m.at("energy_j")) : 0.0;
   r.plan_s = num(j.at("plan_s"));
   r.act_s = num(j.at("act_s"));
   r.decision_us = num(j.at("decision_us"));
@@ -83,7 +86,8 @@ RunRecord run_of(const json& j) {
                             t.at(4).get<int>(),
                             num(t.at(5)),
                             num(t.at(6)),
-                            t.at(7).get<std::vector<int>>()});
+                            t.at(7).get<std::vector<int>>(),
+                            t.size() > 8 ? num(t.at(8)) : 0.0});
   return r;
 }
 

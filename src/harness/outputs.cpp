@@ -54,7 +54,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
   std::ostringstream os;
   os << "scenario,scenario_hash,K,solver,realization,start_x,start_y,start_z,fading_seed,status,"
         "error,success,mission_time_s,steps,flight_distance_m,hover_time_s,served,gts,"
-        "violations,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us\n";
+        "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us\n";
   for (const auto& x : r.runs) {
     const auto& sr = r.solvers[x.scenario][x.solver];
     const auto& p = cfg.scenarios[x.scenario];
@@ -65,7 +65,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(x.metrics.mission_time_s) << ',' << x.metrics.steps << ','
        << num(x.metrics.flight_distance_m) << ',' << num(x.metrics.hover_time_s) << ','
        << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
-       << num(x.lower_bound_s) << ',' << num(x.ratio_to_bound()) << ',' << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
+       << num(x.metrics.energy_j) << ',' << num(x.lower_bound_s) << ',' << num(x.ratio_to_bound()) << ',' << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
        << num(x.decision_us) << '\n';
   }
   return os.str();
@@ -76,7 +76,7 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
   os << "scenario,scenario_hash,K,solver,status,runs,successes,success_rate,success_ci_lo,"
         "success_ci_hi,mission_time_mean_s,mission_time_ci_lo_s,mission_time_ci_hi_s,"
         "mission_time_median_s,mission_time_q1_s,mission_time_q3_s,flight_distance_mean_m,"
-        "hover_time_mean_s,steps_mean,violations_mean,lower_bound_mean_s,ratio_to_bound_mean,"
+        "hover_time_mean_s,steps_mean,violations_mean,energy_mean_j,lower_bound_mean_s,ratio_to_bound_mean,"
         "prepare_s,plan_s_mean,decision_us_mean\n";
   for (const auto& s : r.summary) {
     const auto& sr = r.solvers[s.scenario][s.solver];
@@ -87,7 +87,7 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(s.time_mean) << ',' << num(s.time_lo) << ',' << num(s.time_hi) << ','
        << num(s.time_median) << ',' << num(s.time_q1) << ',' << num(s.time_q3) << ','
        << num(s.distance_mean) << ',' << num(s.hover_mean) << ',' << num(s.steps_mean) << ','
-       << num(s.violations_mean) << ',' << num(s.bound_mean) << ',' << num(s.ratio_mean) << ','
+       << num(s.violations_mean) << ',' << num(s.energy_mean) << ',' << num(s.bound_mean) << ',' << num(s.ratio_mean) << ','
        << num(s.prepare_s) << ',' << num(s.plan_s_mean) << ','
        << num(s.decision_us_mean) << '\n';
   }
@@ -164,7 +164,7 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
             "start_x REAL, start_y REAL, start_z REAL, fading_seed TEXT, status TEXT, error TEXT, "
             "success INTEGER, mission_time_s REAL, steps INTEGER, flight_distance_m REAL, "
             "hover_time_s REAL, served INTEGER, violations INTEGER, plan_s REAL, act_s REAL, "
-            "decision_us REAL, lower_bound_s REAL, ratio_to_bound REAL)");
+            "decision_us REAL, lower_bound_s REAL, ratio_to_bound REAL, energy_j REAL)");
     db.exec("CREATE TABLE progress (scenario_id INTEGER, solver_id INTEGER, time_s REAL, "
             "iteration INTEGER, value REAL, label TEXT)");
     db.insert("experiments", {1LL, std::string(TDCTM_VERSION), std::string(TDCTM_COMMIT),
@@ -200,7 +200,7 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
                          (long long)x.metrics.steps, x.metrics.flight_distance_m,
                          x.metrics.hover_time_s, (long long)x.metrics.served,
                          (long long)x.metrics.violations, x.plan_s, x.act_s, x.decision_us,
-                         x.lower_bound_s, x.ratio_to_bound()});
+                         x.lower_bound_s, x.ratio_to_bound(), x.metrics.energy_j});
     db.exec("COMMIT;");
   }
   fs::rename(tmp, path);
@@ -282,13 +282,13 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
       for (size_t so = 0; so < cfg.solvers.size(); ++so) {
         std::ostringstream os;
         // woken: the GTs served in the step, by index, separated by spaces (empty if none).
-        os << "realization,step,x,y,z,served,hover_s,time_s,woken\n";
+        os << "realization,step,x,y,z,served,hover_s,time_s,energy_j,woken\n";
         for (const auto& x : r.runs) {
           if (x.scenario != static_cast<int>(sc) || x.solver != static_cast<int>(so)) continue;
           for (const auto& t : x.trajectory) {
             os << x.realization << ',' << t.n << ',' << num(t.position.x) << ','
                << num(t.position.y) << ',' << num(t.position.z) << ',' << t.served << ','
-               << num(t.hover_s) << ',' << num(t.time_s) << ',';
+               << num(t.hover_s) << ',' << num(t.time_s) << ',' << num(t.energy_j) << ',';
             for (size_t i = 0; i < t.woken.size(); ++i) os << (i ? " " : "") << t.woken[i];
             os << '\n';
           }

@@ -63,6 +63,17 @@ const std::vector<Field>& fields() {
        at(&Params::mission, &MissionParams::boundary_penalty)},
       {"mission.realizations", Kind::kInt, at(&Params::mission, &MissionParams::realizations)},
       {"mission.seed", Kind::kSeed, at(&Params::mission, &MissionParams::seed)},
+      {"energy.blade_power_w", Kind::kReal, at(&Params::energy, &EnergyParams::blade_power_w)},
+      {"energy.induced_power_w", Kind::kReal, at(&Params::energy, &EnergyParams::induced_power_w)},
+      {"energy.tip_speed_mps", Kind::kReal, at(&Params::energy, &EnergyParams::tip_speed_mps)},
+      {"energy.induced_velocity_mps", Kind::kReal,
+       at(&Params::energy, &EnergyParams::induced_velocity_mps)},
+      {"energy.fuselage_drag_ratio", Kind::kReal,
+       at(&Params::energy, &EnergyParams::fuselage_drag_ratio)},
+      {"energy.air_density", Kind::kReal, at(&Params::energy, &EnergyParams::air_density)},
+      {"energy.rotor_solidity", Kind::kReal, at(&Params::energy, &EnergyParams::rotor_solidity)},
+      {"energy.rotor_area_m2", Kind::kReal, at(&Params::energy, &EnergyParams::rotor_area_m2)},
+      {"energy.weight_n", Kind::kReal, at(&Params::energy, &EnergyParams::weight_n)},
   };
   return f;
 }
@@ -213,6 +224,17 @@ void validate(const Params& p) {
   check_range("mission.boundary_penalty", m.boundary_penalty, 0, kInf, false, true, ">= 0");
   if (m.realizations < 1 || m.realizations > 1000000)
     fail("mission.realizations", std::to_string(m.realizations), "allowed: 1 to 1000000");
+
+  const auto& e = p.energy;
+  check_range("energy.blade_power_w", e.blade_power_w, 0, kInf, false, true, ">= 0");
+  check_range("energy.induced_power_w", e.induced_power_w, 0, kInf, false, true, ">= 0");
+  pos("energy.tip_speed_mps", e.tip_speed_mps);
+  pos("energy.induced_velocity_mps", e.induced_velocity_mps);
+  check_range("energy.fuselage_drag_ratio", e.fuselage_drag_ratio, 0, kInf, false, true, ">= 0");
+  check_range("energy.air_density", e.air_density, 0, kInf, false, true, ">= 0");
+  check_range("energy.rotor_solidity", e.rotor_solidity, 0, kInf, false, true, ">= 0");
+  check_range("energy.rotor_area_m2", e.rotor_area_m2, 0, kInf, false, true, ">= 0");
+  check_range("energy.weight_n", e.weight_n, 0, kInf, false, true, ">= 0");
 }
 
 void set_by_name(Params& p, const std::string& key, const std::string& value) {
@@ -310,11 +332,11 @@ Params parse_scenario(const std::string& text, const std::string& source, const 
     if (section == "preset") continue;
     if (section == "solvers") continue;  // solver options: read by the harness
     const bool known = section == "city" || section == "gts" || section == "channel" ||
-                       section == "uav" || section == "mission";
+                       section == "uav" || section == "mission" || section == "energy";
     if (!known)
       throw ScenarioError(source + ": unknown key \"" + section +
                           "\"; allowed: preset, [city], [gts], [channel], [uav], [mission], "
-                          "[solvers.NAME]");
+                          "[energy], [solvers.NAME]");
     if (!sv.is_table())
       throw ScenarioError(source + ": " + section + " = " + toml::format(sv) +
                           ": must be a table ([" + section + "])");

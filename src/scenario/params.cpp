@@ -102,6 +102,16 @@ nlohmann::json to_json(const Params& p) {
   m["boundary_penalty"] = p.mission.boundary_penalty;
   m["realizations"] = p.mission.realizations;
   m["seed"] = p.mission.seed;
+  auto& e = j["energy"];
+  e["blade_power_w"] = p.energy.blade_power_w;
+  e["induced_power_w"] = p.energy.induced_power_w;
+  e["tip_speed_mps"] = p.energy.tip_speed_mps;
+  e["induced_velocity_mps"] = p.energy.induced_velocity_mps;
+  e["fuselage_drag_ratio"] = p.energy.fuselage_drag_ratio;
+  e["air_density"] = p.energy.air_density;
+  e["rotor_solidity"] = p.energy.rotor_solidity;
+  e["rotor_area_m2"] = p.energy.rotor_area_m2;
+  e["weight_n"] = p.energy.weight_n;
   return nlohmann::json::parse(j.dump());
 }
 
@@ -145,6 +155,18 @@ std::string hash_text(const Params& p, bool with_evaluation) {
   if (with_evaluation) {
     add("mission.realizations", std::to_string(p.mission.realizations));
     add("mission.seed", std::to_string(p.mission.seed));
+    // Energy is accounting of the runs, not part of the MDP: in the scenario's hash, not in the
+    // world's (a policy trained before the energy model still belongs to its world).
+    const auto& e = p.energy;
+    add("energy.blade_power_w", exact(e.blade_power_w));
+    add("energy.induced_power_w", exact(e.induced_power_w));
+    add("energy.tip_speed_mps", exact(e.tip_speed_mps));
+    add("energy.induced_velocity_mps", exact(e.induced_velocity_mps));
+    add("energy.fuselage_drag_ratio", exact(e.fuselage_drag_ratio));
+    add("energy.air_density", exact(e.air_density));
+    add("energy.rotor_solidity", exact(e.rotor_solidity));
+    add("energy.rotor_area_m2", exact(e.rotor_area_m2));
+    add("energy.weight_n", exact(e.weight_n));
   }
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (unsigned char ch8 : t) {

@@ -36,6 +36,7 @@ struct StepInfo {
   int groups = 0;          // zero-forcing groups used
   double hover_s = 0;
   double duration_s = 0;   // delta_ft + hover
+  double energy_j = 0;     // propulsion energy of the step (scenario::EnergyParams)
   double zeta = 0;
   double reward = 0;
   bool done = false;
@@ -50,7 +51,16 @@ struct Metrics {
   double hover_time_s = 0;
   int served = 0;
   int violations = 0;
+  double energy_j = 0;  // propulsion energy, the sum over the steps
 };
+
+// Propulsion power (W) at horizontal speed v (m/s), Zeng et al. 2019 eq. (12).
+double propulsion_power_w(const scenario::EnergyParams& e, double v);
+// Energy (J) of one step: level flight at the step's horizontal speed (horizontal distance /
+// delta_ft) for delta_ft, then hovering (speed 0) for the hover time, plus W max(dz, 0) for a
+// climb (the vertical part of a step is priced as potential energy, none recovered downwards).
+double step_energy_j(const scenario::EnergyParams& e, double horizontal_m, double dz_m,
+                     double flight_time_s, double hover_s);
 
 // The reward of SPEC 6 without the completion bonus: 2 / (1 + exp(-zeta / (K kappa_cov))) - 1,
 // computed as tanh(zeta / (2 K kappa_cov)); finite (in [-1, 1]) for every zeta but NaN.
@@ -133,6 +143,7 @@ struct TrajectoryPoint {
   double hover_s = 0;
   double time_s = 0;  // mission time so far
   std::vector<int> woken;  // GTs served in this step, by index
+  double energy_j = 0;     // propulsion energy so far
 };
 
 struct RolloutResult {

@@ -76,6 +76,7 @@ struct SummaryRow {
   double success_rate = 0, success_lo = 0, success_hi = 0;
   double time_mean = 0, time_lo = 0, time_hi = 0, time_median = 0, time_q1 = 0, time_q3 = 0;
   double distance_mean = 0, hover_mean = 0, steps_mean = 0, violations_mean = 0;
+  double energy_mean = 0;  // J, over successful runs
   double prepare_s = 0, plan_s_mean = 0, decision_us_mean = 0;
   // Mean lower bound over the scenario's realizations; mean ratio to it over successful runs.
   double bound_mean = 0, ratio_mean = 0;

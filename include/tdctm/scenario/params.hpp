@@ -57,6 +57,24 @@ struct MissionParams {
   std::uint64_t seed = 1;         // seeds of the realizations (start positions, fading)
 };
 
+// Rotary-wing propulsion power (Zeng, Xu & Zhang, "Energy minimization for wireless
+// communication with rotary-wing UAV", IEEE TWC 2019, eq. (12)), defaults from its Table I:
+//   P(V) = P0 (1 + 3 V^2 / U_tip^2) + Pi (sqrt(1 + V^4 / (4 v0^4)) - V^2 / (2 v0^2))^(1/2)
+//          + d0 rho s A V^3 / 2.
+// Zeng's model is level flight; climbing adds the potential energy W dz (descending recovers
+// nothing), W the weight. Energy is accounting only: it changes no step, reward or state.
+struct EnergyParams {
+  double blade_power_w = 79.86;        // P0, blade profile power in hover
+  double induced_power_w = 88.63;      // Pi, induced power in hover
+  double tip_speed_mps = 120.0;        // U_tip
+  double induced_velocity_mps = 4.03;  // v0, mean rotor induced velocity in hover
+  double fuselage_drag_ratio = 0.6;    // d0
+  double air_density = 1.225;          // rho, kg/m^3
+  double rotor_solidity = 0.05;        // s
+  double rotor_area_m2 = 0.503;        // A
+  double weight_n = 20.0;              // W, for the climb term
+};
+
 struct Params {
   std::string preset = "paper";
   CityParams city;
@@ -64,6 +82,7 @@ struct Params {
   ChannelParams channel;
   UavParams uav;
   MissionParams mission;
+  EnergyParams energy;
 };
 
 // Road width between the 3 x 3 clusters of layout "clusters": 5 % of D (50 m for D = 1 km),
