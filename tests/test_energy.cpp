@@ -5,6 +5,8 @@
 
 #include "tdctm/env/env.hpp"
 #include "tdctm/env/world.hpp"
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/solver.hpp"
 #include "tdctm/scenario/load.hpp"
 #include "tdctm/util/rng.hpp"
 
@@ -85,5 +87,37 @@ TEST(Energy, ScenarioKeysAreReadCheckedAndHashed) {
     FAIL() << "accepted an unknown key";
   } catch (const scenario::ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("energy.rotor_radius"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Energy, TheEnergyObjectiveTradesTimeForEnergy) {
+  // ompl:objective=energy flies at the speed of least energy per metre and prices hover at
+  // P(0): over the same realizations it uses no more energy than the time objective, and the
+  // time objective is no slower (los_only, so both are deterministic).
+  harness::CompareConfig cfg;
+  auto p = scenario::load_scenario("");
+  p.gts.count = 10;
+  p.channel.fading = scenario::Fading::kLosOnly;
+  cfg.scenarios = {p};
+  cfg.scenario_labels = {"K=10"};
+  cfg.solvers = harness::parse_solver_list("ompl,ompl:objective=energy");
+  cfg.realizations = 6;
+  cfg.jobs = 2;
+  cfg.progress = false;
+  const auto r = harness::run_compare(cfg);
+  ASSERT_EQ(r.summary.size(), 2u);
+  const auto& t = r.summary[0];
+  const auto& e = r.summary[1];
+  EXPECT_EQ(t.successes, 6);
+  EXPECT_EQ(e.successes, 6);
+  EXPECT_LT(e.energy_mean, t.energy_mean);
+  EXPECT_LE(t.time_mean, e.time_mean);
+  // Its steps are flown at the cruise speed: never faster than the speed of least energy per
+  // metre (18.3 m/s with Zeng's values).
+  for (const auto& x : r.runs) {
+    if (x.solver != 1) continue;
+    for (size_t i = 1; i < x.trajectory.size(); ++i)
+      EXPECT_LE(dist(x.trajectory[i - 1].position, x.trajectory[i].position),
+                18.4 * p.uav.flight_time_s);
   }
 }

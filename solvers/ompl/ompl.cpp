@@ -101,6 +101,8 @@ struct OmplOptions {
   int ils_iterations = 300;
   int ils_remove_max = 4;
   bool ils_flown = true;
+  // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
+  std::string objective = "time";
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
   // Informed RRT* build one informed set per sample, so a few dozen keep them fast).
   int goal_samples = 32;
@@ -128,6 +130,8 @@ struct OmplOptions {
              " is out of range: must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
              "]";
     };
+    if (objective != "time" && objective != "energy")
+      return "ompl option objective = " + objective + ": allowed: time, energy";
     if (planner != "rrtstar" && planner != "informed_rrtstar" && planner != "bitstar")
       return "ompl option planner = " + planner + ": allowed: rrtstar, informed_rrtstar, bitstar";
     for (const auto& e :
@@ -253,6 +257,9 @@ class Ompl final : public Solver {
              "hover plan: iterated-local-search perturbations per start (0 = none)");
     set_.add("ils_remove_max", &o.ils_remove_max, 1, 1000,
              "hover plan: at most this many consecutive points removed per perturbation");
+    set_.add("objective", &o.objective, {"time", "energy"},
+             "what the plan minimises: mission time, or propulsion energy ([energy]; the route "
+             "is flown at the speed of least energy per metre)");
     set_.add("ils_flown", &o.ils_flown,
              "hover plan: keep a perturbed plan when its los_only flight is faster (else: when "
              "its model cost is lower)");
@@ -287,6 +294,7 @@ class Ompl final : public Solver {
     ho.ils_iterations = o_.ils_iterations;
     ho.ils_remove_max = o_.ils_remove_max;
     ho.ils_flown = o_.ils_flown;
+    ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;
     Summary s;
@@ -315,6 +323,11 @@ class Ompl final : public Solver {
 
   Episode episode(const env::World& w, const env::Realization& r) const override {
     const auto t0 = Clock::now();
+    // The objective: the route is flown at the hover planner's cruise speed (v_max for time),
+    // and plans are compared by the los_only flight's time or energy.
+    const bool energy = o_.objective == "energy";
+    const double cruise = hover_->cruise_mps();
+    auto flown = [energy](const plan::LosFlight& f) { return energy ? f.energy_j : f.mission_time_s; };
     auto hp = hover_->plan(r.start);
     const plan::HoverPlan hp_plain = hp;
     const double hover_plan_s = since(t0);
@@ -376,7 +389,7 @@ class Ompl final : public Solver {
         std::vector<int> gts = unserved(h);
         if (gts.empty()) continue;
         Vec3 target = h.position;
-        if (o_.landing && obs_->segment_free(pos, target)) {
+        if (o_.landing && !energy && obs_->segment_free(pos, target)) {
           // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
           const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
           double cost = 0;
@@ -398,7 +411,7 @@ class Ompl final : public Solver {
           if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
             route[prev_first].gts.clear();
             prev_tagged = false;
-            const auto f = plan::fly_los_only(w, r.start, route, prev_first);
+            const auto f = plan::fly_los_only(w, r.start, route, prev_first, cruise);
             pos = f.position;
             served = f.served;
             gts = unserved(h);
@@ -431,12 +444,12 @@ class Ompl final : public Solver {
         prev_end = static_cast<int>(route.size());
         prev_tagged = true;
         legs.push_back(std::move(leg));
-        const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1);
+        const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1, cruise);
         pos = f.position;
         served = f.served;
         if (f.done) break;
       }
-      const auto sim = plan::fly_los_only(w, r.start, route);
+      const auto sim = plan::fly_los_only(w, r.start, route, -1, cruise);
       return Planned{std::move(route), std::move(legs), replanned, sim};
     };
     Planned best = plan_route(hp_plain);
@@ -450,7 +463,7 @@ class Ompl final : public Solver {
       Planned alt = plan_route(hp_local);
       const bool keep = alt.sim.served_count > best.sim.served_count ||
                         (alt.sim.served_count == best.sim.served_count &&
-                         alt.sim.mission_time_s < best.sim.mission_time_s);
+                         flown(alt.sim) < flown(best.sim));
       searched = {{"flown_with_search_s", best.sim.mission_time_s},
                   {"flown_without_search_s", alt.sim.mission_time_s},
                   {"kept", keep ? "without_search" : "with_search"}};
@@ -467,7 +480,7 @@ class Ompl final : public Solver {
       refined_info["flown_before_s"] = best.sim.mission_time_s;
       refined_info["flown_after_s"] = alt.sim.mission_time_s;
       refined_info["kept"] = alt.sim.served_count >= best.sim.served_count &&
-                             alt.sim.mission_time_s <= best.sim.mission_time_s;
+                             flown(alt.sim) <= flown(best.sim);
       if (refined_info["kept"].get<bool>()) best = std::move(alt);
     }
     auto& route = best.route;
@@ -508,7 +521,7 @@ class Ompl final : public Solver {
                  {"flight_m", sim.flight_m},
                  {"violations", sim.violations}}},
                {"plan_s", ep.plan_s}};
-    ep.policy = plan::follow_route(std::move(route));
+    ep.policy = plan::follow_route(std::move(route), std::numeric_limits<double>::quiet_NaN(), cruise);
     return ep;
   }
 

@@ -7,7 +7,7 @@
 
 namespace tdctm::plan {
 
-env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target) {
+env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target, double cruise_mps) {
   const auto& p = e.params();
   const double D = p.city.area_m;
   // Clamped 0.1 um inside the box: a step aimed at a point on its face (a scan lane's end at
@@ -20,7 +20,9 @@ env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target) {
   const Vec3 d = target - q;
   const double len = norm(d);
   if (len < 1e-9) return {0.0, 0.0, 0.0};
-  const double v = std::min(p.uav.max_speed_mps, len / p.uav.flight_time_s);
+  const double v_top = std::isnan(cruise_mps) ? p.uav.max_speed_mps
+                                              : std::min(p.uav.max_speed_mps, cruise_mps);
+  const double v = std::min(v_top, len / p.uav.flight_time_s);
   const double phi = std::acos(std::clamp(d.z / len, -1.0, 1.0));
   double theta = std::atan2(d.y, d.x);
   if (theta <= 0) theta += 2 * 3.14159265358979323846;
@@ -44,8 +46,9 @@ Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a) {
 // place along a long wall). `side` is that memory (0: not avoiding). If nothing is admissible
 // the direct action is returned and the environment cancels it. A planner that avoids
 // buildings never needs this.
-env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target, int& side) {
-  const env::Action a = step_toward(e, q, target);
+env::Action safe_step(const env::Env& e, const Vec3& q, const Vec3& target, int& side,
+                      double cruise_mps) {
+  const env::Action a = step_toward(e, q, target, cruise_mps);
   if (a.v == 0 || e.admissible_move(q, landing(e, q, a))) {
     side = 0;
     return a;
@@ -86,19 +89,21 @@ struct FollowerState {
   size_t next = 0;
   int side = 0;          // safe_step's wall-following side
   long long target = -1;  // what side was kept for: waypoint i, or route.size() + GT k
+  double cruise = std::numeric_limits<double>::quiet_NaN();
 };
 
 // safe_step toward target; the wall-following side is forgotten when the target changes.
 env::Action step_for(FollowerState& st, const env::Env& e, const Vec3& q, const Vec3& target,
                      long long id) {
   if (id != st.target) st.side = 0, st.target = id;
-  return safe_step(e, q, target, st.side);
+  return safe_step(e, q, target, st.side, st.cruise);
 }
 }  // namespace
 
-env::Policy follow_route(Route route, double tail_altitude_m) {
+env::Policy follow_route(Route route, double tail_altitude_m, double cruise_mps) {
   auto st = std::make_shared<FollowerState>();
   st->route = std::move(route);
+  st->cruise = cruise_mps;
   return [st, tail_altitude_m](const env::Env& e) -> env::Action {
     const Vec3 q = e.position();
     auto& r = st->route;

@@ -77,6 +77,20 @@ HoverPlanner::HoverPlanner(const env::World& world, const Coverage& cov, const H
           bits_[static_cast<size_t>(c) * words_ + k / 64] |= std::uint64_t{1} << (k % 64);
         }
   }
+  // The objective's prices. Time: s per metre at v_max, 1 per hover second. Energy (J): level
+  // flight at the speed of least energy per metre (argmin P(V) / V up to v_max, 1 mm/s grid),
+  // P(V) / V per metre, P(0) per hover second (env::propulsion_power_w).
+  cruise_ = world.params.uav.max_speed_mps;
+  per_m_ = 1 / cruise_;
+  per_h_ = 1;
+  if (o_.objective == Objective::kEnergy) {
+    const auto& e = world.params.energy;
+    double best = std::numeric_limits<double>::infinity();
+    for (double v = 1e-3; v <= world.params.uav.max_speed_mps + 1e-12; v += 1e-3)
+      if (const double j = env::propulsion_power_w(e, v) / v; j < best) best = j, cruise_ = v;
+    per_m_ = best;
+    per_h_ = env::propulsion_power_w(e, 0.0);
+  }
   // Hover time of a lone GT on the region's edge: the most any GT of a point can add.
   h_edge_ = world.params.gts.file_size_bits /
             (world.params.channel.bandwidth_hz *
@@ -253,7 +267,7 @@ void HoverPlanner::fill_totals(const Vec3& start, HoverPlan& p) const {
     p.hover_time_s += h.hover_s;
     prev = h.position;
   }
-  p.flight_time_s = p.flight_m / w_->params.uav.max_speed_mps;
+  p.flight_time_s = p.flight_m / cruise_;
   p.uncovered = uncovered_;
 }
 
@@ -272,7 +286,7 @@ struct HoverPlanner::Search {
   using Pts = std::vector<HoverPoint>;
   const HoverPlanner& hp;
   Vec3 start;
-  double v;
+  double per_m, per_h;  // the objective: cost per metre flown and per second of hover
   channel::ServiceWorkspace ws;
   std::vector<std::pair<double, int>> by_flight;
   std::vector<int> stamp;
@@ -327,7 +341,8 @@ struct HoverPlanner::Search {
   Search(const HoverPlanner& h, const Vec3& s)
       : hp(h),
         start(s),
-        v(h.w_->params.uav.max_speed_mps),
+        per_m(h.per_m_),
+        per_h(h.per_h_),
         ws(h.k_, h.w_->params.channel.antennas),
         stamp(h.candidate_count(), 0),
         tour(h.o_.tour) {}
@@ -338,7 +353,7 @@ struct HoverPlanner::Search {
   double total(const Pts& p) const {
     double t = 0;
     for (int i = 0; i < static_cast<int>(p.size()); ++i)
-      t += dist(at(p, i - 1), at(p, i)) / v + p[i].hover_s;
+      t += dist(at(p, i - 1), at(p, i)) * per_m + p[i].hover_s * per_h;
     return t;
   }
 
@@ -387,14 +402,14 @@ struct HoverPlanner::Search {
     const auto& cands = serving(gts);
     double f_min = kInf;
     for (int c : cands) {
-      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) / v;
+      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) * per_m;
       f_min = std::min(f_min, f);
     }
     // The best total is at most f_min + |gts| h_edge (a point serves its GTs, each with SNR at
     // least the region's threshold: groups never cost more than serving them one by one).
-    const double cap = f_min + static_cast<double>(gts.size()) * hp.h_edge_;
+    const double cap = f_min + static_cast<double>(gts.size()) * hp.h_edge_ * per_h;
     for (int c : cands) {
-      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) / v;
+      const double f = (dist(a, hp.pos_[c]) + (b ? dist(hp.pos_[c], *b) : 0.0)) * per_m;
       if (f <= cap) by_flight.emplace_back(f, c);
     }
     std::sort(by_flight.begin(), by_flight.end());
@@ -402,7 +417,7 @@ struct HoverPlanner::Search {
     for (const auto& [f, c] : by_flight) {
       if (f >= best) break;
       const double h = hover_of(c, gts);
-      if (f + h < best) best = f + h, best_c = c, best_h = h;
+      if (f + h * per_h < best) best = f + h * per_h, best_c = c, best_h = h;
     }
     best_memo.emplace(std::move(key), Best{best, best_c, best_h});
     return best;
@@ -419,8 +434,8 @@ struct HoverPlanner::Search {
       const Vec3 a = at(p, i - 1);
       const Vec3 b = has_next ? at(p, i + 2) : Vec3{};
       const double now = (dist(a, at(p, i)) + dist(at(p, i), at(p, i + 1)) +
-                          (has_next ? dist(at(p, i + 1), b) : 0.0)) / v +
-                         p[i].hover_s + p[i + 1].hover_s;
+                          (has_next ? dist(at(p, i + 1), b) : 0.0)) * per_m +
+                         (p[i].hover_s + p[i + 1].hover_s) * per_h;
       int c;
       double h;
       const double cand = best_for(both, a, has_next ? &b : nullptr, c, h);
@@ -513,7 +528,7 @@ struct HoverPlanner::Search {
       const Vec3 a = at(p, i - 1);
       const Vec3 b = has_next ? at(p, i + 1) : Vec3{};
       const double now =
-          (dist(a, at(p, i)) + (has_next ? dist(at(p, i), b) : 0.0)) / v + p[i].hover_s;
+          (dist(a, at(p, i)) + (has_next ? dist(at(p, i), b) : 0.0)) * per_m + p[i].hover_s * per_h;
       int c;
       double h;
       const double cand = best_for(p[i].gts, a, has_next ? &b : nullptr, c, h);
@@ -586,7 +601,7 @@ struct HoverPlanner::Search {
                                  : dist(a, q);
             if (d < best) best = d, slot = s;
           }
-          opts.push_back({best / v / fresh, c, slot, fresh, best});
+          opts.push_back({best * per_m / fresh, c, slot, fresh, best});
         }
       }
       const size_t m = std::min<size_t>(12, opts.size());
@@ -602,7 +617,7 @@ struct HoverPlanner::Search {
         for (int k = 0; k < hp.k_; ++k)
           if (has(opts[i].c, k) && (left[k / 64] >> (k % 64) & 1)) gts.push_back(k);
         const double h = hover_of(opts[i].c, gts);
-        const double score = (opts[i].detour / v + h) / opts[i].fresh;
+        const double score = (opts[i].detour * per_m + h * per_h) / opts[i].fresh;
         if (score < pick_score) pick_score = score, pick = &opts[i], pick_h = h, pick_gts = gts;
       }
       p.insert(p.begin() + pick->slot, HoverPoint{hp.pos_[pick->c], pick_gts, pick_h, pick->c});
@@ -672,8 +687,9 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
     if (!o_.ils_flown) return {model, model};
     Route route;
     for (const auto& h : p) route.push_back({h.position, h.gts});
-    const auto f = fly_los_only(*w_, start, route);
-    return {1e6 * (k_ - f.served_count) + f.mission_time_s, model};
+    const auto f = fly_los_only(*w_, start, route, -1, cruise_);
+    const double flown = o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
+    return {1e9 * (k_ - f.served_count) + flown, model};
   };
   auto best_score = score(best);
   // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
@@ -713,7 +729,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
     s.improve(full, o_.improve_rounds);
     if (score(full) <= best_score) best = std::move(full);
   }
-  if (o_.step_positions && !best.empty()) {
+  if (o_.step_positions && o_.objective == Objective::kTime && !best.empty()) {
     // Whole-step placement (Search::step_positions), kept if it scores no worse.
     auto placed = best;
     s.step_positions(placed);
@@ -724,12 +740,13 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
   return out;
 }
 
-LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route, int stop_after) {
+LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route, int stop_after,
+                       double cruise_mps) {
   env::Env e(w.los_params, w.city, w.los_model);
   env::Realization r;
   r.start = start;
   e.reset(r);
-  auto policy = follow_route(route);
+  auto policy = follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise_mps);
   size_t next = 0;  // the follower's waypoint index, mirrored
   LosFlight out;
   while (!e.done()) {
@@ -760,6 +777,7 @@ LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& rout
   out.mission_time_s = m.mission_time_s;
   out.flight_m = m.flight_distance_m;
   out.hover_s = m.hover_time_s;
+  out.energy_j = m.energy_j;
   out.violations = m.violations;
   out.done = e.done();
   return out;

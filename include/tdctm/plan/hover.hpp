@@ -35,6 +35,8 @@
 
 namespace tdctm::plan {
 
+enum class Objective { kTime, kEnergy };
+
 struct HoverOptions {
   // Candidate spacing in coverage nodes (x and y). 2 at 5 m cells = 10 m: ~0.1 M candidates
   // on 1 km^2 x 11 layers; 1 doubles the choice at four times the cost of every search.
@@ -56,6 +58,10 @@ struct HoverOptions {
   // After the search, place the points by dynamic programming over whole steps (the flight's
   // real unit), kept when the plan scores no worse.
   bool step_positions = true;
+  // What a plan minimises: mission time (flight / v_max + hover), or propulsion energy (flight
+  // at the speed of least energy per metre, priced P(V) / V per metre, hover at P(0); the
+  // scenario's [energy]). With energy, step_positions is off (it prices whole steps at v_max).
+  Objective objective = Objective::kTime;
   // Ordering of the points (exact up to tour.exact_max_points, local search beyond).
   TourOptions tour;
 
@@ -115,6 +121,8 @@ class HoverPlanner {
 
   // Hover time (s) to serve gts from q in the los_only model (SPEC 5: greedy ZF groups).
   double hover_time_s(const Vec3& q, const std::vector<int>& gts) const;
+  // The speed the plan's route is to be flown at (v_max, or the energy objective's cruise).
+  double cruise_mps() const { return cruise_; }
 
  private:
   using Bits = std::vector<std::uint64_t>;
@@ -137,6 +145,7 @@ class HoverPlanner {
   std::vector<char> coarse_;                    // whether candidate c is one of those
   std::vector<HoverPoint> cover_;
   std::vector<int> uncovered_;
+  double cruise_ = 0, per_m_ = 0, per_h_ = 1;  // the objective's speed and prices
 };
 
 // What a los_only rollout of a route with the shared follower does (the planners' model of
@@ -146,7 +155,7 @@ struct LosFlight {
   std::vector<char> served;  // by GT
   int served_count = 0;
   int steps = 0;
-  double mission_time_s = 0, flight_m = 0, hover_s = 0;
+  double mission_time_s = 0, flight_m = 0, hover_s = 0, energy_j = 0;
   int violations = 0;
   bool done = false;     // the episode ended (every GT served or N_max steps)
   bool stopped = false;  // stopped because the follower passed waypoint stop_after
@@ -157,6 +166,7 @@ struct LosFlight {
 // stop_after (its GTs served, or reached), i.e. where the next leg of a route begins; the
 // follower's skip rule is mirrored for that. -1 plays to the end of the episode.
 LosFlight fly_los_only(const env::World& world, const Vec3& start, const Route& route,
-                       int stop_after = -1);
+                       int stop_after = -1,
+                       double cruise_mps = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace tdctm::plan
