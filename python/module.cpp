@@ -25,6 +25,7 @@
 
 #include <csignal>
 #include <map>
+#include <set>
 
 #include "tdctm/env/env.hpp"
 #include "tdctm/env/world.hpp"
@@ -112,7 +113,9 @@ class PyEnv {
   py::tuple reset(std::optional<long long> seed, std::optional<py::dict> options) {
     int index = next_;
     if (seed) {
-      if (*seed < 0) throw py::value_error("reset: seed = " + std::to_string(*seed) + ": must be >= 0");
+      if (*seed < 0 || *seed > 1000000000)
+        throw py::value_error("reset: seed = " + std::to_string(*seed) +
+                              ": must be in [0, 1000000000] (a realization index)");
       index = static_cast<int>(*seed);
     }
     auto r = env::make_realization(w_->params, w_->city, index);
@@ -254,7 +257,8 @@ class PyVecEnv {
   int num_envs() const { return static_cast<int>(envs_.size()); }
 
   py::tuple reset(std::optional<long long> seed) {
-    if (seed && *seed < 0) throw py::value_error("reset: seed must be >= 0");
+    if (seed && (*seed < 0 || *seed > 1000000000))
+      throw py::value_error("reset: seed must be in [0, 1000000000] (a realization index)");
     next_ = seed ? static_cast<int>(*seed) : next_;
     for (auto& e : envs_) e->reset(env::make_realization(w_->params, w_->city, next_++));
     F32 obs({static_cast<py::ssize_t>(envs_.size()), static_cast<py::ssize_t>(dim_)});
@@ -345,6 +349,11 @@ std::map<std::string, PyObject*>& py_policies() {
   static std::map<std::string, PyObject*> m;
   return m;
 }
+// Names this module registered as Python policies (they may be passed again later).
+std::set<std::string>& py_names() {
+  static std::set<std::string> s;
+  return s;
+}
 
 class PyPolicySolver final : public harness::Solver {
  public:
@@ -358,7 +367,8 @@ class PyPolicySolver final : public harness::Solver {
   }
   harness::Episode episode(const env::World&, const env::Realization&) const override {
     const auto it = py_policies().find(name_);
-    if (it == py_policies().end()) throw std::runtime_error("Python policy " + name_ + " is gone");
+    if (it == py_policies().end())
+      throw std::runtime_error("Python policy " + name_ + " is not given in this call (pass it in policies=)");
     PyObject* fn = it->second;
     const std::string name = name_;
     harness::Episode ep;
@@ -422,19 +432,30 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
     cfg.scenario_labels.push_back("default");
   }
   // The Python policies, registered by name (once; a later call may pass another callable).
+  // They are known only during this call: a later call that names one without passing it
+  // fails that solver's runs ("not given") instead of calling a released object.
   std::vector<py::object> keep;
+  struct Forget {
+    std::vector<std::string> names;
+    ~Forget() {
+      for (const auto& n : names) py_policies().erase(n);
+    }
+  } forget;
   for (const auto& [k, fn] : policies) {
     const auto name = py::str(k).cast<std::string>();
     if (!PyCallable_Check(fn.ptr()))
       throw py::value_error("compare: policies[\"" + name + "\"] is not callable");
-    if (harness::registry().has(name) && !py_policies().count(name))
+    if (harness::registry().has(name) && !py_names().count(name))
       throw py::value_error("compare: policy name \"" + name + "\" is a built-in solver's; choose another");
     if (name.find_first_of(":,") != std::string::npos)
       throw py::value_error("compare: policy name \"" + name + "\" may not contain ':' or ','");
-    if (!harness::registry().has(name))
+    if (!harness::registry().has(name)) {
       harness::registry().add(name, "Python policy", [name] { return std::make_unique<PyPolicySolver>(name); });
+      py_names().insert(name);
+    }
     keep.push_back(py::reinterpret_borrow<py::object>(fn));
     py_policies()[name] = fn.ptr();
+    forget.names.push_back(name);
     solvers.push_back(name);
   }
   if (solvers.empty()) throw py::value_error("compare: no solver and no policy given");

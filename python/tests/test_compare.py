@@ -72,6 +72,11 @@ def test_bad_arguments_raise_value_error():
         tdctm.compare(solvers=["greedy"], K=[-1], realizations=1)
     rows = tdctm.compare(policies={"bad_action": lambda o, i: [1.0, 2.0]}, K=[4], realizations=1)
     assert rows[0]["status"] == "failed" and "3 numbers" in rows[0]["error"]
+    # A policy of an earlier call, named again without passing it: its runs fail, clearly.
+    rows = tdctm.compare(solvers=["bad_action"], K=[4], realizations=1)
+    assert rows[0]["status"] == "failed" and "not given" in rows[0]["error"]
+    with pytest.raises(ValueError, match="seed"):
+        tdctm.Env().reset(seed=-1)
 
 
 def test_ctrl_c_stops_the_comparison():
