@@ -177,8 +177,9 @@ double propulsion_power_w(const scenario::EnergyParams& e, double v) {
 
 double step_energy_j(const scenario::EnergyParams& e, double horizontal_m, double dz_m,
                      double flight_time_s, double hover_s) {
+  // P(0) = P0 + Pi exactly (eq. (12) at V = 0): no need to evaluate it every step.
   return propulsion_power_w(e, horizontal_m / flight_time_s) * flight_time_s +
-         propulsion_power_w(e, 0.0) * hover_s + e.weight_n * std::max(0.0, dz_m);
+         (e.blade_power_w + e.induced_power_w) * hover_s + e.weight_n * std::max(0.0, dz_m);
 }
 
 double pheromone_reward(double zeta, int k, double kappa_cov) {
