@@ -18,6 +18,10 @@ option(TDCTM_BUILD_TESTS "Build the GoogleTest suite under tests/" ON)
 # The Python module (python/, pybind11 from Debian's pybind11-dev): built when pybind11 and
 # Python's headers are found, never under the sanitizers (python3 itself is not instrumented).
 option(TDCTM_PYTHON "Build the Python module tdctm (pybind11)" ON)
+# MPI (Debian's OpenMPI): `mpirun -n N tdctm compare` shares the work over N ranks
+# (harness/mpi.hpp). Built when found, never under the sanitizers (OpenMPI is not instrumented
+# and its start-up reports leaks); without it the build and every command stay as they are.
+option(TDCTM_MPI "Share tdctm compare over MPI ranks (OpenMPI)" ON)
 
 if(TDCTM_NATIVE)
   add_compile_options(-march=native)
@@ -43,6 +47,15 @@ if(TDCTM_PYTHON AND NOT TDCTM_SANITIZE)
     set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   else()
     message(STATUS "tdctm: no pybind11 or Python headers; the Python module is not built")
+  endif()
+endif()
+set(TDCTM_WITH_MPI OFF)
+if(TDCTM_MPI AND NOT TDCTM_SANITIZE)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(TDCTM_WITH_MPI ON)
+  else()
+    message(STATUS "tdctm: no MPI (libopenmpi-dev); compare runs as one process")
   endif()
 endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -77,6 +90,14 @@ target_include_directories(tdctm_core PUBLIC ${CMAKE_SOURCE_DIR}/include ${CMAKE
 target_link_libraries(tdctm_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json toml11::toml11
                       SQLite::SQLite3 Threads::Threads)
 target_compile_definitions(tdctm_core PUBLIC TDCTM_CXX_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+if(TDCTM_WITH_MPI)
+  # Only src/harness/mpi.cpp sees MPI's headers; everything links its library.
+  get_target_property(TDCTM_MPI_INCLUDES MPI::MPI_CXX INTERFACE_INCLUDE_DIRECTORIES)
+  set_source_files_properties(${CMAKE_SOURCE_DIR}/src/harness/mpi.cpp PROPERTIES
+                              INCLUDE_DIRECTORIES "${TDCTM_MPI_INCLUDES}"
+                              COMPILE_DEFINITIONS "TDCTM_HAVE_MPI;OMPI_SKIP_MPICXX=1;MPICH_SKIP_MPICXX=1")
+  target_link_libraries(tdctm_core PUBLIC $<LINK_ONLY:MPI::MPI_CXX>)
+endif()
 
 # Solvers: one folder each, listed in solvers/CMakeLists.txt (one line per solver).
 add_subdirectory(solvers)
@@ -88,6 +109,13 @@ set_property(TARGET tdctm_solvers PROPERTY LINK_INTERFACE_MULTIPLICITY 3)
 
 file(GLOB TDCTM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(tdctm ${TDCTM_CLI_SOURCES})
+# Ipopt's MUMPS (libdmumps_seq) defines stub MPI functions of its own (its MPI_Comm_rank
+# says 0 on every rank): OpenMPI's library is named first, before the objects (as a link
+# option, which CMake does not move), so that the dynamic linker binds MPI_* to it
+# (harness/mpi.cpp checks the rank against the launcher's).
+if(TDCTM_WITH_MPI)
+  target_link_options(tdctm PRIVATE "LINKER:--no-as-needed" ${MPI_mpi_LIBRARY} "LINKER:--as-needed")
+endif()
 target_link_libraries(tdctm PRIVATE tdctm_solvers tdctm_core CLI11::CLI11)
 
 if(TDCTM_BUILD_TESTS)

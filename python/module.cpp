@@ -533,6 +533,7 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
     d["plan_s"] = x.plan_s;
     d["act_s"] = x.act_s;
     d["decision_us"] = x.decision_us;
+    d["rank"] = x.rank;
     rows.append(d);
   }
   return rows;

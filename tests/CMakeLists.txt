@@ -4,6 +4,10 @@ include(GoogleTest)
 file(GLOB TDCTM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 # Tests of solver folders not yet in solvers/list.cmake are skipped until their folder is.
 set(TDCTM_TESTS_PENDING)
+# The MPI tests run `mpirun`: only in a build with MPI.
+if(NOT TDCTM_WITH_MPI)
+  list(APPEND TDCTM_TESTS_PENDING test_mpi)
+endif()
 foreach(src IN LISTS TDCTM_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
   if(name IN_LIST TDCTM_TESTS_PENDING)
@@ -12,7 +16,8 @@ foreach(src IN LISTS TDCTM_TEST_SOURCES)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE tdctm_solvers tdctm_core GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE TDCTM_BINARY="$<TARGET_FILE:tdctm>"
-                             TDCTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+                             TDCTM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                             TDCTM_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_dependencies(${name} tdctm)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -23,5 +23,6 @@ int replay(const std::string& name, int (*body)(const std::uint8_t*, std::size_t
 }  // namespace
 
 TEST(FuzzRegressions, Scenario) { EXPECT_GE(replay("scenario", tdctm::fuzz::scenario_body), 3); }
+TEST(FuzzRegressions, WorldFile) { EXPECT_GE(replay("worldfile", tdctm::fuzz::worldfile_body), 4); }
 TEST(FuzzRegressions, Actions) { EXPECT_GE(replay("actions", tdctm::fuzz::actions_body), 2); }
 TEST(FuzzRegressions, Checkpoint) { EXPECT_GE(replay("checkpoint", tdctm::fuzz::checkpoint_body), 1); }

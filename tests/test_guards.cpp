@@ -129,7 +129,8 @@ TEST(Guards, ServeSplitsGroupsOfParallelOrNearlyParallelGtsAndStaysFinite) {
   double rho1[3], gain[3];
   for (int i = 0; i < 3; ++i) rho1[i] = gain[i] = w.model.rho1_los_only(q, gts[i], true);
   gain[2] = 0;
-  const auto r = channel::serve(w.model, ws, q, gts, rho1, gain, 3, 1, 1, 20e6, 5e6);
+  const std::vector<double> bits(4, 20e6);
+  const auto r = channel::serve(w.model, ws, q, gts, rho1, gain, 3, 1, 1, bits.data(), 5e6);
   const int zg = ws.group_of[2];
   for (int i = 0; i < 2; ++i) {
     EXPECT_NE(ws.group_of[i], zg);

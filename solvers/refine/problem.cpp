@@ -26,7 +26,11 @@ Problem::Problem(const env::World& world, const RefineInput& in, const RefineOpt
   v_ = p.uav.max_speed_mps;
   eps_ = o.smoothing_m;
   hover_ = o.hover == "zf";
-  file_bits_ = p.gts.file_size_bits;
+  for (const auto& g : groups_) {
+    double b = 0;
+    for (int k : g.gts) b = std::max(b, world.file_bits[k]);
+    group_bits_.push_back(b);
+  }
   bandwidth_hz_ = p.channel.bandwidth_hz;
   // gain(d2, true) * d2 is C_los; snr_scale * C_los / d^2 is rho1 with LoS.
   snr_c_los_ = m.snr_scale() * m.gain(1.0, true);
@@ -124,7 +128,7 @@ double Problem::group_hover(int gi, const Vec3& q, double* grad3) const {
   if (!(tr > 0) || !std::isfinite(tr)) return kInf;
   const double rho2 = K / tr;
   const double lg = std::log2(1 + rho2);
-  const double c_bits = file_bits_ / bandwidth_hz_;
+  const double c_bits = group_bits_[gi] / bandwidth_hz_;
   const double hover = c_bits / lg;
   if (!grad3) return hover;
 

@@ -79,7 +79,8 @@ class Problem {
   std::vector<double> lo_, hi_;
   double v_ = 1, eps_ = 0.1;
   bool hover_ = true;
-  double file_bits_ = 0, bandwidth_hz_ = 1;
+  std::vector<double> group_bits_;  // largest D_k among each group's GTs
+  double bandwidth_hz_ = 1;
   double snr_c_los_ = 0;  // P/sigma^2 * C_los: rho1 = snr_c_los_ / d^2 with LoS
   int n_t_ = 1;
   // Workspace of group_hover (largest group x N_t); a Problem serves one thread.

@@ -77,7 +77,7 @@ std::vector<detail::Group> group_at(const env::World& w, const std::vector<Vec3>
     for (int i = 0; i < count; ++i) rho1[i] = m.rho1_los_only(points[k], gts[k][i], true);
     const auto sr =
         channel::serve(m, ws, points[k], gts[k].data(), rho1.data(), rho1.data(), count, 0, 0,
-                       w.params.gts.file_size_bits, w.params.channel.bandwidth_hz);
+                       w.file_bits.data(), w.params.channel.bandwidth_hz);
     const size_t first = groups.size();
     for (int g = 0; g < sr.groups; ++g) groups.push_back({static_cast<int>(k), {}});
     // Members in the order of the point's list (group_of is indexed by that position).
@@ -220,7 +220,7 @@ RouteCost evaluate(const env::World& w, const Vec3& start, const std::vector<Vec
     }
     if (count > 0) {
       c.hover_s += channel::serve(m, ws, points[k], gts[k].data(), gain.data(), gain.data(), count,
-                                  0, 0, p.gts.file_size_bits, p.channel.bandwidth_hz)
+                                  0, 0, w.file_bits.data(), p.channel.bandwidth_hz)
                        .hover_s;
     }
     c.violations += point_violations(w, points[k], gts[k], r);

@@ -128,6 +128,7 @@ ServiceWorkspace::ServiceWorkspace(int gts, int n_t)
       members(static_cast<size_t>(gts) * n_t),
       sizes(gts),
       hover(gts),
+      bits(gts),
       cand(static_cast<size_t>(n_t) * n_t),
       gram(static_cast<size_t>(n_t) * n_t),
       linv(static_cast<size_t>(n_t) * n_t),
@@ -188,13 +189,14 @@ std::vector<cd> zf_precoder(const std::vector<cd>& h_rows, int k, int n_t) {
 
 ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, const int* gts,
                     const double* rho1, const double* snr_gain, int count,
-                    std::uint64_t seed, std::uint64_t n, double file_bits, double bandwidth_hz) {
+                    std::uint64_t seed, std::uint64_t n, const double* file_bits,
+                    double bandwidth_hz) {
   ServiceResult res;
   if (count == 0) return res;
   const int nt = m.antennas();
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  auto hover_of = [&](double rho2) {
-    return rho2 > 0 ? file_bits / (bandwidth_hz * std::log2(1 + rho2)) : kInf;
+  auto hover_of = [&](double rho2, double bits) {
+    return rho2 > 0 ? bits / (bandwidth_hz * std::log2(1 + rho2)) : kInf;
   };
   // Channel rows, scaled by sqrt(P/sigma^2) so that rho2 needs no further constants.
   for (int i = 0; i < count; ++i) {
@@ -227,20 +229,23 @@ ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, 
     const int i = ws.order[oi];
     int best_g = -1;
     double best_cost = kInf, best_hover = kInf;
+    const double bits_i = file_bits[gts[i]];
     for (int g = 0; g < groups; ++g) {
       if (ws.sizes[g] >= nt) continue;
-      const double hv = hover_of(group_snr(g, i));
+      const double hv = hover_of(group_snr(g, i), std::max(ws.bits[g], bits_i));
       const double cost = hv - ws.hover[g];
       if (cost < best_cost) best_g = g, best_cost = cost, best_hover = hv;
     }
     const double alone = hover_of(
-        zf_group_snr(&ws.h[i * nt], 1, nt, ws.gram.data(), ws.linv.data()));
+        zf_group_snr(&ws.h[i * nt], 1, nt, ws.gram.data(), ws.linv.data()), bits_i);
     if (alone < best_cost || best_g < 0) {
       best_g = groups++;
       ws.sizes[best_g] = 0;
+      ws.bits[best_g] = 0;
       best_hover = alone;
     }
     ws.members[best_g * nt + ws.sizes[best_g]++] = i;
+    ws.bits[best_g] = std::max(ws.bits[best_g], bits_i);
     ws.hover[best_g] = best_hover;
     ws.group_of[i] = best_g;
   }

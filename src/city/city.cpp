@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "tdctm/scenario/load.hpp"
@@ -13,6 +14,13 @@ namespace {
 // RNG streams of the generators: one per purpose, so that changing K leaves the city alone.
 constexpr std::uint64_t kStreamHeights = 1;
 constexpr std::uint64_t kStreamGts = 2;
+
+std::string shown(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
 }  // namespace
 
 bool segment_hits_box(const Vec3& a, const Vec3& b, const Building& box) {
@@ -39,6 +47,42 @@ bool segment_hits_box(const Vec3& a, const Vec3& b, const Building& box) {
 
 City::City(const scenario::Params& p) : area_m_(p.city.area_m) {
   const auto& c = p.city;
+  if (!c.file.empty()) {  // the user's map (validated by scenario::validate)
+    for (const auto& b : c.buildings) {
+      buildings_.push_back({b.x0, b.y0, b.x1, b.y1, b.h});
+      raw_heights_.push_back(b.h);
+    }
+  } else {
+    generate(c);
+  }
+  build_grid();
+  if (!p.gts.file.empty()) {  // the user's GTs: outside every building, or refused
+    for (const auto& g : p.gts.given) {
+      if (on_footprint(g.x, g.y))
+        throw scenario::ScenarioError(
+            "gts.file = \"" + p.gts.file + "\": " + g.where + ": GT at (" + shown(g.x) + ", " +
+            shown(g.y) + ") stands on a building's footprint" +
+            (c.file.empty() ? " (the buildings drawn from city.seed)" : " (city.file)"));
+      gts_.push_back({g.x, g.y});
+    }
+    return;
+  }
+  util::Rng rg(p.gts.seed, kStreamGts);
+  for (int k = 0; k < p.gts.count; ++k) {
+    Vec2 g;
+    int tries = 0;
+    do {
+      if (++tries > 100000)
+        throw scenario::ScenarioError(
+            "city.built_fraction = " + std::to_string(c.built_fraction) +
+            ": no ground-terminal position outside the buildings found in 100000 draws");
+      g = {rg.uniform() * c.area_m, rg.uniform() * c.area_m};
+    } while (on_footprint(g.x, g.y));
+    gts_.push_back(g);
+  }
+}
+
+void City::generate(const scenario::CityParams& c) {
   const int n = scenario::buildings_per_side(c);
   util::Rng rh(c.seed, kStreamHeights);
   auto height = [&] {
@@ -73,21 +117,6 @@ City::City(const scenario::Params& p) : area_m_(p.city.area_m) {
             buildings_.push_back({cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2, 0});
             buildings_.back().h = height();
           }
-  }
-  build_grid();
-
-  util::Rng rg(p.gts.seed, kStreamGts);
-  for (int k = 0; k < p.gts.count; ++k) {
-    Vec2 g;
-    int tries = 0;
-    do {
-      if (++tries > 100000)
-        throw scenario::ScenarioError(
-            "city.built_fraction = " + std::to_string(c.built_fraction) +
-            ": no ground-terminal position outside the buildings found in 100000 draws");
-      g = {rg.uniform() * c.area_m, rg.uniform() * c.area_m};
-    } while (on_footprint(g.x, g.y));
-    gts_.push_back(g);
   }
 }
 

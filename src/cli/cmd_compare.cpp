@@ -8,6 +8,7 @@
 
 #include "common.hpp"
 #include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/mpi.hpp"
 
 namespace tdctm::cli {
 
@@ -131,12 +132,14 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
   if (!cfg.out_dir.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(cfg.out_dir, ec);
-    const auto probe = std::filesystem::path(cfg.out_dir) / ".tdctm_write_probe";
+    // (One probe per MPI rank: the ranks share the folder.)
+    const auto probe = std::filesystem::path(cfg.out_dir) /
+                       (".tdctm_write_probe." + std::to_string(harness::mpi::rank()));
     std::ofstream t(probe);
     if (ec || !t)
       throw UsageError("--out " + cfg.out_dir + ": cannot create or write this folder");
     t.close();
-    std::filesystem::remove(probe);
+    std::filesystem::remove(probe, ec);
   }
   cfg.resume = a.resume;
   if (a.resume && cfg.out_dir.empty())
@@ -156,6 +159,7 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
                                : " and kept in " + harness::journal_path(cfg.out_dir) +
                                      "; the same command with --resume continues"),
                       harness::interrupt_exit_code());
+  if (harness::mpi::rank() != 0) return;  // rank 0 gathered every result and writes them
   harness::write_outputs(cfg, res);
   std::cout << harness::summary_markdown(cfg, res);
   if (!cfg.out_dir.empty())

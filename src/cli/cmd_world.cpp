@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "tdctm/scenario/world_files.hpp"
 #include "tdctm/channel/channel.hpp"
 #include "tdctm/city/city.hpp"
 #include "tdctm/env/actions.hpp"
@@ -34,6 +35,9 @@ void run_city(const CityArgs& a) {
     for (const auto& x : c.buildings()) b.push_back({x.x0, x.y0, x.x1, x.y1, x.h});
     auto& g = j["gts"] = nlohmann::json::array();
     for (const auto& x : c.gts()) g.push_back({x.x, x.y});
+    // Each GT's D_k (its own from gts.file, else gts.file_size_bits): with "buildings" and
+    // "gts" this output reads back as city.file and gts.file (issue 16).
+    j["gt_file_size_bits"] = scenario::gt_file_bits(p);
     j["params"] = scenario::to_json(p);
     print_json(j);
     return;

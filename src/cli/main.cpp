@@ -9,9 +9,42 @@
 #include <toml.hpp>
 
 #include "common.hpp"
+#include "tdctm/harness/mpi.hpp"
 #include "tdctm/version_info.hpp"
 
+namespace {
+int run(int argc, char** argv);
+}  // namespace
+
+// Under mpirun (harness/mpi.hpp) every rank runs main; only `compare` is shared out, every
+// other command runs on rank 0. Messages come from rank 0 (the ranks fail alike on bad input);
+// an internal error on any rank ends them all (MPI_Abort), so that none waits for it forever.
 int main(int argc, char** argv) {
+  tdctm::harness::mpi::init(&argc, &argv);
+  int code = 0;
+  if (tdctm::harness::mpi::size() > 1 && tdctm::harness::mpi::rank() != 0) {
+    std::string sub;
+    for (int i = 1; i < argc && sub.empty(); ++i)
+      if (argv[i][0] != '-') sub = argv[i];
+    if (sub != "compare") {
+      tdctm::harness::mpi::finalize();
+      return 0;
+    }
+  }
+  code = run(argc, argv);
+  if (code == 1) tdctm::harness::mpi::abort(1);
+  tdctm::harness::mpi::finalize();
+  return code;
+}
+
+namespace {
+// stderr of rank 0 (the others stay silent: they fail the same way, or rank 0 speaks for them).
+std::ostream& err() {
+  static std::ostream null(nullptr);
+  return tdctm::harness::mpi::rank() == 0 ? std::cerr : null;
+}
+
+int run(int argc, char** argv) {
   // One thread per Eigen product unless a solver asks for more (ddpg:threads): the harness
   // already runs realizations in parallel. (With ddpg:threads=2 on a shared machine, set
   // OMP_WAIT_POLICY=passive in the environment: spinning OpenMP threads collapse under load.)
@@ -42,23 +75,26 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "tdctm: error: " << e.what() << '\n';
+    err() << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const tdctm::scenario::ScenarioError& e) {
-    std::cerr << "tdctm: error: " << e.what() << '\n';
+    err() << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const toml::exception& e) {
-    std::cerr << "tdctm: error: " << e.what() << '\n';
+    err() << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const tdctm::cli::Interrupted& e) {
-    std::cerr << "tdctm: interrupted: " << e.what() << '\n';
+    err() << "tdctm: interrupted: " << e.what() << '\n';
     return e.code();
   } catch (const tdctm::cli::UsageError& e) {
-    std::cerr << "tdctm: error: " << e.what() << '\n';
+    err() << "tdctm: error: " << e.what() << '\n';
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "tdctm: internal error: " << e.what() << '\n';
+    std::cerr << "tdctm: internal error"
+              << (tdctm::harness::mpi::size() > 1 ? " (rank " + std::to_string(tdctm::harness::mpi::rank()) + ")" : "")
+              << ": " << e.what() << '\n';
     return 1;
   }
   return 0;
 }
+}  // namespace

@@ -1,5 +1,7 @@
 #include "tdctm/env/env.hpp"
 
+#include "tdctm/scenario/world_files.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -41,7 +43,10 @@ Env::Env(const scenario::Params& p, const city::City& city, const channel::Chann
       woken_rho1_(k_),
       woken_gain_(k_),
       obs_(2 * k_ + 4),
-      ws_(k_, p.channel.antennas) {}
+      ws_(k_, p.channel.antennas),
+      bits_(scenario::gt_file_bits(p)) {
+  bits_.resize(static_cast<size_t>(k_), p.gts.file_size_bits);
+}
 
 bool Env::admissible(const Vec3& q) const {
   const double D = p_->city.area_m;
@@ -128,7 +133,7 @@ const StepInfo& Env::step(const Action& a) {
   }
   const auto sr = channel::serve(*model_, ws_, q_, woken_.data(), woken_rho1_.data(),
                                  woken_gain_.data(), woken, real_.fading_seed, n,
-                                 p_->gts.file_size_bits, p_->channel.bandwidth_hz);
+                                 bits_.data(), p_->channel.bandwidth_hz);
   // Numerical guard: a lone woken GT always has a finite hover time (its rho2 >= rho1 >=
   // rho_th > 0), so a non-finite one means a broken channel (a zero or NaN row); it must not
   // become an infinite mission time.

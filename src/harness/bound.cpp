@@ -178,7 +178,7 @@ MissionBound mission_lower_bound(const env::World& world, const env::Realization
     }
     b.radius_m[k] = std::sqrt(r2);
     earliest = std::max(earliest, first);
-    tau[k] = p.gts.file_size_bits /
+    tau[k] = world.file_bits[k] /
              (p.channel.bandwidth_hz * std::log2(1 + snr_c * v_max / (z_min * z_min)));
   }
   b.earliest_step = earliest;

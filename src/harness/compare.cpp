@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "journal.hpp"
+#include "tdctm/harness/mpi.hpp"
 #include "tdctm/harness/stats.hpp"
 
 namespace tdctm::harness {
@@ -179,25 +180,42 @@ CompareResult run_compare(const CompareConfig& cfg) {
   for (const auto& spec : cfg.solvers)
     id_so.push_back(
         {{"label", spec.label()}, {"options", registry().create(spec)->options().to_json()}});
+  // Under MPI (harness/mpi.hpp) every rank runs this function with the same configuration;
+  // rank 0 alone keeps the journal, hands the units out and gathers the results; the other
+  // ranks follow the same steps (the same farms and broadcasts, in the same order).
+  const int my_rank = mpi::rank();
+  out.mpi_ranks = mpi::size();
+  const bool lead = my_rank == 0;
+  const bool progress = cfg.progress && lead;
   std::unique_ptr<detail::Journal> journal;
-  if (!cfg.out_dir.empty()) {
-    const std::string jp = journal_path(cfg.out_dir);
-    if (cfg.resume) {
-      journal = detail::Journal::resume(jp, identity);
-      if (!journal->started().empty()) out.started = journal->started();
-      std::fprintf(stderr, "resuming: %zu of %zu runs already done in %s\n",
-                   journal->runs().size(), out.total_runs, jp.c_str());
-    } else {
-      if (std::filesystem::exists(jp))
-        std::fprintf(stderr,
-                     "note: replacing the journal of an earlier, unfinished comparison in %s "
-                     "(--resume would have continued it)\n",
-                     jp.c_str());
-      journal = detail::Journal::create(jp, identity, out.started);
+  std::string setup_error;
+  if (lead) {
+    try {
+      if (!cfg.out_dir.empty()) {
+        const std::string jp = journal_path(cfg.out_dir);
+        if (cfg.resume) {
+          journal = detail::Journal::resume(jp, identity);
+          if (!journal->started().empty()) out.started = journal->started();
+          std::fprintf(stderr, "resuming: %zu of %zu runs already done in %s\n",
+                       journal->runs().size(), out.total_runs, jp.c_str());
+        } else {
+          if (std::filesystem::exists(jp))
+            std::fprintf(stderr,
+                         "note: replacing the journal of an earlier, unfinished comparison in %s "
+                         "(--resume would have continued it)\n",
+                         jp.c_str());
+          journal = detail::Journal::create(jp, identity, out.started);
+        }
+      } else if (cfg.resume) {
+        throw ResumeError("--resume needs the output folder of the interrupted comparison");
+      }
+    } catch (const ResumeError& e) {
+      setup_error = e.what();
     }
-  } else if (cfg.resume) {
-    throw ResumeError("--resume needs the output folder of the interrupted comparison");
   }
+  // A refused resume stops every rank, not rank 0 alone.
+  setup_error = detail::broadcast(nlohmann::json(setup_error)).get<std::string>();
+  if (!setup_error.empty()) throw ResumeError(setup_error);
 
   for (size_t sc = 0; sc < cfg.scenarios.size() && !out.interrupted; ++sc) {
     const env::World world(params[sc]);
@@ -214,6 +232,9 @@ CompareResult run_compare(const CompareConfig& cfg) {
         if (auto it = journal->runs().find({world.hash, cfg.solvers[so].label(), r});
             it != journal->runs().end())
           done[so][r] = &it->second;
+    // Preparations: those whose runs or own record the journal lacks, as units of a farm
+    // (one at a time per rank: a preparation may use threads of its own, a training does).
+    std::vector<int> prep_units;
     for (int so = 0; so < nsol; ++so) {
       const auto& spec = cfg.solvers[so];
       SolverRecord rec;
@@ -221,7 +242,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
       auto s = registry().create(spec);
       rec.options = s->options().to_json();
       rec.caps = s->capabilities();
-      if (tall && !rec.caps.handles_tall_buildings && cfg.progress)
+      if (tall && !rec.caps.handles_tall_buildings && progress)
         std::fprintf(stderr,
                      "[%s] note: roofs reach the flight band and %s does not plan around "
                      "buildings; the environment checks only where each step lands, so its "
@@ -237,45 +258,77 @@ CompareResult run_compare(const CompareConfig& cfg) {
           prep = &it->second;
       if (all_done && prep) {
         rec.summary = *prep;
-        if (cfg.progress)
+        if (progress)
           std::fprintf(stderr, "[%s] %s: every run in the journal\n",
                        cfg.scenario_labels[sc].c_str(), spec.label().c_str());
-      } else {
-        if (interrupted()) {
-          out.interrupted = true;
-          break;
-        }
-        if (cfg.progress)
-          std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
-                       spec.label().c_str());
-        const auto t0 = Clock::now();
-        try {
-          Budget budget(cfg.prepare_time_s);
-          rec.summary = s->prepare(world, budget);
-        } catch (const std::exception& e) {
-          rec.summary.status = Status::kFailed;
-          rec.summary.message = e.what();
-        }
-        rec.summary.wall_s = seconds_since(t0);
-        // An interrupted preparation may have been cut short: it is neither kept nor used.
-        if (interrupted()) {
-          out.interrupted = true;
-          break;
-        }
-        if (journal) journal->add_preparation(world.hash, spec.label(), rec.summary);
-        if (cfg.progress)
-          std::fprintf(stderr, "[%s] %s: %s\n", cfg.scenario_labels[sc].c_str(),
-                       spec.label().c_str(), rec.summary.brief().c_str());
+      } else if (lead) {
+        prep_units.push_back(so);
       }
       recs.push_back(std::move(rec));
       solvers.push_back(std::move(s));
     }
-    // Every (solver, realization) pair is one job; results land at fixed indices.
+    // Whether this rank's copy of each solver is prepared (a rank prepares a solver when it
+    // gets its preparation unit, or else before its first run of it: a trained actor is then
+    // found in the cache that the preparing rank filled).
+    std::vector<std::unique_ptr<std::once_flag>> prepared;
+    for (int so = 0; so < nsol; ++so) prepared.push_back(std::make_unique<std::once_flag>());
+    auto prepare_here = [&](int so) {
+      const auto t0 = Clock::now();
+      Summary sm;
+      try {
+        Budget budget(cfg.prepare_time_s);
+        sm = solvers[so]->prepare(world, budget);
+      } catch (const std::exception& e) {
+        sm.status = Status::kFailed;
+        sm.message = e.what();
+      }
+      sm.wall_s = seconds_since(t0);
+      return sm;
+    };
+    const int phase = static_cast<int>(2 * sc);
+    detail::farm(
+        phase, prep_units, 1,
+        [&](int so, int) {
+          if (progress)
+            std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
+                         cfg.solvers[so].label().c_str());
+          Summary sm;
+          std::call_once(*prepared[so], [&] { sm = prepare_here(so); });
+          return detail::summary_json(world.hash, cfg.solvers[so].label(), sm);
+        },
+        [&](int so, int rank, const nlohmann::json& j) {
+          auto& rec = recs[so];
+          rec.summary = detail::summary_of(j);
+          rec.rank = rank;
+          if (journal) journal->add_preparation(world.hash, rec.spec.label(), rec.summary);
+          if (progress)
+            std::fprintf(stderr, "[%s] %s: %s%s\n", cfg.scenario_labels[sc].c_str(),
+                         rec.spec.label().c_str(), rec.summary.brief().c_str(),
+                         out.mpi_ranks > 1 ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
+        },
+        interrupted);
+    // Every rank learns every preparation's outcome (a failed one fails its runs) and whether
+    // rank 0 was interrupted (an interrupted preparation may have been cut short: neither kept
+    // nor used).
+    {
+      nlohmann::json st = nlohmann::json::array();
+      if (lead)
+        for (const auto& rec : recs)
+          st.push_back(detail::summary_json(world.hash, rec.spec.label(), rec.summary));
+      const auto all = detail::broadcast({{"summaries", st}, {"interrupted", interrupted()}});
+      if (all.at("interrupted").get<bool>() || interrupted()) {
+        out.interrupted = true;
+        break;
+      }
+      if (!lead)
+        for (int so = 0; so < nsol; ++so) recs[so].summary = detail::summary_of(all.at("summaries").at(so));
+    }
+    // Every (solver, realization) pair is one unit; results land at fixed indices.
     const size_t first = out.runs.size();
     const size_t njobs = static_cast<size_t>(nsol) * cfg.realizations;
     out.runs.resize(first + njobs);
     std::vector<unsigned char> finished(njobs, 0);
-    std::vector<size_t> todo;
+    std::vector<int> todo;
     for (int so = 0; so < nsol; ++so)
       for (int r = 0; r < cfg.realizations; ++r) {
         const size_t i = static_cast<size_t>(so) * cfg.realizations + r;
@@ -284,48 +337,53 @@ CompareResult run_compare(const CompareConfig& cfg) {
           rec = *done[so][r];
           finished[i] = 1;
           ++out.reused_runs;
-        } else {
-          todo.push_back(i);
+        } else if (lead) {
+          todo.push_back(static_cast<int>(i));
         }
         rec.scenario = static_cast<int>(sc);
         rec.solver = so;
         rec.realization = r;
       }
-    if (!out.interrupted) {
-      ProgressBar bar(cfg.progress, "[" + cfg.scenario_labels[sc] + "]", njobs,
-                      njobs - todo.size());
-      std::atomic<size_t> next{0};
-      auto worker = [&] {
-        env::Env e(world.params, world.city, world.model);
-        for (size_t t; !interrupted() && (t = next.fetch_add(1)) < todo.size();) {
-          const size_t i = todo[t];
-          auto& rec = out.runs[first + i];
-          const auto& sr = recs[rec.solver];
-          if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
-            rec.status = "failed";
-            rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
-                        sr.summary.message;
-            const auto real = env::make_realization(world.params, world.city, rec.realization);
-            rec.start = real.start;
-            rec.fading_seed = real.fading_seed;
-          } else {
-            run_one(world, *solvers[rec.solver], e, rec);
-          }
-          // A run during which the interrupt came may have been cut short (planners poll
-          // it): it is dropped and done again on resume.
-          if (interrupted()) break;
-          finished[i] = 1;
-          if (journal) journal->add_run(world.hash, cfg.solvers[rec.solver].label(), rec);
-          bar.tick();
-        }
-      };
-      const int nthreads =
-          std::min<int>(out.threads, static_cast<int>(std::max<size_t>(1, todo.size())));
-      std::vector<std::thread> pool;
-      for (int t = 1; t < nthreads; ++t) pool.emplace_back(worker);
-      worker();
-      for (auto& t : pool) t.join();
-      if (interrupted()) out.interrupted = true;
+    {
+      ProgressBar bar(progress, "[" + cfg.scenario_labels[sc] + "]", njobs,
+                      lead ? njobs - todo.size() : 0);
+      std::vector<std::unique_ptr<env::Env>> envs;
+      for (int t = 0; t < out.threads; ++t)
+        envs.push_back(std::make_unique<env::Env>(world.params, world.city, world.model));
+      detail::farm(
+          phase + 1, todo, out.threads,
+          [&](int i, int slot) {
+            RunRecord rec;
+            rec.scenario = static_cast<int>(sc);
+            rec.solver = i / cfg.realizations;
+            rec.realization = i % cfg.realizations;
+            rec.rank = my_rank;
+            const auto& sr = recs[rec.solver];
+            if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
+              rec.status = "failed";
+              rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
+                          sr.summary.message;
+              const auto real = env::make_realization(world.params, world.city, rec.realization);
+              rec.start = real.start;
+              rec.fading_seed = real.fading_seed;
+            } else {
+              std::call_once(*prepared[rec.solver], [&] { (void)prepare_here(rec.solver); });
+              run_one(world, *solvers[rec.solver], *envs[slot], rec);
+            }
+            return detail::run_json(world.hash, cfg.solvers[rec.solver].label(), rec);
+          },
+          [&](int i, int, const nlohmann::json& j) {
+            auto& rec = out.runs[first + i];
+            rec = detail::run_of(j);
+            rec.scenario = static_cast<int>(sc);
+            rec.solver = i / cfg.realizations;
+            finished[i] = 1;
+            if (journal) journal->add_run(world.hash, cfg.solvers[rec.solver].label(), rec);
+            bar.tick();
+          },
+          interrupted);
+      const bool stop = detail::broadcast(nlohmann::json(interrupted())).get<bool>();
+      if (stop || interrupted()) out.interrupted = true;
     }
     if (out.interrupted) {
       // Keep only the finished runs of this scenario.
@@ -336,6 +394,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (auto& k : kept) out.runs.push_back(std::move(k));
       break;
     }
+    if (!lead) continue;  // the other ranks' part of this scenario is done
     // The lower bound of each realization (one per realization, shared by the solvers), and the
     // check that no run beat it: a run below its bound means the bound is wrong, never the run.
     {

@@ -30,6 +30,8 @@ Status status_of(const std::string& s) {
   throw std::runtime_error("unknown status \"" + s + "\"");
 }
 
+}  // namespace
+
 json run_json(const std::string& sh, const std::string& solver, const RunRecord& r) {
   const auto& m = r.metrics;
   json traj = json::array();
@@ -57,6 +59,7 @@ json run_json(const std::string& sh, const std::string& solver, const RunRecord&
           {"plan_s", r.plan_s},
           {"act_s", r.act_s},
           {"decision_us", r.decision_us},
+          {"rank", r.rank},
           {"trajectory", traj}};
 }
 
@@ -80,6 +83,7 @@ RunRecord run_of(const json& j) {
   r.plan_s = num(j.at("plan_s"));
   r.act_s = num(j.at("act_s"));
   r.decision_us = num(j.at("decision_us"));
+  r.rank = j.value("rank", 0);
   for (const auto& t : j.at("trajectory"))
     r.trajectory.push_back({t.at(0).get<int>(),
                             {num(t.at(1)), num(t.at(2)), num(t.at(3))},
@@ -113,6 +117,8 @@ Summary summary_of(const json& j) {
   s.extra = j.at("extra");
   return s;
 }
+
+namespace {
 
 std::string labels(const json& list) {
   std::string out;

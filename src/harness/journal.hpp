@@ -26,6 +26,13 @@ using RunKey = std::tuple<std::string, std::string, int>;
 // (scenario hash, solver label)
 using PrepKey = std::pair<std::string, std::string>;
 
+// The JSON of a run and of a preparation, as the journal holds them (also the messages between
+// MPI ranks); reading one back gives the record written, bit for bit.
+nlohmann::json run_json(const std::string& scenario_hash, const std::string& solver, const RunRecord& r);
+RunRecord run_of(const nlohmann::json& j);
+nlohmann::json summary_json(const std::string& scenario_hash, const std::string& solver, const Summary& s);
+Summary summary_of(const nlohmann::json& j);
+
 class Journal {
  public:
   // Starts a fresh journal at path, replacing any.

@@ -54,7 +54,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
   std::ostringstream os;
   os << "scenario,scenario_hash,K,solver,realization,start_x,start_y,start_z,fading_seed,status,"
         "error,success,mission_time_s,steps,flight_distance_m,hover_time_s,served,gts,"
-        "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us\n";
+        "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us,rank\n";
   for (const auto& x : r.runs) {
     const auto& sr = r.solvers[x.scenario][x.solver];
     const auto& p = cfg.scenarios[x.scenario];
@@ -66,7 +66,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(x.metrics.flight_distance_m) << ',' << num(x.metrics.hover_time_s) << ','
        << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
        << num(x.metrics.energy_j) << ',' << num(x.lower_bound_s) << ',' << num(x.ratio_to_bound()) << ',' << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
-       << num(x.decision_us) << '\n';
+       << num(x.decision_us) << ',' << x.rank << '\n';
   }
   return os.str();
 }
@@ -247,7 +247,8 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   meta["command"] = cfg.command_line;
   meta["started"] = r.started;
   meta["finished"] = r.finished;
-  meta["threads"] = r.threads;
+  meta["threads"] = r.threads;    // worker threads per rank
+  meta["mpi_ranks"] = r.mpi_ranks;  // processes (mpirun -n N); which rank did what: runs.csv "rank", solvers[].rank
   meta["realizations"] = cfg.realizations;
   meta["resumed_runs"] = r.reused_runs;  // taken from the journal of an interrupted run
   auto& scs = meta["scenarios"] = nlohmann::json::array();
@@ -262,7 +263,7 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
       sol.push_back({{"label", x.spec.label()}, {"name", x.spec.name}, {"options", x.options},
                      {"status", to_string(x.summary.status)}, {"message", x.summary.message},
                      {"prepare_s", x.summary.wall_s}, {"iterations", x.summary.iterations},
-                     {"extra", x.summary.extra}});
+                     {"extra", x.summary.extra}, {"rank", x.rank}});
     scs.push_back(s);
   }
   write_atomic(dir / "runs.csv", runs_csv(cfg, r));

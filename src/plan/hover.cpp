@@ -92,7 +92,7 @@ HoverPlanner::HoverPlanner(const env::World& world, const Coverage& cov, const H
     per_h_ = env::propulsion_power_w(e, 0.0);
   }
   // Hover time of a lone GT on the region's edge: the most any GT of a point can add.
-  h_edge_ = world.params.gts.file_size_bits /
+  h_edge_ = *std::max_element(world.file_bits.begin(), world.file_bits.end()) /
             (world.params.channel.bandwidth_hz *
              std::log2(1 + cov.threshold() * world.params.channel.antennas));
   by_gt_.assign(k_, {});
@@ -196,11 +196,11 @@ double HoverPlanner::hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
     g[i] = m.rho1_los_only(q, gts[i], los);  // los_only: |a_0|^2 = 1, so rho1 = SNR gain
     r[i] = g[i];
   }
-  const double bits = w_->params.gts.file_size_bits, bw = w_->params.channel.bandwidth_hz;
+  const double bw = w_->params.channel.bandwidth_hz;
   // A lone GT gets maximum-ratio transmission: rho2 = gain |a|^2 = gain N_t (what serve()
   // computes, without the channel vector).
-  if (n == 1) return bits / (bw * std::log2(1 + g[0] * m.antennas()));
-  return channel::serve(m, ws, q, gts.data(), r, g, n, 0, 0, bits, bw).hover_s;
+  if (n == 1) return w_->file_bits[gts[0]] / (bw * std::log2(1 + g[0] * m.antennas()));
+  return channel::serve(m, ws, q, gts.data(), r, g, n, 0, 0, w_->file_bits.data(), bw).hover_s;
 }
 
 double HoverPlanner::landing_cost(const Vec3& from, const std::vector<int>& gts,

@@ -1,8 +1,10 @@
 #include <algorithm>
 #include "tdctm/scenario/load.hpp"
+#include "tdctm/scenario/world_files.hpp"
 
 #include <cerrno>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -13,7 +15,7 @@ namespace tdctm::scenario {
 
 namespace {
 
-enum class Kind { kReal, kInt, kSeed, kLayout, kFading };
+enum class Kind { kReal, kInt, kSeed, kLayout, kFading, kFile };
 
 // One settable parameter: its dotted key and where it lives in Params.
 struct Field {
@@ -37,9 +39,11 @@ const std::vector<Field>& fields() {
       {"city.height_max_m", Kind::kReal, at(&Params::city, &CityParams::height_max_m)},
       {"city.layout", Kind::kLayout, at(&Params::city, &CityParams::layout)},
       {"city.seed", Kind::kSeed, at(&Params::city, &CityParams::seed)},
+      {"city.file", Kind::kFile, at(&Params::city, &CityParams::file)},
       {"gts.count", Kind::kInt, at(&Params::gts, &GtParams::count)},
       {"gts.file_size_bits", Kind::kReal, at(&Params::gts, &GtParams::file_size_bits)},
       {"gts.seed", Kind::kSeed, at(&Params::gts, &GtParams::seed)},
+      {"gts.file", Kind::kFile, at(&Params::gts, &GtParams::file)},
       {"channel.carrier_hz", Kind::kReal, at(&Params::channel, &ChannelParams::carrier_hz)},
       {"channel.eta_los_db", Kind::kReal, at(&Params::channel, &ChannelParams::eta_los_db)},
       {"channel.eta_nlos_db", Kind::kReal, at(&Params::channel, &ChannelParams::eta_nlos_db)},
@@ -113,6 +117,11 @@ void assign_int(const Field& f, Params& p, long long v, const std::string& shown
 }
 
 void assign_text(const Field& f, Params& p, const std::string& v) {
+  if (f.kind == Kind::kFile) {
+    if (v.empty()) fail(f.key, "\"\"", "must name a file");
+    *static_cast<std::string*>(f.ref(p)) = v;  // read by the caller (parse_scenario, set_by_name)
+    return;
+  }
   if (f.kind == Kind::kLayout) {
     if (v == "grid")
       *static_cast<Layout*>(f.ref(p)) = Layout::kGrid;
@@ -135,6 +144,7 @@ const char* kind_name(Kind k) {
     case Kind::kReal: return "a number";
     case Kind::kInt: return "an integer";
     case Kind::kSeed: return "an integer >= 0";
+    case Kind::kFile: return "a string (a file name)";
     default: return "a string";
   }
 }
@@ -165,6 +175,47 @@ void check_range(const std::string& key, double v, double lo, double hi, bool lo
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// The user's GTs and buildings against the rest of the scenario: inside the area, the GT count
+// theirs, footprints not overlapping (touching is allowed). A GT inside a building is the
+// city's check (the buildings may be generated).
+void validate_given(const Params& p) {
+  const double d = p.city.area_m;
+  const auto& g = p.gts.given;
+  if (!g.empty()) {
+    if (p.gts.count != static_cast<int>(g.size()))
+      fail("gts.count", std::to_string(p.gts.count),
+           "the GTs come from gts.file \"" + p.gts.file + "\", which lists " +
+               std::to_string(g.size()) + "; with a GT file, leave gts.count (and --K) out");
+    for (const auto& x : g)
+      if (!(x.x >= 0 && x.x <= d && x.y >= 0 && x.y <= d))
+        throw ScenarioError("gts.file = \"" + p.gts.file + "\": " + x.where + ": GT at (" +
+                            fmt(x.x) + ", " + fmt(x.y) + ") is outside the area [0, " + fmt(d) +
+                            "] x [0, " + fmt(d) + "] (city.area_m)");
+  }
+  const auto& b = p.city.buildings;
+  if (b.empty()) return;
+  const std::string src = "city.file = \"" + p.city.file + "\": ";
+  for (const auto& x : b)
+    if (!(x.x0 >= 0 && x.y0 >= 0 && x.x1 <= d && x.y1 <= d))
+      throw ScenarioError(src + x.where + ": building [" + fmt(x.x0) + ", " + fmt(x.x1) + "] x [" +
+                          fmt(x.y0) + ", " + fmt(x.y1) + "] reaches outside the area [0, " +
+                          fmt(d) + "]^2 (city.area_m)");
+  // Overlapping footprints (interiors meet): a sweep over x0.
+  std::vector<int> idx(b.size());
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = static_cast<int>(i);
+  std::sort(idx.begin(), idx.end(), [&](int i, int j) { return b[i].x0 < b[j].x0; });
+  for (size_t a = 0; a < idx.size(); ++a)
+    for (size_t c = a + 1; c < idx.size() && b[idx[c]].x0 < b[idx[a]].x1; ++c) {
+      const auto &u = b[idx[a]], &v = b[idx[c]];
+      if (v.y0 < u.y1 && u.y0 < v.y1) {
+        const auto& first = idx[a] < idx[c] ? u : v;
+        const auto& second = idx[a] < idx[c] ? v : u;
+        throw ScenarioError(src + second.where + ": its footprint overlaps that of " +
+                            first.where + "; footprints may touch but not overlap");
+      }
+    }
+}
+
 }  // namespace
 
 void validate(const Params& p) {
@@ -193,6 +244,7 @@ void validate(const Params& p) {
   if (p.gts.count < 1 || p.gts.count > 10000)
     fail("gts.count", std::to_string(p.gts.count), "allowed: 1 to 10000");
   pos("gts.file_size_bits", p.gts.file_size_bits);
+  validate_given(p);
 
   const auto& ch = p.channel;
   pos("channel.carrier_hz", ch.carrier_hz);
@@ -245,6 +297,10 @@ void set_by_name(Params& p, const std::string& key, const std::string& value) {
     for (const auto& x : fields()) (allowed += ", ") += x.key;
     throw ScenarioError("unknown parameter \"" + key + "\"; known: " + allowed);
   }
+  if (f->kind == Kind::kFile) {
+    if (key == "gts.file") return load_gts_file(p, value, "");
+    return load_city_file(p, value, "");
+  }
   if (f->kind == Kind::kLayout || f->kind == Kind::kFading) return assign_text(*f, p, value);
   errno = 0;
   char* end = nullptr;
@@ -293,7 +349,9 @@ static size_t first_invalid_utf8(const std::string& text) {
   return std::string::npos;
 }
 
-Params parse_scenario(const std::string& text, const std::string& source, const Overrides& o) {
+namespace {
+Params parse_in(const std::string& text, const std::string& source, const std::string& base_dir,
+                const Overrides& o) {
   if (const size_t bad = first_invalid_utf8(text); bad != std::string::npos) {
     const auto line = 1 + std::count(text.begin(), text.begin() + bad, '\n');
     throw ScenarioError(source + ": line " + std::to_string(line) + ", byte " +
@@ -358,18 +416,36 @@ Params parse_scenario(const std::string& text, const std::string& source, const 
       }
     }
   }
-  if (o.K) p.gts.count = *o.K;
+  // A count asked for (the file's gts.count, or --K), checked against a GT file's below.
+  std::optional<int> count_asked;
+  if (auto g = top.find("gts"); g != top.end() && g->second.as_table().count("count"))
+    count_asked = p.gts.count;
+  if (o.K) p.gts.count = *o.K, count_asked = *o.K;
   if (o.seed) p.mission.seed = *o.seed;
   if (o.city_seed) p.city.seed = *o.city_seed;
   if (o.gt_seed) p.gts.seed = *o.gt_seed;
   if (o.realizations) p.mission.realizations = *o.realizations;
   if (o.fading) set_by_name(p, "channel.fading", *o.fading);
   try {
+    // The user's world files, relative to the scenario file's folder.
+    if (!p.city.file.empty()) load_city_file(p, p.city.file, base_dir);
+    if (!p.gts.file.empty()) {
+      load_gts_file(p, p.gts.file, base_dir);
+      if (count_asked && *count_asked != p.gts.count)
+        fail(o.K ? "--K" : "gts.count", std::to_string(*count_asked),
+             "the GTs come from gts.file \"" + p.gts.file + "\", which lists " +
+                 std::to_string(p.gts.count) + "; with a GT file, leave gts.count and --K out");
+    }
     validate(p);
   } catch (const ScenarioError& e) {
     throw ScenarioError(source + ": " + e.what());
   }
   return p;
+}
+}  // namespace
+
+Params parse_scenario(const std::string& text, const std::string& source, const Overrides& o) {
+  return parse_in(text, source, "", o);
 }
 
 Params load_scenario(const std::string& path, const Overrides& o) {
@@ -379,7 +455,7 @@ Params load_scenario(const std::string& path, const Overrides& o) {
   std::ostringstream ss;
   ss << in.rdbuf();
   if (in.bad()) throw ScenarioError("--scenario " + path + ": cannot read the file");
-  return parse_scenario(ss.str(), path, o);
+  return parse_in(ss.str(), path, std::filesystem::path(path).parent_path().string(), o);
 }
 
 }  // namespace tdctm::scenario

@@ -75,10 +75,15 @@ nlohmann::json to_json(const Params& p) {
   c["height_max_m"] = p.city.height_max_m;
   c["layout"] = to_string(p.city.layout);
   c["seed"] = p.city.seed;
+  if (!p.city.file.empty()) {  // the user's map: named here, its contents in the hash
+    c["file"] = p.city.file;
+    c["file_buildings"] = p.city.buildings.size();
+  }
   auto& g = j["gts"];
   g["count"] = p.gts.count;
   g["file_size_bits"] = p.gts.file_size_bits;
   g["seed"] = p.gts.seed;
+  if (!p.gts.file.empty()) g["file"] = p.gts.file;
   auto& ch = j["channel"];
   ch["carrier_hz"] = p.channel.carrier_hz;
   ch["eta_los_db"] = p.channel.eta_los_db;
@@ -134,6 +139,20 @@ std::string hash_text(const Params& p, bool with_evaluation) {
   add("gts.count", std::to_string(p.gts.count));
   add("gts.file_size_bits", exact(p.gts.file_size_bits));
   add("gts.seed", std::to_string(p.gts.seed));
+  // The user's world files by content (not by name: a moved file is the same world); absent
+  // from the text without them, so that every generated world keeps its hash.
+  if (!c.file.empty()) {
+    std::string v = std::to_string(c.buildings.size());
+    for (const auto& b : c.buildings)
+      for (double x : {b.x0, b.y0, b.x1, b.y1, b.h}) (v += ',') += exact(x);
+    add("city.buildings", v);
+  }
+  if (!p.gts.file.empty()) {
+    std::string v = std::to_string(p.gts.given.size());
+    for (const auto& g : p.gts.given)
+      for (double x : {g.x, g.y, g.file_size_bits}) (v += ',') += exact(x);
+    add("gts.given", v);
+  }
   add("channel.carrier_hz", exact(ch.carrier_hz));
   add("channel.eta_los_db", exact(ch.eta_los_db));
   add("channel.eta_nlos_db", exact(ch.eta_nlos_db));

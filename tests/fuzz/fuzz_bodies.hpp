@@ -3,6 +3,7 @@
 // Each must never crash, leak or hit undefined behaviour: bad input ends in the documented
 // exception and nothing else.
 #pragma once
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "ddpg/trainer.hpp"
 #include "tdctm/env/actions.hpp"
 #include "tdctm/scenario/load.hpp"
+#include "tdctm/scenario/world_files.hpp"
 
 namespace tdctm::fuzz {
 
@@ -21,6 +23,23 @@ inline int scenario_body(const std::uint8_t* data, std::size_t size) {
     const auto p = scenario::parse_scenario(text, "fuzz.toml");
     scenario::validate(p);  // a parsed scenario is always valid
     (void)scenario::scenario_hash(p);
+  } catch (const scenario::ScenarioError&) {
+  }
+  return 0;
+}
+
+// The readers of the user's world files (issue 16): the same bytes as a GT file and as a
+// building file (CSV, the JSON of `tdctm city --json`, GeoJSON). What they return is checked.
+inline int worldfile_body(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  try {
+    for (const auto& g : scenario::parse_gts_file(text, "fuzz.csv"))
+      if (!std::isfinite(g.x) || !std::isfinite(g.y) || !(g.file_size_bits >= 0)) __builtin_trap();
+  } catch (const scenario::ScenarioError&) {
+  }
+  try {
+    for (const auto& b : scenario::parse_buildings_file(text, "fuzz.csv"))
+      if (!(b.x0 < b.x1) || !(b.y0 < b.y1) || !(b.h > 0)) __builtin_trap();
   } catch (const scenario::ScenarioError&) {
   }
   return 0;

@@ -88,6 +88,7 @@ struct ServiceWorkspace {
   std::vector<int> members;  // group g's members at [g * N_t, g * N_t + size)
   std::vector<int> sizes;
   std::vector<double> hover;  // hover time of each group
+  std::vector<double> bits;   // largest file size D_k among each group's members
   std::vector<cd> cand;       // rows of a candidate group, N_t x N_t
   std::vector<cd> gram, linv; // N_t x N_t scratch
   int antennas = 1;
@@ -102,9 +103,12 @@ struct ServiceResult {
 // snr_gain[] = P/sigma^2 * 10^(-PL/10)) from q at step n:
 // groups them greedily by SPEC 5.3, zero-forces each group, and returns the groups and the
 // total hover time. Every woken GT is served (a lone GT always has a finite hover time).
+// file_bits[k] is GT k's file size D_k (indexed by GT, not by position in gts): zero-forcing
+// gives every member of a group the same rho2, so a group's hover time max_k D_k / R_k is its
+// largest file over their common rate.
 ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, const int* gts,
                     const double* rho1, const double* snr_gain, int count, std::uint64_t fading_seed, std::uint64_t n,
-                    double file_bits, double bandwidth_hz);
+                    const double* file_bits, double bandwidth_hz);
 
 // G = H H^H (k x k, Hermitian) of the channel rows H (k x N_t, row-major), factored in place
 // into its Cholesky factor G = L L^H: L is left in gram's lower triangle (row-major, k x k),

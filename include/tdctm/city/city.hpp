@@ -19,8 +19,9 @@ bool segment_hits_box(const Vec3& a, const Vec3& b, const Building& box);
 
 class City {
  public:
-  // Buildings from the city seed, GTs from the GT seed (SPEC 2 and 3). Throws
-  // scenario::ScenarioError when GTs cannot be placed outside the buildings.
+  // Buildings from the city seed, GTs from the GT seed (SPEC 2 and 3), or either from the
+  // user's files (city.file, gts.file). Throws scenario::ScenarioError when GTs cannot be
+  // placed outside the buildings, or a given GT stands on a footprint.
   explicit City(const scenario::Params& p);
   // A city from given buildings and GTs (tests, files). area_m is D.
   City(double area_m, std::vector<Building> buildings, std::vector<Vec2> gts);
@@ -45,6 +46,7 @@ class City {
   bool on_footprint(double x, double y) const;
 
  private:
+  void generate(const scenario::CityParams& c);  // the buildings of SPEC 2, from the city seed
   void build_grid();
   template <class F>
   bool for_cells_along(const Vec3& a, const Vec3& b, F&& visit) const;

@@ -128,6 +128,7 @@ class Env {
   std::vector<double> woken_rho1_, woken_gain_;
   std::vector<float> obs_;
   channel::ServiceWorkspace ws_;
+  std::vector<double> bits_;  // D_k of each GT
   StepInfo info_;
   Metrics metrics_;
 };

@@ -2,6 +2,7 @@
 // read-only by every solver and thread (the "model" of the model / workspace split).
 #pragma once
 #include <string>
+#include <vector>
 
 #include "tdctm/channel/channel.hpp"
 #include "tdctm/city/city.hpp"
@@ -23,6 +24,7 @@ struct World {
   channel::ChannelModel los_model;
   std::string hash;             // scenario_hash(params)
   std::string world_hash;       // scenario::world_hash(params)
+  std::vector<double> file_bits;  // D_k of each GT (gts.file's own sizes, else gts.file_size_bits)
 };
 
 }  // namespace tdctm::env

@@ -30,8 +30,10 @@
 //    lone GT's maximum-ratio rho2 is (P/sigma^2) |h_k|^2 itself. |h_k|^2 <= c / z_min^2 V_k,
 //    V_k = max over n of (sqrt(G/(G+1)) sqrt(N_t) + sqrt(1/(G+1)) |g~_{k,n}|)^2 (triangle
 //    inequality; N_t in los_only). So a group lasts at least min over its members of
-//    tau_k = D / (W log2(1 + (P/sigma^2) c V_k / z_min^2)), and the hover time of a mission is
-//    at least the sum of the m smallest tau_k.
+//    tau_k = D_k / (W log2(1 + (P/sigma^2) c V_k / z_min^2)), and the hover time of a mission
+//    is at least the sum of the m smallest tau_k. (With files of different sizes a group lasts
+//    max_j D_j / R_g >= D_k* / R_k*^max for k* its member of largest (H H^H)_kk, so still at
+//    least the smallest tau of its members.)
 // 4. Mission time = sum over steps of (delta_ft + hover) >= S_min delta_ft + H_min.
 //
 // What it ignores (why it is loose): buildings (no detour, LoS everywhere), that a GT woken at

@@ -52,6 +52,7 @@ struct RunRecord {
   double plan_s = 0;      // making this realization's policy
   double act_s = 0;       // the rollout (every decision and step)
   double decision_us = 0; // mean wall time of one decision
+  int rank = 0;           // the MPI rank that ran it (0 without MPI)
   // The realization's mission-time lower bound (harness/bound.hpp; the same for every solver)
   // and mission_time_s / it for a successful run (else NaN).
   double lower_bound_s = std::numeric_limits<double>::quiet_NaN();
@@ -68,6 +69,7 @@ struct SolverRecord {
   nlohmann::json options;  // resolved, every option
   Capabilities caps;
   Summary summary;         // of the preparation
+  int rank = 0;            // the MPI rank that prepared it (0 without MPI)
 };
 
 struct SummaryRow {
@@ -88,7 +90,8 @@ struct CompareResult {
   std::vector<RunRecord> runs;                     // scenario-major, then solver, realization
   std::vector<SummaryRow> summary;
   std::string started, finished;                   // ISO 8601 UTC
-  int threads = 1;
+  int threads = 1;  // worker threads per rank
+  int mpi_ranks = 1;  // processes of the comparison (mpirun -n N)
   // Stopped by Ctrl-C or SIGTERM: runs holds only what was finished (see finished_runs), the
   // summary is empty, and the final files must not be written; the journal keeps the runs.
   bool interrupted = false;

@@ -11,6 +11,20 @@ namespace tdctm::scenario {
 enum class Layout { kGrid, kClusters };
 enum class Fading { kRician, kLosOnly };
 
+// A building read from a user's map (city.file): the closed box [x0, x1] x [y0, y1] x [0, h].
+// `where` says where it stood in the file ("line 7", "features[3]"), for messages; it is not
+// part of the scenario's identity.
+struct BuildingSpec {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0, h = 0;
+  std::string where;
+};
+
+// A GT read from a user's file (gts.file); file_size_bits 0 = the scenario's gts.file_size_bits.
+struct GtSpec {
+  double x = 0, y = 0, file_size_bits = 0;
+  std::string where;
+};
+
 struct CityParams {
   double area_m = 1000.0;            // D
   double built_fraction = 0.3;       // alpha, in (0, 1)
@@ -20,12 +34,19 @@ struct CityParams {
   double height_max_m = 50.0;
   Layout layout = Layout::kGrid;
   std::uint64_t seed = 1;
+  // city.file: the user's buildings, replacing the generator (the values above other than
+  // area_m then have no effect). `file` names it for messages; the contents are the identity.
+  std::string file;
+  std::vector<BuildingSpec> buildings;
 };
 
 struct GtParams {
   int count = 25;                 // K
-  double file_size_bits = 20e6;   // D_k
+  double file_size_bits = 20e6;   // D_k (of every GT without its own size)
   std::uint64_t seed = 1;
+  // gts.file: the user's GTs, replacing the random draw (count is then their number).
+  std::string file;
+  std::vector<GtSpec> given;
 };
 
 struct ChannelParams {
