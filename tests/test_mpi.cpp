@@ -191,3 +191,26 @@ TEST(Mpi, AKilledRankLosesOnlyItsUnitsAndResumeRedoesTheRest) {
   expect_same_outputs(out, ref);
   EXPECT_FALSE(fs::exists(journal));
 }
+
+TEST(Mpi, TheTrainingsOfASweepGoToDifferentRanks) {
+  // Two scenarios, one DDPG training each: one farm of preparations for the whole sweep, so
+  // that with two ranks each trains one (at the same time), and the runs still equal one
+  // process's.
+  const auto dir = temp_dir();
+  const std::string args =
+      "compare --solvers ddpg:episodes=60:hidden=16:warmup=200:batch=32:models_dir=:progress=false:"
+      "cache_dir=cache --K 5,6 --realizations 3 --jobs 1 --quiet --out ";
+  ASSERT_EQ(sh(in_dir(dir + "/ref", 0) + args + dir + "/ref/out 2>" + dir + "/ref.err"), 0)
+      << slurp(dir + "/ref.err");
+  ASSERT_EQ(sh(in_dir(dir + "/n2", 2) + args + dir + "/n2/out 2>" + dir + "/n2.err"), 0)
+      << slurp(dir + "/n2.err");
+  EXPECT_EQ(without(read_csv_rows(dir + "/n2/out/runs.csv"), kRunWall),
+            without(read_csv_rows(dir + "/ref/out/runs.csv"), kRunWall));
+  const auto meta = nlohmann::json::parse(slurp(dir + "/n2/out/meta.json"));
+  std::set<int> ranks;
+  for (const auto& sc : meta["scenarios"]) ranks.insert(sc["solvers"][0]["rank"].get<int>());
+  EXPECT_EQ(ranks, (std::set<int>{0, 1}));
+  size_t actors = 0;
+  for (const auto& f : fs::directory_iterator(dir + "/n2/cache")) actors += f.path().extension() == ".actor";
+  EXPECT_EQ(actors, 2u);
+}

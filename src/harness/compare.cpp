@@ -217,31 +217,39 @@ CompareResult run_compare(const CompareConfig& cfg) {
   setup_error = detail::broadcast(nlohmann::json(setup_error)).get<std::string>();
   if (!setup_error.empty()) throw ResumeError(setup_error);
 
-  for (size_t sc = 0; sc < cfg.scenarios.size() && !out.interrupted; ++sc) {
-    const env::World world(params[sc]);
+  // Phase 1, every scenario: its world, its solvers, what the journal holds, and the
+  // preparations still to do. All preparations of the sweep form one farm, so that the
+  // trainings of different scenarios go to different ranks.
+  const size_t nsc = cfg.scenarios.size();
+  struct Scene {
+    std::unique_ptr<env::World> world;
+    std::vector<std::unique_ptr<Solver>> solvers;
+    std::vector<std::unique_ptr<std::once_flag>> prepared;  // this rank's copy is prepared
+    std::vector<std::vector<const RunRecord*>> done;        // [solver][realization]
+  };
+  std::vector<Scene> scenes(nsc);
+  std::vector<int> prep_units;  // sc * nsol + so
+  for (size_t sc = 0; sc < nsc; ++sc) {
+    auto& S = scenes[sc];
+    S.world = std::make_unique<env::World>(params[sc]);
+    const auto& world = *S.world;
     out.scenario_hashes.push_back(world.hash);
     out.world_hashes.push_back(world.world_hash);
-    std::vector<std::unique_ptr<Solver>> solvers;
     auto& recs = out.solvers.emplace_back();
     const bool tall = world.city.max_height_m() >= params[sc].uav.z_min_m;
-    // Runs already in the journal, by (solver, realization).
-    std::vector<std::vector<const RunRecord*>> done(
-        nsol, std::vector<const RunRecord*>(cfg.realizations));
+    S.done.assign(nsol, std::vector<const RunRecord*>(cfg.realizations));
     for (int so = 0; so < nsol && journal; ++so)
       for (int r = 0; r < cfg.realizations; ++r)
         if (auto it = journal->runs().find({world.hash, cfg.solvers[so].label(), r});
             it != journal->runs().end())
-          done[so][r] = &it->second;
-    // Preparations: those whose runs or own record the journal lacks, as units of a farm
-    // (one at a time per rank: a preparation may use threads of its own, a training does).
-    std::vector<int> prep_units;
+          S.done[so][r] = &it->second;
     for (int so = 0; so < nsol; ++so) {
       const auto& spec = cfg.solvers[so];
       SolverRecord rec;
       rec.spec = spec;
-      auto s = registry().create(spec);
-      rec.options = s->options().to_json();
-      rec.caps = s->capabilities();
+      auto sv = registry().create(spec);
+      rec.options = sv->options().to_json();
+      rec.caps = sv->capabilities();
       if (tall && !rec.caps.handles_tall_buildings && progress)
         std::fprintf(stderr,
                      "[%s] note: roofs reach the flight band and %s does not plan around "
@@ -249,8 +257,8 @@ CompareResult run_compare(const CompareConfig& cfg) {
                      "path may cross buildings between steps\n",
                      cfg.scenario_labels[sc].c_str(), spec.label().c_str());
       // Every run of this solver is in the journal, and so is its preparation: nothing to do.
-      const bool all_done = std::all_of(done[so].begin(), done[so].end(),
-                                        [](const RunRecord* p) { return p != nullptr; });
+      const bool all_done = std::all_of(S.done[so].begin(), S.done[so].end(),
+                                        [](const RunRecord* x) { return x != nullptr; });
       const Summary* prep = nullptr;
       if (journal)
         if (auto it = journal->preparations().find({world.hash, spec.label()});
@@ -262,67 +270,76 @@ CompareResult run_compare(const CompareConfig& cfg) {
           std::fprintf(stderr, "[%s] %s: every run in the journal\n",
                        cfg.scenario_labels[sc].c_str(), spec.label().c_str());
       } else if (lead) {
-        prep_units.push_back(so);
+        prep_units.push_back(static_cast<int>(sc) * nsol + so);
       }
       recs.push_back(std::move(rec));
-      solvers.push_back(std::move(s));
+      S.solvers.push_back(std::move(sv));
+      S.prepared.push_back(std::make_unique<std::once_flag>());
     }
-    // Whether this rank's copy of each solver is prepared (a rank prepares a solver when it
-    // gets its preparation unit, or else before its first run of it: a trained actor is then
-    // found in the cache that the preparing rank filled).
-    std::vector<std::unique_ptr<std::once_flag>> prepared;
-    for (int so = 0; so < nsol; ++so) prepared.push_back(std::make_unique<std::once_flag>());
-    auto prepare_here = [&](int so) {
-      const auto t0 = Clock::now();
-      Summary sm;
-      try {
-        Budget budget(cfg.prepare_time_s);
-        sm = solvers[so]->prepare(world, budget);
-      } catch (const std::exception& e) {
-        sm.status = Status::kFailed;
-        sm.message = e.what();
-      }
-      sm.wall_s = seconds_since(t0);
-      return sm;
-    };
-    const int phase = static_cast<int>(2 * sc);
-    detail::farm(
-        phase, prep_units, 1,
-        [&](int so, int) {
-          if (progress)
-            std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
-                         cfg.solvers[so].label().c_str());
-          Summary sm;
-          std::call_once(*prepared[so], [&] { sm = prepare_here(so); });
-          return detail::summary_json(world.hash, cfg.solvers[so].label(), sm);
-        },
-        [&](int so, int rank, const nlohmann::json& j) {
-          auto& rec = recs[so];
-          rec.summary = detail::summary_of(j);
-          rec.rank = rank;
-          if (journal) journal->add_preparation(world.hash, rec.spec.label(), rec.summary);
-          if (progress)
-            std::fprintf(stderr, "[%s] %s: %s%s\n", cfg.scenario_labels[sc].c_str(),
-                         rec.spec.label().c_str(), rec.summary.brief().c_str(),
-                         out.mpi_ranks > 1 ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
-        },
-        interrupted);
-    // Every rank learns every preparation's outcome (a failed one fails its runs) and whether
-    // rank 0 was interrupted (an interrupted preparation may have been cut short: neither kept
-    // nor used).
-    {
-      nlohmann::json st = nlohmann::json::array();
-      if (lead)
-        for (const auto& rec : recs)
-          st.push_back(detail::summary_json(world.hash, rec.spec.label(), rec.summary));
-      const auto all = detail::broadcast({{"summaries", st}, {"interrupted", interrupted()}});
-      if (all.at("interrupted").get<bool>() || interrupted()) {
-        out.interrupted = true;
-        break;
-      }
-      if (!lead)
-        for (int so = 0; so < nsol; ++so) recs[so].summary = detail::summary_of(all.at("summaries").at(so));
+  }
+  // A rank prepares a solver when it gets its preparation unit, or else before its first run
+  // of it (a trained actor is then found in the cache that the preparing rank filled).
+  auto prepare_here = [&](size_t sc, int so) {
+    const auto t0 = Clock::now();
+    Summary sm;
+    try {
+      Budget budget(cfg.prepare_time_s);
+      sm = scenes[sc].solvers[so]->prepare(*scenes[sc].world, budget);
+    } catch (const std::exception& e) {
+      sm.status = Status::kFailed;
+      sm.message = e.what();
     }
+    sm.wall_s = seconds_since(t0);
+    return sm;
+  };
+  // (One preparation at a time per rank: a preparation may use threads of its own.)
+  detail::farm(
+      0, prep_units, 1,
+      [&](int u, int) {
+        const size_t sc = static_cast<size_t>(u / nsol);
+        const int so = u % nsol;
+        if (progress)
+          std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
+                       cfg.solvers[so].label().c_str());
+        Summary sm;
+        std::call_once(*scenes[sc].prepared[so], [&] { sm = prepare_here(sc, so); });
+        return detail::summary_json(out.scenario_hashes[sc], cfg.solvers[so].label(), sm);
+      },
+      [&](int u, int rank, const nlohmann::json& j) {
+        const size_t sc = static_cast<size_t>(u / nsol);
+        auto& rec = out.solvers[sc][u % nsol];
+        rec.summary = detail::summary_of(j);
+        rec.rank = rank;
+        if (journal) journal->add_preparation(out.scenario_hashes[sc], rec.spec.label(), rec.summary);
+        if (progress)
+          std::fprintf(stderr, "[%s] %s: %s%s\n", cfg.scenario_labels[sc].c_str(),
+                       rec.spec.label().c_str(), rec.summary.brief().c_str(),
+                       out.mpi_ranks > 1 ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
+      },
+      interrupted);
+  // Every rank learns every preparation's outcome (a failed one fails its runs) and whether
+  // rank 0 was interrupted (an interrupted preparation may have been cut short: neither kept
+  // nor used).
+  {
+    nlohmann::json st = nlohmann::json::array();
+    if (lead)
+      for (size_t sc = 0; sc < nsc; ++sc)
+        for (const auto& rec : out.solvers[sc])
+          st.push_back(detail::summary_json(out.scenario_hashes[sc], rec.spec.label(), rec.summary));
+    const auto all = detail::broadcast({{"summaries", st}, {"interrupted", interrupted()}});
+    if (all.at("interrupted").get<bool>() || interrupted()) out.interrupted = true;
+    if (!lead && !out.interrupted)
+      for (size_t sc = 0; sc < nsc; ++sc)
+        for (int so = 0; so < nsol; ++so)
+          out.solvers[sc][so].summary = detail::summary_of(all.at("summaries").at(sc * nsol + so));
+  }
+
+  // Phase 2, scenario by scenario: the runs, one farm each.
+  size_t processed = 0;  // scenarios whose runs are in out.runs
+  for (size_t sc = 0; sc < nsc && !out.interrupted; ++sc, ++processed) {
+    const auto& world = *scenes[sc].world;
+    auto& S = scenes[sc];
+    auto& recs = out.solvers[sc];
     // Every (solver, realization) pair is one unit; results land at fixed indices.
     const size_t first = out.runs.size();
     const size_t njobs = static_cast<size_t>(nsol) * cfg.realizations;
@@ -333,8 +350,8 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (int r = 0; r < cfg.realizations; ++r) {
         const size_t i = static_cast<size_t>(so) * cfg.realizations + r;
         auto& rec = out.runs[first + i];
-        if (done[so][r]) {
-          rec = *done[so][r];
+        if (S.done[so][r]) {
+          rec = *S.done[so][r];
           finished[i] = 1;
           ++out.reused_runs;
         } else if (lead) {
@@ -351,7 +368,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (int t = 0; t < out.threads; ++t)
         envs.push_back(std::make_unique<env::Env>(world.params, world.city, world.model));
       detail::farm(
-          phase + 1, todo, out.threads,
+          static_cast<int>(1 + sc), todo, out.threads,
           [&](int i, int slot) {
             RunRecord rec;
             rec.scenario = static_cast<int>(sc);
@@ -367,8 +384,8 @@ CompareResult run_compare(const CompareConfig& cfg) {
               rec.start = real.start;
               rec.fading_seed = real.fading_seed;
             } else {
-              std::call_once(*prepared[rec.solver], [&] { (void)prepare_here(rec.solver); });
-              run_one(world, *solvers[rec.solver], *envs[slot], rec);
+              std::call_once(*S.prepared[rec.solver], [&] { (void)prepare_here(sc, rec.solver); });
+              run_one(world, *S.solvers[rec.solver], *envs[slot], rec);
             }
             return detail::run_json(world.hash, cfg.solvers[rec.solver].label(), rec);
           },
@@ -392,6 +409,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
         if (finished[i]) kept.push_back(std::move(out.runs[first + i]));
       out.runs.resize(first);
       for (auto& k : kept) out.runs.push_back(std::move(k));
+      ++processed;
       break;
     }
     if (!lead) continue;  // the other ranks' part of this scenario is done
@@ -422,7 +440,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (const auto& [key, r] : journal->runs()) {
         const auto& h = std::get<0>(key);
         bool seen = false;
-        for (const auto& x : out.scenario_hashes) seen = seen || x == h;
+        for (size_t sc = 0; sc < processed; ++sc) seen = seen || out.scenario_hashes[sc] == h;
         if (!seen) ++out.finished_runs;
       }
     out.summary.clear();
