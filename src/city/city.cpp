@@ -1,6 +1,7 @@
 #include "tdctm/city/city.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -15,11 +16,11 @@ namespace {
 constexpr std::uint64_t kStreamHeights = 1;
 constexpr std::uint64_t kStreamGts = 2;
 
+// The shortest text that reads back as v ("41.6", not 41.600000000000001).
 std::string shown(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 }  // namespace
 

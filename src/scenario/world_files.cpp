@@ -1,6 +1,7 @@
 #include "tdctm/scenario/world_files.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -22,11 +23,11 @@ using nlohmann::json;
   throw ScenarioError(source + (where.empty() ? "" : ": " + where) + ": " + what);
 }
 
+// The shortest text that reads back as v ("41.6", not 41.600000000000001).
 std::string num(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
 }
 
 std::string trim(const std::string& s) {
