@@ -38,21 +38,6 @@ std::string shell_args(const std::vector<std::string>& a) {
   return s;
 }
 
-// Rows of a file without the columns of wall-clock time (named in `timing`).
-std::vector<std::vector<std::string>> without(const std::vector<std::vector<std::string>>& rows,
-                                              const std::vector<std::string>& timing) {
-  if (rows.empty()) return rows;
-  std::vector<size_t> keep;
-  for (size_t i = 0; i < rows[0].size(); ++i)
-    if (std::find(timing.begin(), timing.end(), rows[0][i]) == timing.end()) keep.push_back(i);
-  std::vector<std::vector<std::string>> out;
-  for (const auto& r : rows) {
-    std::vector<std::string> x;
-    for (size_t i : keep) x.push_back(i < r.size() ? r[i] : "<missing>");
-    out.push_back(x);
-  }
-  return out;
-}
 
 // train.csv rows are episodes 0, 1, ..., n - 1 in order, once each.
 void expect_episodes_0_to(const std::vector<std::vector<std::string>>& rows, int n) {

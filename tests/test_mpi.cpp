@@ -46,21 +46,6 @@ int sh(const std::string& cmd) {
   return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
-// The CSV without the named columns (wall-clock columns and rank differ between runs).
-std::vector<std::vector<std::string>> without(const std::vector<std::vector<std::string>>& rows,
-                                              const std::vector<std::string>& drop) {
-  if (rows.empty()) return rows;
-  std::vector<size_t> keep;
-  for (size_t c = 0; c < rows[0].size(); ++c)
-    if (std::find(drop.begin(), drop.end(), rows[0][c]) == drop.end()) keep.push_back(c);
-  std::vector<std::vector<std::string>> out;
-  for (const auto& r : rows) {
-    std::vector<std::string> x;
-    for (size_t c : keep) x.push_back(c < r.size() ? r[c] : "");
-    out.push_back(x);
-  }
-  return out;
-}
 
 const std::vector<std::string> kRunWall = {"prepare_s", "plan_s", "act_s", "decision_us", "rank"};
 const std::vector<std::string> kSummaryWall = {"prepare_s", "plan_s_mean", "decision_us_mean"};

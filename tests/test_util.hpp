@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
@@ -129,6 +130,22 @@ inline std::vector<std::vector<std::string>> read_csv_rows(const std::string& pa
     rows.push_back(f);
   }
   return rows;
+}
+
+// Rows of a CSV file without the named columns (wall-clock time, the MPI rank).
+inline std::vector<std::vector<std::string>> without(const std::vector<std::vector<std::string>>& rows,
+                                                     const std::vector<std::string>& drop) {
+  if (rows.empty()) return rows;
+  std::vector<size_t> keep;
+  for (size_t i = 0; i < rows[0].size(); ++i)
+    if (std::find(drop.begin(), drop.end(), rows[0][i]) == drop.end()) keep.push_back(i);
+  std::vector<std::vector<std::string>> out;
+  for (const auto& r : rows) {
+    std::vector<std::string> x;
+    for (size_t i : keep) x.push_back(i < r.size() ? r[i] : "<missing>");
+    out.push_back(x);
+  }
+  return out;
 }
 
 }  // namespace tdctm::test
