@@ -37,7 +37,7 @@ void run_city(const CityArgs& a) {
     for (const auto& x : c.gts()) g.push_back({x.x, x.y});
     // Each GT's D_k (its own from gts.file, else gts.file_size_bits): with "buildings" and
     // "gts" this output reads back as city.file and gts.file (issue 16).
-    j["gt_file_size_bits"] = scenario::gt_file_bits(p);
+    j["gt_file_size_bits"] = scenario::gt_file_bits(p, c.gt_count());
     j["params"] = scenario::to_json(p);
     print_json(j);
     return;

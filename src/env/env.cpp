@@ -44,9 +44,7 @@ Env::Env(const scenario::Params& p, const city::City& city, const channel::Chann
       woken_gain_(k_),
       obs_(2 * k_ + 4),
       ws_(k_, p.channel.antennas),
-      bits_(scenario::gt_file_bits(p)) {
-  bits_.resize(static_cast<size_t>(k_), p.gts.file_size_bits);
-}
+      bits_(scenario::gt_file_bits(p, k_)) {}
 
 bool Env::admissible(const Vec3& q) const {
   const double D = p_->city.area_m;

@@ -395,7 +395,7 @@ CompareResult run_compare(const CompareConfig& cfg) {
             rec.scenario = static_cast<int>(sc);
             rec.solver = i / cfg.realizations;
             finished[i] = 1;
-            if (journal) journal->add_run(world.hash, cfg.solvers[rec.solver].label(), rec);
+            if (journal) journal->add_run_json(j);  // run_json of this very record
             bar.tick();
           },
           interrupted);

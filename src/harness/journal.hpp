@@ -49,6 +49,8 @@ class Journal {
   // Thread-safe; each call writes and flushes one line. A failing write is reported once on
   // stderr and the comparison goes on (the final files do not depend on the journal).
   void add_run(const std::string& scenario_hash, const std::string& solver, const RunRecord& r);
+  // The same from the run's JSON (run_json's output) as it is: no second serialisation.
+  void add_run_json(const nlohmann::json& line) { write_line(line); }
   void add_preparation(const std::string& scenario_hash, const std::string& solver,
                        const Summary& s);
 

@@ -348,8 +348,8 @@ void load_city_file(Params& p, const std::string& path, const std::string& base_
   p.city.file = path;
 }
 
-std::vector<double> gt_file_bits(const Params& p) {
-  std::vector<double> bits(static_cast<size_t>(std::max(0, p.gts.count)), p.gts.file_size_bits);
+std::vector<double> gt_file_bits(const Params& p, int count) {
+  std::vector<double> bits(static_cast<size_t>(std::max(0, count)), p.gts.file_size_bits);
   for (size_t k = 0; k < p.gts.given.size() && k < bits.size(); ++k)
     if (p.gts.given[k].file_size_bits > 0) bits[k] = p.gts.given[k].file_size_bits;
   return bits;

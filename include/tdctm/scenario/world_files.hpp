@@ -30,8 +30,8 @@ std::vector<BuildingSpec> parse_buildings_file(const std::string& text, const st
 void load_gts_file(Params& p, const std::string& path, const std::string& base_dir);
 void load_city_file(Params& p, const std::string& path, const std::string& base_dir);
 
-// The file size D_k of each GT of a scenario: its own from gts.file where given, else
-// gts.file_size_bits. Size gts.count.
-std::vector<double> gt_file_bits(const Params& p);
+// The file size D_k of GTs 0..count-1: its own from gts.file where given, else
+// gts.file_size_bits.
+std::vector<double> gt_file_bits(const Params& p, int count);
 
 }  // namespace tdctm::scenario
