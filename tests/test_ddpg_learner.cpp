@@ -82,6 +82,45 @@ TEST(Learner, NearestStateDropsServedGtsAndKeepsOnlyTheMNearest) {
   EXPECT_FLOAT_EQ(s[4 + 4], 0.5f);           // 2 of 4 unserved
 }
 
+TEST(Learner, StallFeatureCountsStepsSinceTheLastServiceAndSaturates) {
+  auto w = four_gts();
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  auto o = nearest(2);
+  o.stall = 4;
+  const ddpg::Learner l(w.p, o);
+  ASSERT_EQ(l.state_dim(4), 4 * 2 + 6);
+  std::vector<float> s(l.state_dim(4), -9.0f);
+  auto stall = [&] {
+    l.observe(e, s.data());
+    return s[4 * 2 + 5];
+  };
+  EXPECT_FLOAT_EQ(stall(), 0.0f);  // step 0
+  // Hover: GTs 1 and 3 wake at step 1 (see above), so the count restarts there.
+  ASSERT_EQ(e.step({0, 0, 0}).woken.size(), 2u);
+  EXPECT_EQ(e.last_service_step(), 1);
+  EXPECT_FLOAT_EQ(stall(), 0.0f);
+  // Hovering on wakes nobody else (GTs 0 and 2 are 300 and 500 m away).
+  e.step({0, 0, 0});
+  EXPECT_FLOAT_EQ(stall(), 0.25f);
+  e.step({0, 0, 0});
+  EXPECT_FLOAT_EQ(stall(), 0.5f);
+  for (int i = 0; i < 5; ++i) e.step({0, 0, 0});
+  EXPECT_EQ(e.last_service_step(), 1);
+  EXPECT_FLOAT_EQ(stall(), 1.0f);  // 7 steps / 4, capped at 1
+  // The other five features are those of the state without it.
+  o.stall = 0;
+  const ddpg::Learner plain(w.p, o);
+  std::vector<float> s0(plain.state_dim(4));
+  plain.observe(e, s0.data());
+  l.observe(e, s.data());
+  for (size_t i = 0; i < s0.size(); ++i) EXPECT_EQ(s[i], s0[i]) << i;
+  // A reset starts the count again.
+  e.reset({0, {500, 500, 100}, 1});
+  EXPECT_EQ(e.last_service_step(), 0);
+  EXPECT_FLOAT_EQ(stall(), 0.0f);
+}
+
 TEST(Learner, PaperStateIsTheEnvironmentsObservation) {
   auto w = four_gts();
   env::Env e(w.p, w.city, w.model);
@@ -231,4 +270,12 @@ TEST(Learner, OptionsOutOfRangeAreRefusedByName) {
   o.shaping = std::nan("");
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("shaping"), std::string::npos) << err;
+  o = nearest(4);
+  o.stall = -1;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("stall = -1"), std::string::npos) << err;
+  ddpg::LearnerOptions paper;
+  paper.stall = 10;
+  EXPECT_FALSE(paper.is_valid(&err));
+  EXPECT_NE(err.find("needs state=nearest"), std::string::npos) << err;
 }

@@ -79,6 +79,9 @@ class Ddpg final : public Solver {
              "vectors with the UAV's own facts (fixed size), or every GT's vector by index");
     set_.add("nearest", &t.learner.nearest, 1, ddpg::LearnerOptions::kMaxNearest,
              "state=nearest: how many unserved GTs the state lists");
+    set_.add("stall", &t.learner.stall, 0, 100000,
+             "state=nearest|gts: add min(1, steps since the last service / stall) to the state "
+             "(0 = off)");
     set_.add("action", &action_, {"polar", "cartesian"},
              "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
@@ -108,7 +111,7 @@ class Ddpg final : public Solver {
       std::string paper, tdctm;
     };
     static const Value kProfile[] = {
-        {"state", "paper", "nearest"},     {"nearest", "8", "8"},
+        {"state", "paper", "nearest"},     {"nearest", "8", "8"},            {"stall", "0", "0"},
         {"action", "polar", "cartesian"},  {"vertical_scale", "0.5", "0.5"},
         {"reward", "paper", "time"},       {"shaping", "0", "1"},
         {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
@@ -324,6 +327,7 @@ class Ddpg final : public Solver {
     return profile_ == def.profile_ && state_ == def.state_ && action_ == def.action_ &&
            reward_ == def.reward_ && potential_ == def.potential_ &&
            o_.train.learner.nearest == def.o_.train.learner.nearest &&
+           o_.train.learner.stall == def.o_.train.learner.stall &&
            o_.train.learner.vertical_scale == def.o_.train.learner.vertical_scale &&
            o_.train.learner.shaping == def.o_.train.learner.shaping &&
            o_.train.noise_min == def.o_.train.noise_min && o_.train.n_step == def.o_.train.n_step &&

@@ -26,6 +26,11 @@ bool LearnerOptions::is_valid(std::string* error) const {
                 std::to_string(kMaxNearest) + "]");
   if (!(vertical_scale > 0 && vertical_scale <= 1))
     return fail("vertical_scale = " + std::to_string(vertical_scale) + ", allowed: (0, 1]");
+  if (stall < 0 || stall > 100000)
+    return fail("stall = " + std::to_string(stall) + ", allowed: [0, 100000] (0 = off)");
+  if (stall > 0 && state == StateKind::kPaper)
+    return fail("stall = " + std::to_string(stall) + " needs state=nearest or state=gts (the "
+                "paper's state has no such feature)");
   if (!(std::isfinite(shaping) && shaping >= 0))
     return fail("shaping = " + std::to_string(shaping) + ", allowed: >= 0");
   return true;
@@ -41,8 +46,8 @@ Learner::Learner(const scenario::Params& p, const LearnerOptions& o) : p_(&p), o
 int Learner::state_dim(int k) const {
   switch (o_.state) {
     case StateKind::kPaper: return 2 * k + 4;
-    case StateKind::kNearest: return kNearestFeatures * o_.nearest + 5;
-    case StateKind::kGts: return 3 * k + 5;
+    case StateKind::kNearest: return kNearestFeatures * o_.nearest + 5 + (o_.stall > 0);
+    case StateKind::kGts: return 3 * k + 5 + (o_.stall > 0);
   }
   return 0;
 }
@@ -111,6 +116,9 @@ void Learner::write_own(const env::Env& e, float* o) const {
   o[3] = static_cast<float>(static_cast<double>(e.step_index()) / p_->mission.max_steps);
   o[4] = static_cast<float>(static_cast<double>(e.gt_count() - e.served_count()) /
                             std::max(1, e.gt_count()));
+  if (o_.stall > 0)
+    o[5] = static_cast<float>(
+        std::min(1.0, static_cast<double>(e.step_index() - e.last_service_step()) / o_.stall));
 }
 
 env::Action Learner::action(const float* u) const {

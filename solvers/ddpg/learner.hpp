@@ -50,6 +50,12 @@ struct LearnerOptions {
   double shaping = 0;
   RewardKind reward = RewardKind::kPaper;
   PotentialKind potential = PotentialKind::kNearest;
+  // state=nearest|gts: when > 0, one more feature, min(1, steps since the last service / stall):
+  // how long the UAV has gone without waking a GT. A deterministic policy that circles near a
+  // GT it cannot wake sees an almost periodic state (only n/N_max creeps); this feature lets it
+  // tell a fresh approach from a stall and act differently. 0 = off (the state of the paper
+  // and of the earlier profiles).
+  int stall = 0;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -68,14 +74,15 @@ class Learner {
   // Throws std::invalid_argument if !o.is_valid().
   Learner(const scenario::Params& p, const LearnerOptions& o);
 
-  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest), 3K + 5 (kGts).
+  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest), 3K + 5 (kGts),
+  // plus 1 with stall > 0.
   int state_dim(int k) const;
   // Writes the state of e into out (state_dim(K) floats). Allocates nothing; const, so one
   // Learner serves every thread.
   //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
   //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1, or four zeros when fewer than i + 1
   //   GTs are unserved; then x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max and the share of
-  //   GTs still unserved.
+  //   GTs still unserved; with stall > 0, min(1, (n - last service step) / stall).
   //   kGts: for k = 1..K, (x_k - x)/D, (y_k - y)/D, 1 while GT k is unserved, three zeros once
   //   it is served; then the same five own facts. The network sees the whole layout, so it can
   //   plan the order; the size grows with K and the network belongs to one layout. A UAV that knows where its GTs are (the paper's UAV does: it plans
@@ -118,7 +125,7 @@ class Learner {
  private:
   mutable std::vector<double> mst_d_;  // Prim's distances (one Learner per thread for kTour)
   mutable std::vector<int> mst_i_;
-  // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats.
+  // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall).
   void write_own(const env::Env& e, float* o) const;
   const scenario::Params* p_;
   LearnerOptions o_;

@@ -155,7 +155,7 @@ const nlohmann::json& identity_defaults() {
                                    {"shaping", 0.0},     {"noise_min", 0.0},
                                    {"reward", "paper"},  {"n_step", 1},
                                    {"demos", 0},         {"potential", "nearest"},
-                                   {"keep_best", false}};
+                                   {"keep_best", false}, {"stall", 0}};
   return d;
 }
 
@@ -165,7 +165,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "action", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "action", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -234,6 +234,7 @@ nlohmann::json Trainer::identity() const {
   if (static_cast<int>(ns.size()) > vertical && ns[vertical] != 1.0f) id["pitch_noise"] = ns[vertical];
   put_if("state", to_string(l.state));
   if (l.state == StateKind::kNearest) id["nearest"] = l.nearest;
+  put_if("stall", l.stall);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);

@@ -65,6 +65,7 @@ void Env::reset(const Realization& r) {
   zeta_ = 0;
   done_ = false;
   served_count_ = 0;
+  last_service_n_ = 0;
   std::fill(served_.begin(), served_.end(), 0);
   std::fill(broadcast_.begin(), broadcast_.end(), 0);  // no broadcast before step 1
   info_ = StepInfo{};
@@ -143,6 +144,7 @@ const StepInfo& Env::step(const Action& a) {
   }
   for (int i = 0; i < woken; ++i) served_[woken_[i]] = 1;
   served_count_ += woken;
+  if (woken > 0) last_service_n_ = n_;
   info_.woken = std::span<const int>(woken_.data(), woken);
   info_.groups = sr.groups;
   info_.hover_s = sr.hover_s;

@@ -96,6 +96,8 @@ class Env {
   int served_count() const { return served_count_; }
   int gt_count() const { return k_; }
   int step_index() const { return n_; }
+  // The step of the most recent service (a step that woke a GT); 0 before any.
+  int last_service_step() const { return last_service_n_; }
   double zeta() const { return zeta_; }
   bool done() const { return done_; }
   const Metrics& metrics() const { return metrics_; }
@@ -123,6 +125,7 @@ class Env {
   double zeta_ = 0;
   bool done_ = false;
   int served_count_ = 0;
+  int last_service_n_ = 0;
   std::vector<unsigned char> served_, broadcast_;
   std::vector<int> woken_;
   std::vector<double> woken_rho1_, woken_gain_;
