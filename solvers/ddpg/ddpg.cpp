@@ -98,6 +98,13 @@ class Ddpg final : public Solver {
     set_.add("demos", &t.demos, 0, 100000000,
              "first training episodes flown by the hover-point planner's route as demonstrations "
              "(training only; paper: 0)");
+    set_.add("general", &t.general.on,
+             "train over a class of worlds (a fresh city, K and GT layout per episode) and use "
+             "the actor for any scenario inside those ranges (state=nearest)");
+    set_.add("k_min", &t.general.k_min, 1, 100000, "general=true: smallest K trained on");
+    set_.add("k_max", &t.general.k_max, 1, 100000, "general=true: largest K trained on");
+    set_.add("cities", &cities_, {},
+             "general=true: city presets trained on, joined by '+' (e.g. paper+urban)");
     set_.add("reward", &reward_, {"paper", "time"},
              "reward trained on: the paper's pheromone level and completion bonus, or the "
              "mission's cost (minus the step's duration in flight steps)");
@@ -129,6 +136,20 @@ class Ddpg final : public Solver {
   std::string validate_options() const override {
     if (o_.resume && o_.out.empty()) return "resume needs out=FOLDER (where checkpoint.bin is)";
     if (std::string err; !learner_options().is_valid(&err)) return err;
+    if (o_.train.general.on) {
+      if (state_ != "nearest") return "general=true needs state=nearest (its size does not depend on K)";
+      if (o_.train.general.k_min > o_.train.general.k_max)
+        return "k_min = " + std::to_string(o_.train.general.k_min) + " is above k_max = " +
+               std::to_string(o_.train.general.k_max);
+      if (o_.train.demos > 0) return "general=true: demos are not supported";
+      const auto names = scenario::preset_names();
+      for (const auto& c : split_cities())
+        if (std::find(names.begin(), names.end(), c) == names.end()) {
+          std::string allowed;
+          for (const auto& n : names) allowed += (allowed.empty() ? "" : ", ") + n;
+          return "cities: unknown preset \"" + c + "\"; allowed: " + allowed + " (joined by '+')";
+        }
+    }
     if (warmup_ >= replay_) return "warmup (" + std::to_string(warmup_) + ") must be < replay (" + std::to_string(replay_) + ")";
     return "";
   }
@@ -143,7 +164,11 @@ class Ddpg final : public Solver {
     try {
       const bool full = bytes.rfind("TDCTMCKP", 0) == 0;
       const auto h = ddpg::parse_file_bytes(bytes, o_.checkpoint, full).first;
-      if (h.value("world_hash", std::string("?")) != w.world_hash)
+      if (h.contains("general")) {
+        if (const auto m = ddpg::general_mismatch(h["general"], w.params); !m.empty())
+          return "checkpoint " + o_.checkpoint + ": a general actor, and this scenario lies outside "
+                 "the ranges it was trained on: " + m;
+      } else if (h.value("world_hash", std::string("?")) != w.world_hash)
         return "checkpoint " + o_.checkpoint + ": trained for world " +
                h.value("world_hash", std::string("?")) + ", this scenario's world is " +
                w.world_hash + " (another city, GT layout, channel or MDP)";
@@ -166,14 +191,23 @@ class Ddpg final : public Solver {
     s.progress_label = "episode_return";
     ddpg::Trainer trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed));
     const auto id = trainer.identity();
-    const std::string key = w.world_hash + "-" + options_key(id) + ".actor";
+    // A general training's world_hash is "general-CLASS" (any world inside its ranges).
+    const std::string key = id.value("world_hash", w.world_hash) + "-" + options_key(id) + ".actor";
     auto use = [&](const std::string& path, const std::string& what) {
-      // The world first (another world's file is refused as such), then the definition.
+      // The world first (another world's file is refused as such), then the definition. A
+      // general actor's world is any inside its ranges.
       const auto header = load_actor_header(path);
-      if (header.value("world_hash", std::string("?")) == w.world_hash)
+      std::string world = w.world_hash;
+      if (header.contains("general")) {
+        if (const auto m = ddpg::general_mismatch(header["general"], w.params); !m.empty())
+          throw std::runtime_error(path + ": a general actor, and this scenario lies outside the "
+                                   "ranges it was trained on: " + m);
+        world = header.value("world_hash", std::string("?"));
+      }
+      if (header.value("world_hash", std::string("?")) == world)
         if (const auto d = ddpg::definition_mismatch(header, id); !d.empty())
           throw std::runtime_error(path + ": another state or action definition (" + d + ")");
-      const auto h = ddpg::load_actor_or_checkpoint(path, trainer, w.world_hash);
+      const auto h = ddpg::load_actor_or_checkpoint(path, trainer, world);
       ddpg::Mlp deployed = trainer.agent().actor();
       // A full checkpoint of a keep_best training deploys its kept actor, as its actor.bin does.
       if (o_.train.keep_best && h.contains("best")) {
@@ -184,6 +218,8 @@ class Ddpg final : public Solver {
       actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
       learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
+      if (header.contains("general"))
+        s.message += "; a general actor: " + describe_ranges(header["general"]);
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
                  {"model_key", key}};
       if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
@@ -203,7 +239,7 @@ class Ddpg final : public Solver {
           const auto h = load_actor_header(p);
           std::string differs;
           for (const auto& [k, v] : h.items())
-            if (k != "world_hash" && k != "kind" && (!id.contains(k) || id[k] != v))
+            if (k != "world_hash" && k != "kind" && k != "general" && (!id.contains(k) || id[k] != v))
               differs += (differs.empty() ? "" : ", ") + k + "=" + v.dump();
           if (!differs.empty()) {
             r.message += "; trained with " + differs;
@@ -212,6 +248,9 @@ class Ddpg final : public Solver {
           }
           return r;
         }
+      // No actor of this world: a shipped general actor whose ranges hold it (issue 17).
+      if (training_options_default())
+        if (const auto p = shipped_general(w.params, id); !p.empty()) return use(p, "shipped actor");
     }
     if (o_.resume) {
       trainer.load_checkpoint(o_.out + "/checkpoint.bin");
@@ -297,6 +336,7 @@ class Ddpg final : public Solver {
     a.final_layer_init = final_init_;
     a.noise_scale.clear();
     t.learner = learner_options();
+    t.general.cities = split_cities();
     // pitch_noise scales the noise of the vertical output: the pitch (polar) or dz (cartesian).
     if (pitch_noise_ != 1.0) {
       a.noise_scale = {1.0f, 1.0f, 1.0f};
@@ -328,6 +368,9 @@ class Ddpg final : public Solver {
            reward_ == def.reward_ && potential_ == def.potential_ &&
            o_.train.learner.nearest == def.o_.train.learner.nearest &&
            o_.train.learner.stall == def.o_.train.learner.stall &&
+           o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
+           o_.train.general.k_min == def.o_.train.general.k_min &&
+           o_.train.general.k_max == def.o_.train.general.k_max &&
            o_.train.learner.vertical_scale == def.o_.train.learner.vertical_scale &&
            o_.train.learner.shaping == def.o_.train.learner.shaping &&
            o_.train.noise_min == def.o_.train.noise_min && o_.train.n_step == def.o_.train.n_step &&
@@ -360,6 +403,42 @@ class Ddpg final : public Solver {
     std::sort(found.begin(), found.end());
     return found.empty() ? "" : found.front();
   }
+  // A shipped general actor (file "general-CLASS-*.actor") of this state and action definition
+  // whose ranges hold the scenario (first by name if several), or "".
+  std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
+    std::error_code ec;
+    std::vector<std::string> found;
+    const std::string prefix = "general-" + scenario::world_class_hash(p) + "-";
+    for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
+      const auto name = e.path().filename().string();
+      if (name.rfind(prefix, 0) != 0 || e.path().extension() != ".actor") continue;
+      try {
+        const auto h = load_actor_header(e.path().string());
+        if (!h.contains("general") || !ddpg::general_mismatch(h["general"], p).empty()) continue;
+        if (!ddpg::definition_mismatch(h, id).empty()) continue;
+      } catch (const std::runtime_error&) {
+        continue;
+      }
+      found.push_back(e.path().string());
+    }
+    std::sort(found.begin(), found.end());
+    return found.empty() ? "" : found.front();
+  }
+  static std::string describe_ranges(const nlohmann::json& r) {
+    std::string cities;
+    for (const auto& c : r.value("cities", nlohmann::json::array()))
+      cities += (cities.empty() ? "" : ", ") + c.value("preset", std::string("?"));
+    return "trained on K in [" + std::to_string(r.value("k_min", 0)) + ", " +
+           std::to_string(r.value("k_max", 0)) + "], cities " + cities +
+           ", fresh GT and city seeds per episode";
+  }
+  std::vector<std::string> split_cities() const {
+    std::vector<std::string> out;
+    std::stringstream ss(cities_);
+    for (std::string c; std::getline(ss, c, '+');)
+      if (!c.empty()) out.push_back(c);
+    return out;
+  }
   // The identity header of an actor file or of a full checkpoint.
   static nlohmann::json load_actor_header(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
@@ -384,7 +463,7 @@ class Ddpg final : public Solver {
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
   int threads_ = 1;
   std::string profile_ = "tdctm", state_ = "nearest", action_ = "cartesian", reward_ = "paper",
-              potential_ = "nearest";
+              potential_ = "nearest", cities_ = "paper+urban";
   std::shared_ptr<const ddpg::Learner> learner_;
   double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3, pitch_noise_ = 1.0;
   OptionSet set_;

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tdctm/scenario/params.hpp"
 #include "tdctm/util/atomic_file.hpp"
 #include "tdctm/util/rng.hpp"
 
@@ -175,6 +176,63 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   return out;
 }
 
+nlohmann::json general_ranges(const GeneralOptions& g, const scenario::Params& base) {
+  nlohmann::json cities = nlohmann::json::array();
+  for (const auto& name : g.cities) {
+    scenario::Params q = base;
+    scenario::apply_preset(q, name);
+    cities.push_back({{"preset", name},
+                      {"built_fraction", q.city.built_fraction},
+                      {"buildings_per_km2", q.city.buildings_per_km2},
+                      {"height_scale_m", q.city.height_scale_m},
+                      {"height_min_m", q.city.height_min_m},
+                      {"height_max_m", q.city.height_max_m},
+                      {"layout", scenario::to_string(q.city.layout)}});
+  }
+  return {{"class", scenario::world_class_hash(base)},
+          {"k_min", g.k_min},
+          {"k_max", g.k_max},
+          {"cities", cities}};
+}
+
+std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p) {
+  try {
+    if (scenario::world_class_hash(p) != ranges.at("class").get<std::string>())
+      return "another class of worlds: the channel, UAV, MDP, area or file size differ from "
+             "those it was trained with (world class " + scenario::world_class_hash(p) +
+             ", trained: " + ranges.at("class").get<std::string>() + ")";
+    const int k = p.gts.count, lo = ranges.at("k_min"), hi = ranges.at("k_max");
+    if (k < lo || k > hi)
+      return "gts.count = " + std::to_string(k) + ", trained on [" + std::to_string(lo) + ", " +
+             std::to_string(hi) + "]";
+    if (!p.city.file.empty())
+      return "city.file = " + p.city.file + ": trained on generated cities only";
+    for (const auto& g : p.gts.given)
+      if (g.file_size_bits != 0 && g.file_size_bits != p.gts.file_size_bits)
+        return "gts.file (" + g.where + "): a GT with its own file size; trained on " +
+               std::to_string(p.gts.file_size_bits) + " bits for every GT";
+    std::string names;
+    for (const auto& c : ranges.at("cities")) {
+      names += (names.empty() ? "" : ", ") + c.at("preset").get<std::string>();
+      if (c.at("built_fraction") == p.city.built_fraction &&
+          c.at("buildings_per_km2") == p.city.buildings_per_km2 &&
+          c.at("height_scale_m") == p.city.height_scale_m &&
+          c.at("height_min_m") == p.city.height_min_m &&
+          c.at("height_max_m") == p.city.height_max_m &&
+          c.at("layout") == scenario::to_string(p.city.layout))
+        return "";
+    }
+    return "city generator of preset \"" + p.preset + "\" (built_fraction " +
+           std::to_string(p.city.built_fraction) + ", buildings_per_km2 " +
+           std::to_string(p.city.buildings_per_km2) + ", heights " +
+           std::to_string(p.city.height_scale_m) + " in [" + std::to_string(p.city.height_min_m) +
+           ", " + std::to_string(p.city.height_max_m) + "], " + scenario::to_string(p.city.layout) +
+           "): trained on the cities of " + names;
+  } catch (const nlohmann::json::exception& e) {
+    return std::string("malformed ranges of a general actor: ") + e.what();
+  }
+}
+
 Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint64_t seed)
     : world_(world),
       o_(options),
@@ -197,6 +255,47 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
   for (int i = 1; i < o_.envs; ++i) more_envs_.emplace_back(world.params, world.city, world.model);
   for (int i = 0; i < o_.envs; ++i)
     queues_.emplace_back(o_.n_step, o_.agent.state_dim, 3, o_.agent.gamma);
+  if (o_.general.on) {
+    const auto& g = o_.general;
+    if (o_.learner.state != StateKind::kNearest)
+      throw std::invalid_argument("general=true needs state=nearest (its size does not depend on K)");
+    if (g.k_min < 1 || g.k_max < g.k_min)
+      throw std::invalid_argument("general: k_min = " + std::to_string(g.k_min) + ", k_max = " +
+                                  std::to_string(g.k_max) + ", allowed: 1 <= k_min <= k_max");
+    if (g.cities.empty()) throw std::invalid_argument("general: no city preset to train on");
+    if (o_.demos > 0) throw std::invalid_argument("general=true: demos are not supported");
+    for (const auto& c : g.cities) {
+      scenario::Params q = world.params;
+      scenario::apply_preset(q, c);  // throws for an unknown preset, naming the allowed ones
+    }
+    if (const auto m = general_mismatch(general_ranges(g, world.params), world.params); !m.empty())
+      throw std::invalid_argument("general=true: the scenario lies outside the ranges it trains "
+                                  "on (" + m + ")");
+    slot_worlds_.resize(static_cast<size_t>(o_.envs));
+  }
+}
+
+std::unique_ptr<env::World> Trainer::draw_world(std::uint64_t stream, std::uint64_t index) const {
+  const auto& g = o_.general;
+  scenario::Params q = world_.params;
+  q.gts.file.clear();
+  q.gts.given.clear();
+  const auto pick = [&](std::uint64_t what) { return util::hash_draw(seed_, stream, index, what); };
+  scenario::apply_preset(q, g.cities[pick(1) % g.cities.size()]);
+  q.gts.count = g.k_min + static_cast<int>(pick(2) % static_cast<std::uint64_t>(g.k_max - g.k_min + 1));
+  constexpr std::uint64_t kDrawn = 1ULL << 62;  // never a seed a scenario names (see GeneralOptions)
+  q.city.seed = (pick(3) & (kDrawn - 1)) | kDrawn;
+  q.gts.seed = (pick(4) & (kDrawn - 1)) | kDrawn;
+  q.mission.seed = pick(5);
+  return std::make_unique<env::World>(q);
+}
+
+env::Realization Trainer::start_episode(env::Env& e, int slot, int ep) {
+  if (!o_.general.on) return env::make_realization(train_params_, world_.city, ep);
+  auto& w = slot_worlds_[static_cast<size_t>(slot)];
+  w = draw_world(0x7a11, static_cast<std::uint64_t>(ep));
+  e = env::Env(w->params, w->city, w->model);
+  return env::make_realization(w->params, w->city, ep);
 }
 
 nlohmann::json Trainer::base_identity() const {
@@ -249,6 +348,11 @@ nlohmann::json Trainer::identity() const {
     id["eval_realizations"] = o_.eval_realizations;
   }
   if (l.shaping != 0) put_if("potential", to_string(l.potential));
+  if (o_.general.on) {
+    // A general actor belongs to the ranges it was trained on, not to one world.
+    id["general"] = general_ranges(o_.general, world_.params);
+    id["world_hash"] = "general-" + id["general"]["class"].get<std::string>();
+  }
   return id;
 }
 
@@ -272,7 +376,7 @@ void Trainer::choose(const env::Env& e, const float* s, double noise, env::Polic
 }
 
 void Trainer::episode() {
-  const auto real = env::make_realization(train_params_, world_.city, episode_);
+  const auto real = start_episode(env_, 0, episode_);
   env_.reset(real);
   const double noise = noise_at(episode_);
   const double gamma = o_.agent.gamma;
@@ -308,6 +412,7 @@ void Trainer::episode() {
   row.mission_time_s = m.mission_time_s;
   row.served = m.served;
   row.distance_m = m.flight_distance_m;
+  row.gts = env_.gt_count();
   row.critic_loss = updates ? loss_sum / updates : std::numeric_limits<double>::quiet_NaN();
   log_.push_back(row);
   ++episode_;
@@ -328,7 +433,7 @@ void Trainer::round(int n) {
   const double gamma = o_.agent.gamma;
   for (int i = 0; i < n; ++i) {
     env::Env* e = i == 0 ? &env_ : &more_envs_[i - 1];
-    const auto real = env::make_realization(train_params_, world_.city, episode_ + i);
+    const auto real = start_episode(*e, i, episode_ + i);
     e->reset(real);
     Slot sl{e, {}, {}, noise_at(episode_ + i)};
     if (episode_ + i < o_.demos && demonstrator_) sl.demo = demonstrator_(real);
@@ -374,6 +479,7 @@ void Trainer::round(int n) {
     sl.row.mission_time_s = m.mission_time_s;
     sl.row.served = m.served;
     sl.row.distance_m = m.flight_distance_m;
+    sl.row.gts = sl.env->gt_count();
     sl.row.critic_loss =
         sl.updates ? sl.loss_sum / sl.updates : std::numeric_limits<double>::quiet_NaN();
     log_.push_back(sl.row);
@@ -386,8 +492,17 @@ void Trainer::evaluate() {
   e.episode = episode_;
   int ok = 0;
   double tsum = 0, rsum = 0, served = 0;
+  if (o_.general.on && eval_worlds_.empty())
+    for (int i = 0; i < o_.eval_realizations; ++i) eval_worlds_.push_back(draw_world(0xe7a1, i));
   for (int i = 0; i < o_.eval_realizations; ++i) {
-    env_.reset(env::make_realization(eval_params_, world_.city, i));
+    if (o_.general.on) {
+      // The trainer's own held-out worlds: one start in each of eval_realizations worlds.
+      const auto& w = *eval_worlds_[static_cast<size_t>(i)];
+      env_ = env::Env(w.params, w.city, w.model);
+      env_.reset(env::make_realization(w.params, w.city, i));
+    } else {
+      env_.reset(env::make_realization(eval_params_, world_.city, i));
+    }
     while (!env_.done()) {
       learner_.observe(env_, s_.data());
       agent_->act(s_.data(), u_.data());
@@ -416,12 +531,12 @@ void Trainer::evaluate() {
 void Trainer::write_logs(const std::string& dir) const {
   std::string t =
       "episode,reward,steps,success,served,mission_time_s,noise_std,critic_loss,wall_s,"
-      "distance_m\n";
+      "distance_m,gts\n";
   for (const auto& r : log_)
     t += std::to_string(r.episode) + "," + num(r.reward) + "," + std::to_string(r.steps) + "," +
          (r.success ? "1" : "0") + "," + std::to_string(r.served) + "," + num(r.mission_time_s) +
          "," + num(r.noise_std) + "," + num(r.critic_loss) + "," + num(r.wall_s) + "," +
-         num(r.distance_m) + "\n";
+         num(r.distance_m) + "," + std::to_string(r.gts) + "\n";
   write_file_atomic(dir + "/train.csv", t);
   std::string e = "episode,success_rate,mission_time_mean_s,reward_mean,served_mean,wall_s\n";
   for (const auto& r : evals_)
@@ -519,7 +634,7 @@ void Trainer::save_checkpoint(const std::string& path) const {
   for (const auto& r : log_)
     lg.push_back({r.episode, r.reward, r.steps, r.success, r.mission_time_s, r.noise_std,
                   std::isfinite(r.critic_loss) ? r.critic_loss : -1.0, r.wall_s, r.served,
-                  r.distance_m});
+                  r.distance_m, r.gts});
   auto& ev = h["evals"] = nlohmann::json::array();
   for (const auto& e : evals_)
     ev.push_back({e.episode, e.success_rate,
@@ -581,6 +696,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     e.wall_s = r[7];
     e.served = r.size() > 8 ? r[8].get<int>() : 0;
     e.distance_m = r.size() > 9 ? r[9].get<double>() : 0.0;
+    e.gts = r.size() > 10 ? r[10].get<int>() : world_.city.gt_count();  // older files: one world
     if (e.critic_loss < 0) e.critic_loss = std::numeric_limits<double>::quiet_NaN();
     log_.push_back(e);
   }

@@ -45,6 +45,25 @@ class NStepQueue {
   int head_ = 0, count_ = 0;
 };
 
+// Training over a class of worlds instead of one (issue 17): every episode flies a freshly
+// drawn world: a city generator among `cities` (preset names), a city seed, K uniform in
+// [k_min, k_max] and a GT seed, all drawn from the training seed, with the scenario's channel,
+// UAV, MDP, area and file size. Drawn seeds have bit 62 set, so no world a user names with a
+// seed below 2^62 (the scenarios' 1, 2, ...) is ever trained on. Needs a state whose size does
+// not depend on K (state=nearest).
+struct GeneralOptions {
+  bool on = false;
+  int k_min = 10, k_max = 40;
+  std::vector<std::string> cities = {"paper", "urban"};
+};
+
+// The ranges of a general training in the class of worlds of `base`:
+// {"class": world_class_hash, "k_min", "k_max", "cities": [{"preset", the generator's values}]}.
+nlohmann::json general_ranges(const GeneralOptions& g, const scenario::Params& base);
+// "" when the world of p lies inside the ranges; else what lies outside, naming the key, its
+// value and what the ranges allow.
+std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p);
+
 struct TrainOptions {
   int episodes = 8000;         // M
   double noise_std = 0.6;      // exploration std on u (variance 0.36)
@@ -72,6 +91,7 @@ struct TrainOptions {
   // EvalCallback keeps its best model. The evaluation starts are the trainer's own, disjoint
   // from compare's realizations, so the choice never sees the test.
   bool keep_best = false;
+  GeneralOptions general;      // one world (the paper's way) unless general.on
   AgentOptions agent;          // state_dim is set from the world
   LearnerOptions learner;      // the state, the action map and the reward shaping
 };
@@ -87,6 +107,7 @@ struct EpisodeLog {
   double critic_loss = 0;  // mean over the episode's updates (NaN if none)
   double wall_s = 0;       // since the start of training (this process)
   double distance_m = 0;   // flown in the episode
+  int gts = 0;             // K of the episode's world (general training: drawn per episode)
 };
 
 struct EvalLog {
@@ -148,6 +169,11 @@ class Trainer {
   // Numerical guard: a diverged actor stops training with a clear error, not a NaN step.
   void check_finite_action(const float* u, const char* phase) const;
   void write_logs(const std::string& dir) const;
+  // general.on: world `index` of a stream (training episodes, evaluation starts).
+  std::unique_ptr<env::World> draw_world(std::uint64_t stream, std::uint64_t index) const;
+  // general.on: the environment `e` of slot `slot` rebound to a freshly drawn world for
+  // episode `ep`; returns the realization to reset to. Otherwise the realization of the world.
+  env::Realization start_episode(env::Env& e, int slot, int ep);
 
   const env::World& world_;
   TrainOptions o_;
@@ -158,6 +184,8 @@ class Trainer {
   env::Env env_;
   std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
   std::vector<NStepQueue> queues_;   // one per environment
+  std::vector<std::unique_ptr<env::World>> slot_worlds_;  // general.on: each slot's world
+  std::vector<std::unique_ptr<env::World>> eval_worlds_;  // general.on: built at the first evaluation
   Demonstrator demonstrator_;
   Vector best_params_;
   int best_episode_ = -1;

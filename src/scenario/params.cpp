@@ -121,14 +121,22 @@ nlohmann::json to_json(const Params& p) {
 }
 
 namespace {
-std::string hash_text(const Params& p, bool with_evaluation) {
+enum class HashOf { kScenario, kWorld, kClass };
+
+std::string hash_text(const Params& p, HashOf what) {
+  const bool with_evaluation = what == HashOf::kScenario;
   // The canonical text lists every value in a fixed order, doubles as exact hex floats.
   const auto& c = p.city;
   const auto& ch = p.channel;
-  std::string t = "tdctm-scenario-v1";
+  std::string t = what == HashOf::kClass ? "tdctm-world-class-v1" : "tdctm-scenario-v1";
   auto add = [&](const char* k, const std::string& v) { (((t += ';') += k) += '=') += v; };
   // The preset's name is a label for values listed below; it is not hashed itself.
   add("city.area_m", exact(c.area_m));
+  if (what == HashOf::kClass) {
+    // A class of worlds: everything but the city's generator and seed, the GT count, seed and
+    // positions (what a general policy's ranges name instead).
+    add("gts.file_size_bits", exact(p.gts.file_size_bits));
+  } else {
   add("city.built_fraction", exact(c.built_fraction));
   add("city.buildings_per_km2", exact(c.buildings_per_km2));
   add("city.height_scale_m", exact(c.height_scale_m));
@@ -152,6 +160,7 @@ std::string hash_text(const Params& p, bool with_evaluation) {
     for (const auto& g : p.gts.given)
       for (double x : {g.x, g.y, g.file_size_bits}) (v += ',') += exact(x);
     add("gts.given", v);
+  }
   }
   add("channel.carrier_hz", exact(ch.carrier_hz));
   add("channel.eta_los_db", exact(ch.eta_los_db));
@@ -198,7 +207,8 @@ std::string hash_text(const Params& p, bool with_evaluation) {
 }
 }  // namespace
 
-std::string scenario_hash(const Params& p) { return hash_text(p, true); }
-std::string world_hash(const Params& p) { return hash_text(p, false); }
+std::string scenario_hash(const Params& p) { return hash_text(p, HashOf::kScenario); }
+std::string world_hash(const Params& p) { return hash_text(p, HashOf::kWorld); }
+std::string world_class_hash(const Params& p) { return hash_text(p, HashOf::kClass); }
 
 }  // namespace tdctm::scenario

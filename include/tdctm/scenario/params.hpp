@@ -129,5 +129,9 @@ std::string scenario_hash(const Params& p);
 // The same without the evaluation settings (mission.realizations, mission.seed): the identity
 // of the world a policy is trained in (city, GTs, channel, UAV, MDP). Checkpoints carry it.
 std::string world_hash(const Params& p);
+// The class of worlds a general policy belongs to: world_hash without the city's generator
+// values and seed (and its file), the GT count, seed and positions; the channel, UAV, MDP, area
+// and file size stay. Worlds of one class differ only in what a general actor's ranges name.
+std::string world_class_hash(const Params& p);
 
 }  // namespace tdctm::scenario

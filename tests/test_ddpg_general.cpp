@@ -1,0 +1,209 @@
+// One DDPG policy over a class of worlds (issue 17): the ranges and their check, a training
+// that draws a fresh world per episode (reproducibly, never a world a scenario names), and the
+// general actor used for a scenario inside its ranges and refused outside them.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+#include "ddpg/trainer.hpp"
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/scenario/load.hpp"
+#include "test_util.hpp"
+
+using namespace tdctm;
+
+namespace {
+ddpg::GeneralOptions general(int k_min, int k_max, std::vector<std::string> cities) {
+  ddpg::GeneralOptions g;
+  g.on = true;
+  g.k_min = k_min;
+  g.k_max = k_max;
+  g.cities = std::move(cities);
+  return g;
+}
+
+// K = 3 in a 300 m area: each drawn world is generated in microseconds.
+scenario::Params small() {
+  return scenario::parse_scenario("[city]\narea_m = 300.0\n[gts]\ncount = 3\n", "small");
+}
+
+// A general training of the default profile's state and action definition (so that the solver's
+// default options accept its actor), two to four GTs, the paper's and urban cities.
+ddpg::TrainOptions general_training(int episodes) {
+  ddpg::TrainOptions o;
+  o.episodes = episodes;
+  o.envs = 2;
+  o.eval_every = 2;
+  o.eval_realizations = 3;
+  o.checkpoint_every = 1000;
+  o.agent.warmup = 100;
+  o.agent.batch_size = 16;
+  o.learner.state = ddpg::StateKind::kNearest;
+  o.learner.action = ddpg::ActionKind::kCartesian;
+  o.learner.nearest =
+      harness::registry().create({"ddpg", {}})->options().to_json()["nearest"].get<int>();
+  o.general = general(2, 4, {"paper", "urban"});
+  return o;
+}
+}  // namespace
+
+TEST(GeneralRanges, InsideAndOutsideEachNamedByKeyAndValue) {
+  const auto base = scenario::load_scenario("");
+  const auto r = ddpg::general_ranges(general(10, 40, {"paper", "urban"}), base);
+  EXPECT_EQ(r["class"], scenario::world_class_hash(base));
+  ASSERT_EQ(r["cities"].size(), 2u);
+  EXPECT_EQ(ddpg::general_mismatch(r, base), "");
+  // Another GT layout, city seed, K inside the range, or the urban generator: inside.
+  auto p = base;
+  p.gts.seed = 77;
+  p.city.seed = 5;
+  p.gts.count = 10;
+  EXPECT_EQ(ddpg::general_mismatch(r, p), "");
+  p.gts.count = 40;
+  scenario::apply_preset(p, "urban");
+  EXPECT_EQ(ddpg::general_mismatch(r, p), "");
+  // The evaluation settings are not part of a world.
+  p.mission.seed = 99;
+  p.mission.realizations = 3;
+  EXPECT_EQ(ddpg::general_mismatch(r, p), "");
+  // Outside, each by name.
+  auto k = base;
+  k.gts.count = 41;
+  EXPECT_NE(ddpg::general_mismatch(r, k).find("gts.count = 41, trained on [10, 40]"),
+            std::string::npos);
+  k.gts.count = 9;
+  EXPECT_NE(ddpg::general_mismatch(r, k).find("gts.count = 9"), std::string::npos);
+  auto hr = base;
+  scenario::apply_preset(hr, "high-rise");
+  EXPECT_NE(ddpg::general_mismatch(r, hr).find("trained on the cities of paper, urban"),
+            std::string::npos)
+      << ddpg::general_mismatch(r, hr);
+  auto tall = base;  // the paper's preset name with one generator value changed
+  tall.city.height_max_m = 60;
+  EXPECT_NE(ddpg::general_mismatch(r, tall).find("city generator"), std::string::npos);
+  auto ch = base;
+  ch.channel.antennas = 8;
+  EXPECT_NE(ddpg::general_mismatch(r, ch).find("another class of worlds"), std::string::npos);
+  auto mdp = base;
+  mdp.mission.max_steps = 300;
+  EXPECT_NE(ddpg::general_mismatch(r, mdp).find("another class of worlds"), std::string::npos);
+  auto file = base;
+  file.city.file = "my_city.csv";
+  EXPECT_NE(ddpg::general_mismatch(r, file).find("city.file = my_city.csv"), std::string::npos);
+  // A malformed header is a message, not a crash.
+  EXPECT_NE(ddpg::general_mismatch(nlohmann::json::object(), base).find("malformed"),
+            std::string::npos);
+}
+
+TEST(GeneralTraining, DrawsAFreshWorldPerEpisodeReproduciblyAndNamesItsRanges) {
+  const env::World w(small());
+  auto run = [&](std::uint64_t seed) {
+    ddpg::Trainer t(w, general_training(12), seed);
+    t.run(harness::Budget(), "", false);
+    return std::make_pair(t.log(), t.identity());
+  };
+  const auto [log, id] = run(1);
+  ASSERT_EQ(log.size(), 12u);
+  std::set<int> ks;
+  for (const auto& e : log) {
+    EXPECT_GE(e.gts, 2);
+    EXPECT_LE(e.gts, 4);
+    ks.insert(e.gts);
+  }
+  EXPECT_GE(ks.size(), 2u) << "K is drawn per episode";
+  // The same seed draws the same worlds and trains the same; another seed, other worlds.
+  const auto [again, id2] = run(1);
+  const auto [other, id3] = run(2);
+  bool differs = false;
+  for (size_t i = 0; i < log.size(); ++i) {
+    EXPECT_EQ(log[i].gts, again[i].gts);
+    EXPECT_EQ(log[i].reward, again[i].reward);
+    differs = differs || log[i].gts != other[i].gts || log[i].reward != other[i].reward;
+  }
+  EXPECT_TRUE(differs);
+  // The identity names the ranges instead of one world.
+  EXPECT_EQ(id, id2);
+  ASSERT_TRUE(id.contains("general"));
+  EXPECT_EQ(id["world_hash"], "general-" + scenario::world_class_hash(w.params));
+  EXPECT_EQ(id["general"]["k_min"], 2);
+  EXPECT_EQ(id["general"]["k_max"], 4);
+  // The scenario must itself lie inside the ranges; a K-sized state cannot be general.
+  auto o = general_training(1);
+  o.general.k_min = 5;
+  o.general.k_max = 6;
+  EXPECT_THROW(ddpg::Trainer(w, o, 1), std::invalid_argument);
+  o = general_training(1);
+  o.learner.state = ddpg::StateKind::kGts;
+  EXPECT_THROW(ddpg::Trainer(w, o, 1), std::invalid_argument);
+  o = general_training(1);
+  o.general.cities = {"nowhere"};
+  EXPECT_THROW(ddpg::Trainer(w, o, 1), std::exception);
+}
+
+TEST(GeneralTraining, ResumeEqualsAnUninterruptedRun) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  ddpg::Trainer whole(w, general_training(8), 3);
+  whole.run(harness::Budget(), "", false);
+  auto o = general_training(8);
+  o.checkpoint_every = 4;
+  ddpg::Trainer first(w, o, 3);
+  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 4), dir, false);
+  ddpg::Trainer second(w, o, 3);
+  second.load_checkpoint(dir + "/checkpoint.bin");
+  second.run(harness::Budget(), "", false);
+  ASSERT_EQ(second.log().size(), whole.log().size());
+  for (size_t i = 0; i < whole.log().size(); ++i) {
+    EXPECT_EQ(second.log()[i].gts, whole.log()[i].gts) << i;
+    EXPECT_EQ(second.log()[i].reward, whole.log()[i].reward) << i;
+  }
+  EXPECT_EQ(second.agent().actor().params(), whole.agent().actor().params());
+}
+
+TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  ddpg::Trainer t(w, general_training(4), 1);
+  t.run(harness::Budget(), dir, false);
+  const auto models = dir + "/models";
+  std::filesystem::create_directories(models);
+  const auto file = models + "/general-" + scenario::world_class_hash(w.params) + "-0123abcd.actor";
+  t.save_policy_actor(file);
+  auto solver = [&](std::vector<std::pair<std::string, std::string>> extra) {
+    harness::SolverSpec spec{"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}};
+    for (auto& kv : extra) spec.options.push_back(kv);
+    return harness::registry().create(spec);
+  };
+  // A world nobody trained for (another GT seed and K, the urban city): the shipped general
+  // actor, with no training, and its policy flies.
+  auto p = small();
+  p.gts.seed = 12345;
+  p.gts.count = 4;
+  scenario::apply_preset(p, "urban");
+  const env::World unseen(p);
+  auto s = solver({});
+  const auto sum = s->prepare(unseen, harness::Budget());
+  EXPECT_NE(sum.message.find("using shipped actor"), std::string::npos) << sum.message;
+  EXPECT_NE(sum.message.find("a general actor: trained on K in [2, 4]"), std::string::npos)
+      << sum.message;
+  EXPECT_EQ(sum.iterations, 0);
+  env::Env e(unseen.params, unseen.city, unseen.model);
+  const auto real = env::make_realization(unseen.params, unseen.city, 0);
+  const auto run = env::rollout(e, real, s->episode(unseen, real).policy);
+  EXPECT_GT(run.trajectory.size(), 1u);
+  // Outside its ranges (K = 5): not used; the solver trains instead (one episode here).
+  auto q = small();
+  q.gts.count = 5;
+  const env::World outside(q);
+  auto s2 = solver({{"episodes", "1"}});
+  EXPECT_EQ(s2->prepare(outside, harness::Budget()).message.find("shipped"), std::string::npos);
+  // Asked for by name outside its ranges: refused with the reason, before any run.
+  auto s3 = solver({{"checkpoint", file}});
+  const auto why = s3->preflight(outside);
+  EXPECT_NE(why.find("outside the ranges it was trained on: gts.count = 5, trained on [2, 4]"),
+            std::string::npos)
+      << why;
+  EXPECT_THROW(s3->prepare(outside, harness::Budget()), std::runtime_error);
+  EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
+}
