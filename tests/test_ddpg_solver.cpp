@@ -72,25 +72,30 @@ TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
 // 21/25 at 58.6 s; random actions 1/25, greedy 25/25 at 33.1 s. So the test asserts what held
 // on both: more successes and a median mission under 0.75 of the paper profile's. Small
 // networks (64 wide, batch 64) keep it to seconds.
-TEST(DdpgSolver, DefaultProfileLearnsWhereThePaperProfileDoesNot) {
+// K = 6 in a 500 m area, 600 episodes with 64-wide networks: the default profile completes
+// (nearly) every mission and flies them faster than the paper profile, which in this small world
+// also learns to complete most of them (measured: 25 against 22 of 25, median 30.2 s against
+// 37.7 s); random actions complete about 1.
+TEST(DdpgSolver, DefaultProfileLearnsBetterThanThePaperProfile) {
   harness::CompareConfig cfg;
   cfg.scenarios = {scenario::parse_scenario(
       "[city]\narea_m = 500.0\nbuildings_per_km2 = 16.0\n[gts]\ncount = 6\n", "six")};
   cfg.scenario_labels = {"six"};
-  const std::string common = ":episodes=300:hidden=64:batch=64:warmup=500:cache_dir=:models_dir=:progress=false";
+  const std::string common = ":episodes=600:hidden=64:batch=64:warmup=500:cache_dir=:models_dir=:progress=false";
   cfg.solvers = harness::parse_solver_list("ddpg" + common + ",ddpg:profile=paper" + common + ",random");
   cfg.realizations = 25;
   cfg.jobs = 1;
   cfg.progress = false;
   const auto r = harness::run_compare(cfg);
   ASSERT_EQ(r.summary.size(), 3u);
-  EXPECT_GE(r.summary[0].successes, 15) << "default profile";
-  EXPECT_GE(r.summary[0].successes, r.summary[1].successes) << "against the paper profile";
-  if (r.summary[1].successes > 0)
-    EXPECT_LT(r.summary[0].time_median, 0.75 * r.summary[1].time_median)
-        << r.summary[0].time_median << " s against the paper profile's "
-        << r.summary[1].time_median << " s";
-  EXPECT_GE(r.summary[0].successes, r.summary[2].successes + 12) << "against random";
+  const auto& def = r.summary[0];
+  const auto& paper = r.summary[1];
+  EXPECT_GE(def.successes, 23) << "default profile";
+  EXPECT_GE(def.successes, paper.successes) << "against the paper profile";
+  if (paper.successes > 0)
+    EXPECT_LT(def.time_median, 0.9 * paper.time_median)
+        << def.time_median << " s against the paper profile's " << paper.time_median << " s";
+  EXPECT_GE(def.successes, r.summary[2].successes + 15) << "against random";
 }
 
 TEST(DdpgTrainer, SameSeedsSameTrainingBitForBit) {
@@ -342,6 +347,8 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   EXPECT_EQ(def->options().to_json()["profile"], "tdctm");
   EXPECT_EQ(def->options().to_json()["state"], "nearest");
   EXPECT_EQ(def->options().to_json()["action"], "cartesian");
+  EXPECT_EQ(def->options().to_json()["stall"], 10);
+  EXPECT_EQ(j["stall"], 0);
   for (const auto& order :
        {std::vector<std::pair<std::string, std::string>>{{"gamma", "0.9"}, {"profile", "paper"}},
         std::vector<std::pair<std::string, std::string>>{{"profile", "paper"}, {"gamma", "0.9"}}}) {
@@ -352,7 +359,8 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   // The paper profile's training identity is the one files had before profiles existed.
   const env::World w(small());
   const auto id = ddpg::Trainer(w, ddpg::TrainOptions{}, 1).identity();
-  for (const char* k : {"state", "action", "shaping", "noise_min", "envs", "pitch_noise", "nearest"})
+  for (const char* k : {"state", "action", "shaping", "noise_min", "envs", "pitch_noise", "nearest",
+                        "stall", "general"})
     EXPECT_FALSE(id.contains(k)) << k;
 }
 

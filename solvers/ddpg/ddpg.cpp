@@ -118,7 +118,7 @@ class Ddpg final : public Solver {
       std::string paper, tdctm;
     };
     static const Value kProfile[] = {
-        {"state", "paper", "nearest"},     {"nearest", "8", "8"},            {"stall", "0", "0"},
+        {"state", "paper", "nearest"},     {"nearest", "8", "8"},            {"stall", "0", "10"},
         {"action", "polar", "cartesian"},  {"vertical_scale", "0.5", "0.5"},
         {"reward", "paper", "time"},       {"shaping", "0", "1"},
         {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
