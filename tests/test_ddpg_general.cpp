@@ -41,8 +41,9 @@ ddpg::TrainOptions general_training(int episodes) {
   o.agent.batch_size = 16;
   o.learner.state = ddpg::StateKind::kNearest;
   o.learner.action = ddpg::ActionKind::kCartesian;
-  o.learner.nearest =
-      harness::registry().create({"ddpg", {}})->options().to_json()["nearest"].get<int>();
+  const auto def = harness::registry().create({"ddpg", {}})->options().to_json();
+  o.learner.nearest = def["nearest"].get<int>();
+  o.learner.stall = def["stall"].get<int>();
   o.general = general(2, 4, {"paper", "urban"});
   return o;
 }

@@ -267,7 +267,9 @@ TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptions
   // The default profile's state and action definition, so that its network fits.
   o.learner.state = ddpg::StateKind::kNearest;
   o.learner.action = ddpg::ActionKind::kCartesian;
-  o.learner.nearest = harness::registry().create({"ddpg", {}})->options().to_json()["nearest"].get<int>();
+  const auto def = harness::registry().create({"ddpg", {}})->options().to_json();
+  o.learner.nearest = def["nearest"].get<int>();
+  o.learner.stall = def["stall"].get<int>();
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), dir, false);
   const auto models = dir + "/models";

@@ -196,6 +196,12 @@ nlohmann::json general_ranges(const GeneralOptions& g, const scenario::Params& b
 }
 
 std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p) {
+  auto num = [](double v) {  // the shortest text that reads back as v
+    std::ostringstream o;
+    o.precision(15);
+    o << v;
+    return o.str();
+  };
   try {
     if (scenario::world_class_hash(p) != ranges.at("class").get<std::string>())
       return "another class of worlds: the channel, UAV, MDP, area or file size differ from "
@@ -210,7 +216,7 @@ std::string general_mismatch(const nlohmann::json& ranges, const scenario::Param
     for (const auto& g : p.gts.given)
       if (g.file_size_bits != 0 && g.file_size_bits != p.gts.file_size_bits)
         return "gts.file (" + g.where + "): a GT with its own file size; trained on " +
-               std::to_string(p.gts.file_size_bits) + " bits for every GT";
+               num(p.gts.file_size_bits) + " bits for every GT";
     std::string names;
     for (const auto& c : ranges.at("cities")) {
       names += (names.empty() ? "" : ", ") + c.at("preset").get<std::string>();
@@ -223,11 +229,10 @@ std::string general_mismatch(const nlohmann::json& ranges, const scenario::Param
         return "";
     }
     return "city generator of preset \"" + p.preset + "\" (built_fraction " +
-           std::to_string(p.city.built_fraction) + ", buildings_per_km2 " +
-           std::to_string(p.city.buildings_per_km2) + ", heights " +
-           std::to_string(p.city.height_scale_m) + " in [" + std::to_string(p.city.height_min_m) +
-           ", " + std::to_string(p.city.height_max_m) + "], " + scenario::to_string(p.city.layout) +
-           "): trained on the cities of " + names;
+           num(p.city.built_fraction) + ", buildings_per_km2 " + num(p.city.buildings_per_km2) +
+           ", height_scale_m " + num(p.city.height_scale_m) + ", heights in [" +
+           num(p.city.height_min_m) + ", " + num(p.city.height_max_m) + "] m, layout " +
+           scenario::to_string(p.city.layout) + "): trained on the cities of " + names;
   } catch (const nlohmann::json::exception& e) {
     return std::string("malformed ranges of a general actor: ") + e.what();
   }
