@@ -351,6 +351,15 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   EXPECT_EQ(def->options().to_json()["action"], "cartesian");
   EXPECT_EQ(def->options().to_json()["stall"], 10);
   EXPECT_EQ(j["stall"], 0);
+  // The paper's state has no stall feature: the profile's value lapses with state=paper, an
+  // explicit one is refused by name.
+  EXPECT_EQ(harness::registry().create({"ddpg", {{"state", "paper"}}})->validate_options(), "");
+  try {
+    harness::registry().create({"ddpg", {{"state", "paper"}, {"stall", "5"}}});
+    ADD_FAILURE() << "state=paper:stall=5 accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("stall = 5 needs state=nearest"), std::string::npos) << e.what();
+  }
   for (const auto& order :
        {std::vector<std::pair<std::string, std::string>>{{"gamma", "0.9"}, {"profile", "paper"}},
         std::vector<std::pair<std::string, std::string>>{{"profile", "paper"}, {"gamma", "0.9"}}}) {

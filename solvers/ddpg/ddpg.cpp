@@ -350,6 +350,9 @@ class Ddpg final : public Solver {
     l.state = state_ == "nearest" ? ddpg::StateKind::kNearest
               : state_ == "gts"   ? ddpg::StateKind::kGts
                                   : ddpg::StateKind::kPaper;
+    // The paper's state has no stall feature: the profile's stall value lapses with it (an
+    // explicit stall=N with state=paper is refused by LearnerOptions::is_valid).
+    if (l.state == ddpg::StateKind::kPaper && !set_.was_set("stall")) l.stall = 0;
     l.action = action_ == "cartesian" ? ddpg::ActionKind::kCartesian : ddpg::ActionKind::kPolar;
     l.reward = reward_ == "time" ? ddpg::RewardKind::kTime : ddpg::RewardKind::kPaper;
     l.potential = potential_ == "tour" ? ddpg::PotentialKind::kTour : ddpg::PotentialKind::kNearest;
