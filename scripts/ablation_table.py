@@ -37,9 +37,8 @@ def main():
     L = ["# DDPG ablation (issue 12)\n",
          "Written by `scripts/ablation` (through `scripts/ablation_table.py`); do not edit by hand.\n",
          "Each row trains the default profile (`ddpg`, options in `tdctm solvers`), or the same "
-         "with one of its changes beyond the paper taken back to the paper's value (`nearest=8`: "
-         "the state's GT count of the session-5 profile, the one change since; the paper's state has "
-         "no such count), for the same "
+         "with one of its changes beyond the paper taken back to the paper's value (`state=paper` "
+         "also drops the stall feature, which that state does not have), for the same "
          "number of episodes (fewer than the profile's own, to fit the machine; the paper profile's "
          "row is its own training of results/, with its episode count), seed 1, then evaluates the noise-free actor on the 25 realizations of "
          "`tdctm compare` (the starts and fading every solver meets). Mission time is the mean "
