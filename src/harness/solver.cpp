@@ -115,8 +115,8 @@ std::string OptionSet::help() const {
       os << "  {";
       for (size_t i = 0; i < e.allowed.size(); ++i) os << (i ? "|" : "") << e.allowed[i];
       os << "}";
-    } else if (!std::holds_alternative<bool*>(e.ptr)) {
-      os << "  [" << fmt(e.lo) << ", " << fmt(e.hi) << "]";
+    } else if (!std::holds_alternative<bool*>(e.ptr) && !std::holds_alternative<std::string*>(e.ptr)) {
+      os << "  [" << fmt(e.lo) << ", " << fmt(e.hi) << "]";  // free text has no range
     }
     os << "\n      " << e.help << "\n";
   }
