@@ -387,45 +387,37 @@ class Ddpg final : public Solver {
            o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs &&
            final_init_ == def.final_init_ && pitch_noise_ == def.pitch_noise_;
   }
-  // The shipped actor of this world with this state and action definition (first by name if
-  // several), or "".
-  std::string shipped_for_world(const std::string& world_hash, const nlohmann::json& id) const {
+  // The first shipped actor (by name) whose file name starts with `prefix` and whose header
+  // `accept` takes; unreadable files are no candidates (a file asked for by name is refused
+  // loudly elsewhere). "" if none.
+  template <class Accept>
+  std::string first_shipped(const std::string& prefix, Accept accept) const {
     std::error_code ec;
     std::vector<std::string> found;
     for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
-      const auto name = e.path().filename().string();
-      if (name.rfind(world_hash + "-", 0) == 0 && e.path().extension() == ".actor") {
-        try {
-          if (!ddpg::definition_mismatch(load_actor_header(e.path().string()), id).empty()) continue;
-        } catch (const std::runtime_error&) {
-          continue;  // unreadable: not a candidate (a file asked for by name is refused loudly)
-        }
-        found.push_back(e.path().string());
+      if (e.path().filename().string().rfind(prefix, 0) != 0 || e.path().extension() != ".actor")
+        continue;
+      try {
+        if (accept(load_actor_header(e.path().string()))) found.push_back(e.path().string());
+      } catch (const std::runtime_error&) {
       }
     }
     std::sort(found.begin(), found.end());
     return found.empty() ? "" : found.front();
   }
+  // The shipped actor of this world with this state and action definition, or "".
+  std::string shipped_for_world(const std::string& world_hash, const nlohmann::json& id) const {
+    return first_shipped(world_hash + "-", [&](const nlohmann::json& h) {
+      return ddpg::definition_mismatch(h, id).empty();
+    });
+  }
   // A shipped general actor (file "general-CLASS-*.actor") of this state and action definition
-  // whose ranges hold the scenario (first by name if several), or "".
+  // whose ranges hold the scenario, or "".
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
-    std::error_code ec;
-    std::vector<std::string> found;
-    const std::string prefix = "general-" + scenario::world_class_hash(p) + "-";
-    for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
-      const auto name = e.path().filename().string();
-      if (name.rfind(prefix, 0) != 0 || e.path().extension() != ".actor") continue;
-      try {
-        const auto h = load_actor_header(e.path().string());
-        if (!h.contains("general") || !ddpg::general_mismatch(h["general"], p).empty()) continue;
-        if (!ddpg::definition_mismatch(h, id).empty()) continue;
-      } catch (const std::runtime_error&) {
-        continue;
-      }
-      found.push_back(e.path().string());
-    }
-    std::sort(found.begin(), found.end());
-    return found.empty() ? "" : found.front();
+    return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
+      return h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
+             ddpg::definition_mismatch(h, id).empty();
+    });
   }
   static std::string describe_ranges(const nlohmann::json& r) {
     std::string cities;

@@ -269,10 +269,7 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
                                   std::to_string(g.k_max) + ", allowed: 1 <= k_min <= k_max");
     if (g.cities.empty()) throw std::invalid_argument("general: no city preset to train on");
     if (o_.demos > 0) throw std::invalid_argument("general=true: demos are not supported");
-    for (const auto& c : g.cities) {
-      scenario::Params q = world.params;
-      scenario::apply_preset(q, c);  // throws for an unknown preset, naming the allowed ones
-    }
+    // general_ranges applies each preset: an unknown one throws, naming the allowed ones.
     if (const auto m = general_mismatch(general_ranges(g, world.params), world.params); !m.empty())
       throw std::invalid_argument("general=true: the scenario lies outside the ranges it trains "
                                   "on (" + m + ")");

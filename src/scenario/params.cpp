@@ -137,30 +137,30 @@ std::string hash_text(const Params& p, HashOf what) {
     // positions (what a general policy's ranges name instead).
     add("gts.file_size_bits", exact(p.gts.file_size_bits));
   } else {
-  add("city.built_fraction", exact(c.built_fraction));
-  add("city.buildings_per_km2", exact(c.buildings_per_km2));
-  add("city.height_scale_m", exact(c.height_scale_m));
-  add("city.height_min_m", exact(c.height_min_m));
-  add("city.height_max_m", exact(c.height_max_m));
-  add("city.layout", to_string(c.layout));
-  add("city.seed", std::to_string(c.seed));
-  add("gts.count", std::to_string(p.gts.count));
-  add("gts.file_size_bits", exact(p.gts.file_size_bits));
-  add("gts.seed", std::to_string(p.gts.seed));
-  // The user's world files by content (not by name: a moved file is the same world); absent
-  // from the text without them, so that every generated world keeps its hash.
-  if (!c.file.empty()) {
-    std::string v = std::to_string(c.buildings.size());
-    for (const auto& b : c.buildings)
-      for (double x : {b.x0, b.y0, b.x1, b.y1, b.h}) (v += ',') += exact(x);
-    add("city.buildings", v);
-  }
-  if (!p.gts.file.empty()) {
-    std::string v = std::to_string(p.gts.given.size());
-    for (const auto& g : p.gts.given)
-      for (double x : {g.x, g.y, g.file_size_bits}) (v += ',') += exact(x);
-    add("gts.given", v);
-  }
+    add("city.built_fraction", exact(c.built_fraction));
+    add("city.buildings_per_km2", exact(c.buildings_per_km2));
+    add("city.height_scale_m", exact(c.height_scale_m));
+    add("city.height_min_m", exact(c.height_min_m));
+    add("city.height_max_m", exact(c.height_max_m));
+    add("city.layout", to_string(c.layout));
+    add("city.seed", std::to_string(c.seed));
+    add("gts.count", std::to_string(p.gts.count));
+    add("gts.file_size_bits", exact(p.gts.file_size_bits));
+    add("gts.seed", std::to_string(p.gts.seed));
+    // The user's world files by content (not by name: a moved file is the same world); absent
+    // from the text without them, so that every generated world keeps its hash.
+    if (!c.file.empty()) {
+      std::string v = std::to_string(c.buildings.size());
+      for (const auto& b : c.buildings)
+        for (double x : {b.x0, b.y0, b.x1, b.y1, b.h}) (v += ',') += exact(x);
+      add("city.buildings", v);
+    }
+    if (!p.gts.file.empty()) {
+      std::string v = std::to_string(p.gts.given.size());
+      for (const auto& g : p.gts.given)
+        for (double x : {g.x, g.y, g.file_size_bits}) (v += ',') += exact(x);
+      add("gts.given", v);
+    }
   }
   add("channel.carrier_hz", exact(ch.carrier_hz));
   add("channel.eta_los_db", exact(ch.eta_los_db));
