@@ -1,7 +1,10 @@
 // End-to-end tests of the tdctm binary: outputs and the refusal of bad input.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
 
 #include "test_util.hpp"
 
@@ -118,4 +121,24 @@ TEST(Cli, MalformedActionFiles) {
     EXPECT_EQ(r.code, 2) << c.text;
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
   }
+}
+
+// The sanitizer preset leaves out the learning statistics by test name (they take minutes under
+// ASan); a renamed test would silently fall back in and time out. Each name alternative of the
+// exclusion must still name a TEST in tests/.
+TEST(Cli, SanitizerPresetExcludesOnlyTestsThatExist) {
+  const auto presets = nlohmann::json::parse(tdctm::test::slurp(TDCTM_SOURCE_DIR "/CMakePresets.json"));
+  std::string pattern;
+  for (const auto& t : presets["testPresets"])
+    if (t["name"] == "asan") pattern = t["filter"]["exclude"]["name"].get<std::string>();
+  ASSERT_FALSE(pattern.empty());
+  std::string sources;
+  for (const auto& f : std::filesystem::directory_iterator(TDCTM_SOURCE_DIR "/tests"))
+    if (f.path().extension() == ".cpp") sources += tdctm::test::slurp(f.path().string());
+  std::stringstream alternatives(pattern);
+  int n = 0;
+  for (std::string alt; std::getline(alternatives, alt, '|'); ++n)
+    EXPECT_TRUE(std::regex_search(sources, std::regex("TEST\\(\\w+, \\w*" + alt + "\\w*\\)")))
+        << "'" << alt << "' in CMakePresets.json (asan exclude) names no test";
+  EXPECT_GE(n, 2);
 }
