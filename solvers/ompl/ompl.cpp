@@ -37,6 +37,7 @@
 #include <ompl/util/Console.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -49,6 +50,7 @@
 #include "tdctm/plan/follower.hpp"
 #include "tdctm/plan/hover.hpp"
 #include "tdctm/plan/obstacles.hpp"
+#include "tdctm/util/rng.hpp"
 
 namespace tdctm::harness {
 
@@ -120,6 +122,17 @@ struct OmplOptions {
   // none | ipopt | nlopt | nlopt_cobyla | ceres. The solvers ompl+ipopt, ompl+nlopt and
   // ompl+ceres are this solver with refine set.
   std::string refine = "none";
+  // Replan during the flight (worlds whose buildings all stay below the flight band): at each
+  // step where the GTs served differ from the los_only prediction of the route being flown (a
+  // GT woken early by a good fading draw, or left asleep at its hover point by a bad one), plan
+  // the GTs still unserved from where the UAV is (HoverPlanner::plan from that state, with
+  // replan_ils perturbations) and fly that route if its los_only flight from here ends sooner
+  // than the current route's. Measured in README (issue 13).
+  bool replan = true;
+  int replan_ils = 100;
+  // Flights of each route sampled in the channel's fading model to choose between the current
+  // route and the replanned one (the lower mean wins); 0 = compare their los_only flights.
+  int replan_samples = 64;
 
   // Every field against its range, naming the field (the OptionSet checks the same ranges for
   // values set by name; this also covers a struct filled in code).
@@ -143,7 +156,9 @@ struct OmplOptions {
           range("ils_iterations", ils_iterations, 0, 1000000),
           range("ils_remove_max", ils_remove_max, 1, 1000),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
-          range("visible_tries", visible_tries, 0, 1000000)})
+          range("visible_tries", visible_tries, 0, 1000000),
+          range("replan_ils", replan_ils, 0, 1000000),
+          range("replan_samples", replan_samples, 0, 100000)})
       if (!e.empty()) return e;
     if (deep_margin_db > 0 && deep_margin_db <= snr_margin_db)
       return "ompl option deep_margin_db = " + std::to_string(deep_margin_db) +
@@ -271,6 +286,12 @@ class Ompl final : public Solver {
     set_.add("straight", &o.straight, "skip OMPL when a straight segment reaches the goal");
     set_.add("landing", &o.landing,
              "land each straight leg where whole steps + hover + the way on are least");
+    set_.add("replan", &o.replan,
+             "replan from the UAV's state when the GTs served differ from the prediction "
+             "(worlds without buildings in the flight band)");
+    set_.add("replan_ils", &o.replan_ils, 0, 1000000, "perturbations of each replan's hover plan");
+    set_.add("replan_samples", &o.replan_samples, 0, 100000,
+             "fading samples of the current and the replanned route (0 = los_only flights)");
     set_.add("refine", &o.refine, {"none", "ipopt", "nlopt", "nlopt_cobyla", "ceres"},
              "refine the hover points with this backend before planning the legs");
   }
@@ -356,103 +377,8 @@ class Ompl final : public Solver {
                  {"cost_before_s", res.cost_before_s}, {"cost_after_s", res.cost_after_s},
                  {"repaired", res.repaired},     {"kept_near_buildings", kept}};
     }
-    struct Planned {
-      plan::Route route;
-      std::vector<Leg> legs;
-      int replanned = 0;
-      plan::LosFlight sim;
-    };
-    auto plan_route = [&](const plan::HoverPlan& hp) {
-      plan::Route route;
-      std::vector<Leg> legs;
-      Vec3 pos = r.start;
-      std::vector<char> served(w.city.gt_count(), 0);
-      if (!obs_->point_free(pos)) {
-        if (auto e = escape(w, pos)) {
-          route.push_back({*e, {}});
-          pos = *e;
-        }
-      }
-      // The route's tail of the previous hover point: [first index, end) and whether it can be
-      // skipped (tagged), for the fan test against the next leg's first waypoint.
-      int prev_first = -1, prev_end = -1, replanned = 0;
-      bool prev_tagged = false;
-      Vec3 prev_from;  // where the UAV starts the previous hover waypoint's last segment
-      auto unserved = [&](const plan::HoverPoint& h) {
-        std::vector<int> out;
-        for (int k : h.gts)
-          if (!served[k]) out.push_back(k);
-        return out;
-      };
-      for (size_t hi = 0; hi < hp.points.size(); ++hi) {
-        const auto& h = hp.points[hi];
-        std::vector<int> gts = unserved(h);
-        if (gts.empty()) continue;
-        Vec3 target = h.position;
-        if (o_.landing && !energy && obs_->segment_free(pos, target)) {
-          // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
-          const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
-          double cost = 0;
-          const int c = hover_->landing(
-              pos, gts, next, [&](const Vec3& q) { return obs_->segment_free(pos, q); }, &cost);
-          if (c >= 0 && cost < hover_->landing_cost(pos, gts, next, target) - 1e-9)
-            target = hover_->candidate(c);
-        }
-        Leg leg = plan_leg(w, pos, gts, target);
-        if (!leg.ok) {
-          legs.push_back(std::move(leg));
-          continue;
-        }
-        // Where buildings reach the band, check where the follower may leave the previous hover
-        // waypoint c for this leg's first point. Skippable c: from any point of its incoming
-        // segment and of its fallback hops; if that fails, c is always flown, the leg starts at c
-        // (re-planned unless c sees its first point), and the fallbacks return to c.
-        if (!obs_->empty() && prev_first >= 0) {
-          if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
-            route[prev_first].gts.clear();
-            prev_tagged = false;
-            const auto f = plan::fly_los_only(w, r.start, route, prev_first, cruise);
-            pos = f.position;
-            served = f.served;
-            gts = unserved(h);
-            if (gts.empty()) continue;
-            if (!obs_->segment_free(pos, leg.path.front())) {
-              ++replanned;
-              leg = plan_leg(w, pos, gts, h.position);
-              if (!leg.ok) {
-                legs.push_back(std::move(leg));
-                continue;
-              }
-            }
-          }
-          if (!prev_tagged && prev_end > prev_first + 1) {
-            // After the fallbacks (used only if a GT stayed asleep at c), back to c, whence the
-            // leg starts; a waypoint where the UAV already is costs no step.
-            const Vec3 c = route[prev_first].position;
-            int keep = prev_end;
-            while (keep > prev_first + 1 && !obs_->segment_free(route[keep - 1].position, c)) --keep;
-            route.erase(route.begin() + keep, route.begin() + prev_end);
-            if (keep > prev_first + 1) route.push_back({c, {}});
-            prev_end = static_cast<int>(route.size());
-          }
-        }
-        for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
-        prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
-        prev_first = static_cast<int>(route.size());
-        route.push_back({leg.path.back(), gts});
-        for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
-        prev_end = static_cast<int>(route.size());
-        prev_tagged = true;
-        legs.push_back(std::move(leg));
-        const auto f = plan::fly_los_only(w, r.start, route, prev_end - 1, cruise);
-        pos = f.position;
-        served = f.served;
-        if (f.done) break;
-      }
-      const auto sim = plan::fly_los_only(w, r.start, route, -1, cruise);
-      return Planned{std::move(route), std::move(legs), replanned, sim};
-    };
-    Planned best = plan_route(hp_plain);
+    const plan::LosStart from0{r.start, {}, 0};
+    Planned best = plan_route(w, from0, hp_plain);
     // The search's plan is cheaper by its own measure (straight-line flight), but where legs
     // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
     // 209.6 s against 203.2 s without the search): the route of the plan without the search is
@@ -460,7 +386,7 @@ class Ompl final : public Solver {
     nlohmann::json searched = nullptr, plan_info = hp.to_json();
     if (o_.ils_iterations > 0 && !obs_->empty()) {
       const auto hp_local = hover_->plan(r.start, 0);
-      Planned alt = plan_route(hp_local);
+      Planned alt = plan_route(w, from0, hp_local);
       const bool keep = alt.sim.served_count > best.sim.served_count ||
                         (alt.sim.served_count == best.sim.served_count &&
                          flown(alt.sim) < flown(best.sim));
@@ -476,7 +402,7 @@ class Ompl final : public Solver {
     if (!refined.is_null()) {
       // Keep the refined plan only if the los_only flight of it is no slower: the refinement's
       // model serves GTs at the points only, while the environment serves them en route.
-      Planned alt = plan_route(hp);
+      Planned alt = plan_route(w, from0, hp);
       refined_info["flown_before_s"] = best.sim.mission_time_s;
       refined_info["flown_after_s"] = alt.sim.mission_time_s;
       refined_info["kept"] = alt.sim.served_count >= best.sim.served_count &&
@@ -521,7 +447,10 @@ class Ompl final : public Solver {
                  {"flight_m", sim.flight_m},
                  {"violations", sim.violations}}},
                {"plan_s", ep.plan_s}};
-    ep.policy = plan::follow_route(std::move(route), std::numeric_limits<double>::quiet_NaN(), cruise);
+    if (o_.replan && obs_->empty())
+      ep.policy = replanning(w, std::move(route), sim.served_by_step);
+    else
+      ep.policy = plan::follow_route(std::move(route), std::numeric_limits<double>::quiet_NaN(), cruise);
     return ep;
   }
 
@@ -608,6 +537,173 @@ class Ompl final : public Solver {
           used.push_back(*d), last = *d;
         }
     return out;
+  }
+
+  struct Planned {
+    plan::Route route;
+    std::vector<Leg> legs;
+    int replanned = 0;
+    plan::LosFlight sim;
+  };
+  // The route of a hover plan from a mission's state (the start, or a state under way): legs,
+  // fallback waypoints, and its los_only flight.
+  Planned plan_route(const env::World& w, const plan::LosStart& from,
+                     const plan::HoverPlan& hp) const {
+    const bool energy = o_.objective == "energy";
+    const double cruise = hover_->cruise_mps();
+    plan::Route route;
+    std::vector<Leg> legs;
+    Vec3 pos = from.position;
+    std::vector<char> served = from.served;
+    served.resize(w.city.gt_count(), 0);
+    if (!obs_->point_free(pos)) {
+      if (auto e = escape(w, pos)) {
+        route.push_back({*e, {}});
+        pos = *e;
+      }
+    }
+    // The route's tail of the previous hover point: [first index, end) and whether it can be
+    // skipped (tagged), for the fan test against the next leg's first waypoint.
+    int prev_first = -1, prev_end = -1, replanned = 0;
+    bool prev_tagged = false;
+    Vec3 prev_from;  // where the UAV starts the previous hover waypoint's last segment
+    auto unserved = [&](const plan::HoverPoint& h) {
+      std::vector<int> out;
+      for (int k : h.gts)
+        if (!served[k]) out.push_back(k);
+      return out;
+    };
+    for (size_t hi = 0; hi < hp.points.size(); ++hi) {
+      const auto& h = hp.points[hi];
+      std::vector<int> gts = unserved(h);
+      if (gts.empty()) continue;
+      Vec3 target = h.position;
+      if (o_.landing && !energy && obs_->segment_free(pos, target)) {
+        // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
+        const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
+        double cost = 0;
+        const int c = hover_->landing(
+            pos, gts, next, [&](const Vec3& q) { return obs_->segment_free(pos, q); }, &cost);
+        if (c >= 0 && cost < hover_->landing_cost(pos, gts, next, target) - 1e-9)
+          target = hover_->candidate(c);
+      }
+      Leg leg = plan_leg(w, pos, gts, target);
+      if (!leg.ok) {
+        legs.push_back(std::move(leg));
+        continue;
+      }
+      // Where buildings reach the band, check where the follower may leave the previous hover
+      // waypoint c for this leg's first point. Skippable c: from any point of its incoming
+      // segment and of its fallback hops; if that fails, c is always flown, the leg starts at c
+      // (re-planned unless c sees its first point), and the fallbacks return to c.
+      if (!obs_->empty() && prev_first >= 0) {
+        if (prev_tagged && !tail_safe(route, prev_first, prev_end, prev_from, leg.path.front())) {
+          route[prev_first].gts.clear();
+          prev_tagged = false;
+          const auto f = plan::fly_los_only(w, from, route, prev_first, cruise);
+          pos = f.position;
+          served = f.served;
+          gts = unserved(h);
+          if (gts.empty()) continue;
+          if (!obs_->segment_free(pos, leg.path.front())) {
+            ++replanned;
+            leg = plan_leg(w, pos, gts, h.position);
+            if (!leg.ok) {
+              legs.push_back(std::move(leg));
+              continue;
+            }
+          }
+        }
+        if (!prev_tagged && prev_end > prev_first + 1) {
+          // After the fallbacks (used only if a GT stayed asleep at c), back to c, whence the
+          // leg starts; a waypoint where the UAV already is costs no step.
+          const Vec3 c = route[prev_first].position;
+          int keep = prev_end;
+          while (keep > prev_first + 1 && !obs_->segment_free(route[keep - 1].position, c)) --keep;
+          route.erase(route.begin() + keep, route.begin() + prev_end);
+          if (keep > prev_first + 1) route.push_back({c, {}});
+          prev_end = static_cast<int>(route.size());
+        }
+      }
+      for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
+      prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
+      prev_first = static_cast<int>(route.size());
+      route.push_back({leg.path.back(), gts});
+      for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
+      prev_end = static_cast<int>(route.size());
+      prev_tagged = true;
+      legs.push_back(std::move(leg));
+      const auto f = plan::fly_los_only(w, from, route, prev_end - 1, cruise);
+      pos = f.position;
+      served = f.served;
+      if (f.done) break;
+    }
+    const auto sim = plan::fly_los_only(w, from, route, -1, cruise);
+    return Planned{std::move(route), std::move(legs), replanned, sim};
+  
+  }
+
+  // The follower of `route`, replanning (OmplOptions::replan) at every step where the count of
+  // GTs served differs from `predicted` (the los_only flight's count after each step): until
+  // then a rician flight is at the positions of the los_only one, since the follower's actions
+  // depend only on the position and the GTs served.
+  env::Policy replanning(const env::World& w, plan::Route route, std::vector<int> predicted) const {
+    struct Live {
+      plan::Route route;
+      size_t next = 0;  // the follower's waypoint, mirrored (its skip rule)
+      env::Policy follow;
+      std::vector<int> predicted;
+      int base = 0;  // the step at which the route began
+    };
+    const double cruise = hover_->cruise_mps();
+    auto st = std::make_shared<Live>();
+    st->follow = plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise);
+    st->route = std::move(route);
+    st->predicted = std::move(predicted);
+    return [this, &w, st, cruise](const env::Env& e) -> env::Action {
+      const Vec3 q = e.position();
+      auto& r = st->route;
+      while (st->next < r.size()) {
+        const auto& wp = r[st->next];
+        const bool all = !wp.gts.empty() && std::all_of(wp.gts.begin(), wp.gts.end(),
+                                                        [&](int k) { return e.served(k); });
+        if (!all && dist(q, wp.position) >= 1e-6) break;
+        ++st->next;
+      }
+      const int i = e.step_index() - st->base;
+      const bool deviated =
+          i > 0 && (i > static_cast<int>(st->predicted.size()) ||
+                    st->predicted[i - 1] != e.served_count());
+      if (deviated) {
+        plan::LosStart from{q, std::vector<char>(e.gt_count()), e.step_index()};
+        for (int k = 0; k < e.gt_count(); ++k) from.served[k] = e.served(k);
+        plan::Route rest(r.begin() + static_cast<std::ptrdiff_t>(st->next), r.end());
+        auto old = plan::fly_los_only(w, from, rest, -1, cruise);
+        Planned fresh = plan_route(w, from, hover_->plan(from, o_.replan_ils));
+        bool better = fresh.sim.served_count > old.served_count ||
+                      (fresh.sim.served_count == old.served_count &&
+                       fresh.sim.mission_time_s < old.mission_time_s - 1e-9);
+        if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
+          // Common seeds for both routes, drawn from the state (not the realization).
+          const std::uint64_t seed = util::hash_draw(
+              static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
+              std::bit_cast<std::uint64_t>(q.y));
+          better = plan::mean_flight_s(w, from, fresh.route, o_.replan_samples, seed, cruise) <
+                   plan::mean_flight_s(w, from, rest, o_.replan_samples, seed, cruise) - 1e-9;
+        }
+        if (better) {
+          rest = std::move(fresh.route);
+          old = std::move(fresh.sim);
+        }
+        st->route = std::move(rest);
+        st->next = 0;
+        st->predicted = std::move(old.served_by_step);
+        st->base = e.step_index();
+        st->follow =
+            plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(), cruise);
+      }
+      return st->follow(e);
+    };
   }
 
   Leg plan_leg(const env::World& w, const Vec3& from, const std::vector<int>& gts,

@@ -74,6 +74,21 @@ void Env::reset(const Realization& r) {
   write_observation();
 }
 
+void Env::reset(const Realization& r, std::span<const unsigned char> served, int n_done) {
+  if (static_cast<int>(served.size()) != k_)
+    throw std::invalid_argument("Env::reset: " + std::to_string(served.size()) +
+                                " served flags for " + std::to_string(k_) + " GTs");
+  if (n_done < 0 || n_done >= p_->mission.max_steps)
+    throw std::invalid_argument("Env::reset: steps done = " + std::to_string(n_done) +
+                                ", allowed [0, " + std::to_string(p_->mission.max_steps) + ")");
+  reset(r);
+  n_ = n_done;
+  for (int k = 0; k < k_; ++k) served_[k] = served[k] != 0;
+  served_count_ = static_cast<int>(std::count(served_.begin(), served_.end(), 1));
+  done_ = served_count_ == k_;
+  write_observation();
+}
+
 void Env::write_observation() {
   for (int k = 0; k < k_; ++k) {
     obs_[k] = broadcast_[k];
@@ -160,7 +175,7 @@ const StepInfo& Env::step(const Action& a) {
   info_.done = info_.success || n_ >= ms.max_steps;
   done_ = info_.done;
 
-  metrics_.steps = n_;
+  ++metrics_.steps;
   metrics_.mission_time_s += info_.duration_s;
   metrics_.hover_time_s += sr.hover_s;
   metrics_.energy_j += info_.energy_j;

@@ -292,6 +292,7 @@ struct HoverPlanner::Search {
   std::vector<int> stamp;
   int stamp_id = 0;
   TourOptions tour;  // the ordering of settle()
+  Bits want;         // the GTs to plan for (not served yet)
 
   // Memos of the search (a plan revisits the same GT sets, points and neighbours many times):
   // key = GT set as a bit mask, a candidate (or -1) and up to two positions.
@@ -345,7 +346,11 @@ struct HoverPlanner::Search {
         per_h(h.per_h_),
         ws(h.k_, h.w_->params.channel.antennas),
         stamp(h.candidate_count(), 0),
-        tour(h.o_.tour) {}
+        tour(h.o_.tour),
+        want(h.words_, 0) {
+    for (int k = 0; k < h.k_; ++k) want[k / 64] |= std::uint64_t{1} << (k % 64);
+  }
+  bool wanted(int k) const { return want[k / 64] >> (k % 64) & 1; }
 
   bool has(int c, int k) const { return hp.bits(c)[k / 64] >> (k % 64) & 1; }
   Vec3 at(const Pts& p, int i) const { return i < 0 ? start : p[i].position; }
@@ -365,7 +370,7 @@ struct HoverPlanner::Search {
     for (auto& h : p) {
       std::vector<int> mine;
       for (int k = 0; k < hp.k_; ++k)
-        if (has(h.candidate, k) && !(done[k / 64] >> (k % 64) & 1)) mine.push_back(k);
+        if (has(h.candidate, k) && wanted(k) && !(done[k / 64] >> (k % 64) & 1)) mine.push_back(k);
       for (int w = 0; w < hp.words_; ++w) done[w] |= hp.bits(h.candidate)[w];
       if (mine.empty()) continue;
       if (mine != h.gts) h.hover_s = hover_of(h.candidate, mine);
@@ -674,8 +679,15 @@ struct HoverPlanner::Search {
 };
 
 HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
+  return plan(LosStart{start, {}, 0}, ils_iterations);
+}
+
+HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
   if (ils_iterations < 0) ils_iterations = o_.ils_iterations;
+  const Vec3& start = from.position;
   Search s(*this, start);
+  for (size_t k = 0; k < from.served.size() && static_cast<int>(k) < k_; ++k)
+    if (from.served[k]) s.want[k / 64] &= ~(std::uint64_t{1} << (k % 64));
   std::vector<HoverPoint> best = cover_;
   HoverPlan out;
   out.rounds = s.improve(best, o_.improve_rounds);
@@ -687,7 +699,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
     if (!o_.ils_flown) return {model, model};
     Route route;
     for (const auto& h : p) route.push_back({h.position, h.gts});
-    const auto f = fly_los_only(*w_, start, route, -1, cruise_);
+    const auto f = fly_los_only(*w_, from, route, -1, cruise_);
     const double flown = o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
     return {1e9 * (k_ - f.served_count) + flown, model};
   };
@@ -709,7 +721,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
     // The GTs that no kept point's candidate serves (and some candidate does).
     Bits left(words_, 0);
     for (int k = 0; k < k_; ++k)
-      if (!by_gt_[k].empty()) left[k / 64] |= std::uint64_t{1} << (k % 64);
+      if (!by_gt_[k].empty() && s.wanted(k)) left[k / 64] |= std::uint64_t{1} << (k % 64);
     for (const auto& h : p)
       for (int w = 0; w < words_; ++w) left[w] &= ~bits(h.candidate)[w];
     s.recover(p, std::move(left));
@@ -737,15 +749,45 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
   }
   out.points = std::move(best);
   fill_totals(start, out);
+  std::erase_if(out.uncovered, [&](int k) { return !s.wanted(k); });
   return out;
 }
 
 LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& route, int stop_after,
                        double cruise_mps) {
+  return fly_los_only(w, LosStart{start, {}, 0}, route, stop_after, cruise_mps);
+}
+
+double mean_flight_s(const env::World& w, const LosStart& from, const Route& route, int samples,
+                     std::uint64_t seed, double cruise_mps) {
+  env::Env e(w.params, w.city, w.model);
+  std::vector<unsigned char> served(e.gt_count(), 0);
+  for (size_t k = 0; k < from.served.size() && k < served.size(); ++k) served[k] = from.served[k] != 0;
+  double sum = 0;
+  for (int s = 0; s < samples; ++s) {
+    env::Realization r;
+    r.start = from.position;
+    r.fading_seed = util::hash_draw(seed, 0x5a3e, static_cast<std::uint64_t>(s));
+    e.reset(r, served, from.steps_done);
+    auto policy = follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise_mps);
+    while (!e.done()) e.step(policy(e));
+    sum += e.metrics().mission_time_s;
+  }
+  return samples > 0 ? sum / samples : 0.0;
+}
+
+LosFlight fly_los_only(const env::World& w, const LosStart& from, const Route& route,
+                       int stop_after, double cruise_mps) {
   env::Env e(w.los_params, w.city, w.los_model);
   env::Realization r;
-  r.start = start;
-  e.reset(r);
+  r.start = from.position;
+  if (from.served.empty() && from.steps_done == 0) {
+    e.reset(r);
+  } else {
+    std::vector<unsigned char> served(e.gt_count(), 0);
+    for (size_t k = 0; k < from.served.size() && k < served.size(); ++k) served[k] = from.served[k] != 0;
+    e.reset(r, served, from.steps_done);
+  }
   auto policy = follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise_mps);
   size_t next = 0;  // the follower's waypoint index, mirrored
   LosFlight out;
@@ -767,6 +809,7 @@ LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& rout
       }
     }
     e.step(policy(e));
+    out.served_by_step.push_back(e.served_count());
   }
   out.position = e.position();
   out.served.resize(e.gt_count());

@@ -75,6 +75,13 @@ class Env {
   Env(const scenario::Params& p, const city::City& city, const channel::ChannelModel& model);
 
   void reset(const Realization& r);
+  // A mission resumed part-way, for planners' models (a replanning planner predicts the rest
+  // of a mission from where the UAV is): as reset(r), then the GTs with served[k] != 0 are
+  // served already and the next step is step n_done + 1 (so N_max still ends the episode).
+  // Metrics, the pheromone and the last service step count from here (0). Throws
+  // std::invalid_argument if served has not one entry per GT or n_done is outside
+  // [0, N_max).
+  void reset(const Realization& r, std::span<const unsigned char> served, int n_done);
   // Plays one step. The move is cancelled (a violation) unless admissible_move(position,
   // landing point) holds. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
   // infinite component throws std::invalid_argument (a caller error) and changes nothing. A

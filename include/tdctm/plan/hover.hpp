@@ -68,6 +68,14 @@ struct HoverOptions {
   std::string validate() const;  // empty = ok, else names the option, its value and range
 };
 
+// Where a los_only rollout starts: a position, the GTs served already (one flag per GT; empty
+// = none) and the steps already done (the rollout ends at N_max all the same).
+struct LosStart {
+  Vec3 position;
+  std::vector<char> served;
+  int steps_done = 0;
+};
+
 struct HoverPoint {
   Vec3 position;
   std::vector<int> gts;  // GTs this point is for (the first point of the order serving them)
@@ -105,6 +113,9 @@ class HoverPlanner {
   // The cover improved and ordered for this start. Thread-safe (const).
   // ils_iterations >= 0 overrides the option (0: the rounds of 3 only).
   HoverPlan plan(const Vec3& start, int ils_iterations = -1) const;
+  // The same for a mission under way: a plan for the GTs not yet served (from.served), scored
+  // from that state (a replanning planner's call).
+  HoverPlan plan(const LosStart& from, int ils_iterations = -1) const;
   // The cover, ordered for this start by the tour builder, not improved.
   HoverPlan ordered_cover(const Vec3& start) const;
 
@@ -159,7 +170,11 @@ struct LosFlight {
   int violations = 0;
   bool done = false;     // the episode ended (every GT served or N_max steps)
   bool stopped = false;  // stopped because the follower passed waypoint stop_after
+  // served_count after each step of this rollout (GTs served before it included): a rician
+  // flight of the same route meets the same positions until its count first differs.
+  std::vector<int> served_by_step;
 };
+
 
 // Plays follow_route(route) from start in the los_only environment of the world. With
 // stop_after >= 0, stops at the first step at which the follower has passed waypoint
@@ -168,5 +183,17 @@ struct LosFlight {
 LosFlight fly_los_only(const env::World& world, const Vec3& start, const Route& route,
                        int stop_after = -1,
                        double cruise_mps = std::numeric_limits<double>::quiet_NaN());
+// The same from a mission under way; times, distances and steps count from `from`.
+LosFlight fly_los_only(const env::World& world, const LosStart& from, const Route& route,
+                       int stop_after = -1,
+                       double cruise_mps = std::numeric_limits<double>::quiet_NaN());
+
+// The mean mission time (from `from`) of `samples` flights of the route with the shared
+// follower in the world's own fading model, with fading seeds drawn from `seed` (the
+// channel's statistics, never a realization's draws): how a route fares when GTs wake with
+// fading rather than at the los_only threshold. With los_only fading every sample is the same.
+double mean_flight_s(const env::World& world, const LosStart& from, const Route& route,
+                     int samples, std::uint64_t seed,
+                     double cruise_mps = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace tdctm::plan
