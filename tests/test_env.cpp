@@ -211,6 +211,53 @@ TEST(Env, SameSeedsSameRolloutDifferentFadingDifferent) {
   EXPECT_NE(a.hover_time_s, c.hover_time_s);
 }
 
+TEST(Env, ResetFromAStateUnderWayContinuesTheMission) {
+  // The rician mission played to step 12, then resumed in a second Env from (position, served,
+  // 12) with the same fading seed: the rest is the same step for step (fading is a function of
+  // seed, step and GT), and the resumed metrics count from the resumption.
+  auto p = scenario::load_scenario("");
+  World w(p, city::City(p));
+  const auto r = env::make_realization(p, w.city, 2);
+  auto action = [](int i) { return env::Action{15.0 + (i % 5), kPi / 2 + 0.2 * std::sin(i), 0.37 * i}; };
+  env::Env a(w.p, w.city, w.model), b(w.p, w.city, w.model);
+  a.reset(r);
+  int i = 0;
+  while (!a.done() && i < 12) a.step(action(++i));
+  ASSERT_FALSE(a.done());
+  ASSERT_GT(a.served_count(), 0);
+  const double time_at_12 = a.metrics().mission_time_s;
+  std::vector<unsigned char> served(a.gt_count());
+  for (int k = 0; k < a.gt_count(); ++k) served[k] = a.served(k);
+  auto from = r;
+  from.start = a.position();
+  b.reset(from, served, 12);
+  EXPECT_EQ(b.step_index(), 12);
+  EXPECT_EQ(b.served_count(), a.served_count());
+  EXPECT_EQ(b.metrics().mission_time_s, 0.0);
+  for (int k = 0; k < a.gt_count(); ++k) EXPECT_EQ(b.served(k), a.served(k)) << k;
+  while (!a.done()) {
+    ++i;
+    const auto& sa = a.step(action(i));
+    const auto& sb = b.step(action(i));
+    ASSERT_EQ(sa.position, sb.position) << "step " << i;
+    ASSERT_EQ(sa.hover_s, sb.hover_s) << "step " << i;
+    ASSERT_EQ(b.done(), a.done());
+  }
+  EXPECT_EQ(b.served_count(), a.served_count());
+  EXPECT_EQ(b.metrics().steps, a.metrics().steps - 12);
+  EXPECT_NEAR(b.metrics().mission_time_s, a.metrics().mission_time_s - time_at_12, 1e-9);
+  // Every GT served already: done at once. Wrong sizes and step counts are refused by name.
+  b.reset(from, std::vector<unsigned char>(a.gt_count(), 1), 5);
+  EXPECT_TRUE(b.done());
+  EXPECT_THROW(b.reset(from, std::vector<unsigned char>(3, 0), 0), std::invalid_argument);
+  try {
+    b.reset(from, served, p.mission.max_steps);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("steps done = 200"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Env, TrajectoryNamesEachServedGtOnceInTheStepThatServedIt) {
   auto p = scenario::load_scenario("");
   World w(p, city::City(p));

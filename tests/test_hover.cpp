@@ -77,6 +77,62 @@ TEST(Hover, CoverServesEveryGt) {
   }
 }
 
+TEST(Hover, FlightFromAStateUnderWayIsTheRestOfTheWholeFlight) {
+  auto p = params("paper", 25, 1);
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  const Coverage cov(w, coverage_options());
+  const HoverPlanner hp(w, cov);
+  const auto real = env::make_realization(p, w.city, 0);
+  const Route route = route_of(hp.plan(real.start, 0));
+  ASSERT_GE(route.size(), 4u);
+  const auto whole = fly_los_only(w, real.start, route);
+  ASSERT_EQ(whole.served_by_step.size(), static_cast<size_t>(whole.steps));
+  EXPECT_EQ(whole.served_by_step.back(), p.gts.count);
+  EXPECT_TRUE(std::is_sorted(whole.served_by_step.begin(), whole.served_by_step.end()));
+  const int stop = static_cast<int>(route.size()) / 2;
+  const auto part = fly_los_only(w, real.start, route, stop);
+  ASSERT_TRUE(part.stopped);
+  const LosStart from{part.position, part.served, part.steps};
+  const Route rest(route.begin() + stop + 1, route.end());
+  const auto tail = fly_los_only(w, from, rest);
+  EXPECT_EQ(part.steps + tail.steps, whole.steps);
+  EXPECT_NEAR(part.mission_time_s + tail.mission_time_s, whole.mission_time_s, 1e-9);
+  EXPECT_EQ(tail.served_count, p.gts.count);
+  EXPECT_EQ(tail.served_by_step.front() >= part.served_count, true);
+  // In the los_only mode every sampled flight is the los_only flight.
+  EXPECT_NEAR(mean_flight_s(w, from, rest, 3, 7), tail.mission_time_s, 1e-9);
+}
+
+TEST(Hover, PlanFromAStateUnderWayCoversTheUnservedGtsOnly) {
+  auto p = params("paper", 25, 2);
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  const Coverage cov(w, coverage_options());
+  HoverOptions o;
+  o.ils_iterations = 40;
+  const HoverPlanner hp(w, cov, o);
+  const auto real = env::make_realization(p, w.city, 1);
+  LosStart from{real.start, std::vector<char>(p.gts.count, 0), 30};
+  for (int k = 0; k < p.gts.count; k += 2) from.served[k] = 1;  // every other GT served
+  const auto plan = hp.plan(from);
+  std::vector<int> owner(p.gts.count, -1);
+  for (size_t i = 0; i < plan.points.size(); ++i)
+    for (int k : plan.points[i].gts) {
+      EXPECT_FALSE(from.served[k]) << "served GT " << k << " planned again";
+      EXPECT_EQ(owner[k], -1) << k;
+      owner[k] = static_cast<int>(i);
+      EXPECT_TRUE(cov.serves(k, plan.points[i].position)) << k;
+    }
+  for (int k = 1; k < p.gts.count; k += 2) EXPECT_GE(owner[k], 0) << "GT " << k << " not planned";
+  // Fewer GTs, a shorter plan than the whole mission's from the same start.
+  EXPECT_LT(plan.cost_s(), hp.plan(real.start, 40).cost_s());
+  const auto f = fly_los_only(w, from, route_of(plan));
+  EXPECT_EQ(f.served_count, p.gts.count);
+  EXPECT_TRUE(f.done);
+  EXPECT_LE(f.steps, p.mission.max_steps - 30);
+}
+
 TEST(Hover, LosOnlyRolloutOfThePlanServesEveryGt) {
   // The hover points flown by the shared follower through the real environment in the
   // los_only mode: every GT is served before the route ends (no fallback needed), and

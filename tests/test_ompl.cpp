@@ -215,6 +215,43 @@ TEST(OmplSolver, SurvivesRicianFading) {
   EXPECT_LT(flown, 1.1 * planned);
 }
 
+TEST(OmplSolver, ReplanningChangesNothingInLosOnlyAndGainsWithFading) {
+  // In the los_only mode the flight is its prediction, so nothing triggers a replan; with
+  // fading (K = 10, where the gain is largest: README, issue 13) the replanning follower is
+  // faster on average over the same realizations, and never fails.
+  for (const auto fading : {scenario::Fading::kLosOnly, scenario::Fading::kRician}) {
+    auto p = scenario::load_scenario("");
+    p.gts.count = 10;
+    p.channel.fading = fading;
+    const env::World w(p);
+    auto with = registry().create({"ompl", {}});
+    auto without = registry().create({"ompl", {{"replan", "false"}}});
+    with->prepare(w, Budget());
+    without->prepare(w, Budget());
+    env::Env e(w.params, w.city, w.model);
+    double t_with = 0, t_without = 0;
+    int differ = 0;
+    const int n = 10;
+    for (int r = 0; r < n; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto a = env::rollout(e, real, with->episode(w, real).policy).metrics;
+      const auto b = env::rollout(e, real, without->episode(w, real).policy).metrics;
+      EXPECT_TRUE(a.success) << r;
+      EXPECT_EQ(a.violations, 0) << r;
+      t_with += a.mission_time_s / n, t_without += b.mission_time_s / n;
+      differ += a.mission_time_s != b.mission_time_s;
+    }
+    if (fading == scenario::Fading::kLosOnly) {
+      EXPECT_EQ(differ, 0);
+    } else {
+      std::printf("rician K = 10, %d realizations: %.1f s replanning, %.1f s without\n", n,
+                  t_with, t_without);
+      EXPECT_GT(differ, 0);
+      EXPECT_LT(t_with, t_without);
+    }
+  }
+}
+
 TEST(OmplRefined, NeverSlowerThanOmplAndFasterThanAcoInLosOnly) {
   auto p = scenario::load_scenario("");
   p.channel.fading = scenario::Fading::kLosOnly;
