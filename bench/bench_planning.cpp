@@ -2,6 +2,9 @@
 // of plan/hover.hpp at its defaults, and without it) and of the harness's lower bound, on the
 // paper's city for K = 10, 25, 40 and the first realizations of `compare`. The plan's cost
 // (flight / v_max + hover, s) is reported as a counter, so speed and quality read side by side.
+// BM_OmplMission: the whole `ompl` solver per realization in the rician mode (its plan, the
+// route, and the rollout with the replans made during the flight), with and without replanning:
+// all the planning a realization costs, and the mission time it buys.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -9,6 +12,7 @@
 
 #include "tdctm/env/world.hpp"
 #include "tdctm/harness/bound.hpp"
+#include "tdctm/harness/solver.hpp"
 #include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/hover.hpp"
 #include "tdctm/scenario/load.hpp"
@@ -73,10 +77,32 @@ void BM_LowerBound(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+void BM_OmplMission(benchmark::State& state, bool replan) {
+  auto& s = setup(static_cast<int>(state.range(0)));
+  auto ompl = harness::registry().create({"ompl", {{"replan", replan ? "true" : "false"}}});
+  ompl->prepare(*s.w, harness::Budget());
+  env::Env e(s.w->params, s.w->city, s.w->model);
+  double t = 0;
+  for (auto _ : state) {
+    t = 0;
+    for (int r = 0; r < kRealizations; ++r) {
+      const auto real = env::make_realization(s.p, s.w->city, r);
+      t += env::rollout(e, real, ompl->episode(*s.w, real).policy).metrics.mission_time_s /
+           kRealizations;
+    }
+  }
+  state.counters["mission_time_s"] = t;
+  state.counters["s_per_realization"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kRealizations),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(BM_HoverPlan, search, -1)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplMission, replan, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplMission, no_replan, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LowerBound)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
