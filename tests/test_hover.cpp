@@ -101,7 +101,9 @@ TEST(Hover, FlightFromAStateUnderWayIsTheRestOfTheWholeFlight) {
   EXPECT_EQ(tail.served_count, p.gts.count);
   EXPECT_EQ(tail.served_by_step.front() >= part.served_count, true);
   // In the los_only mode every sampled flight is the los_only flight.
-  EXPECT_NEAR(mean_flight_s(w, from, rest, 3, 7), tail.mission_time_s, 1e-9);
+  const auto mean = mean_flight(w, from, rest, 3, 7);
+  EXPECT_NEAR(mean.time_s, tail.mission_time_s, 1e-9);
+  EXPECT_NEAR(mean.energy_j, tail.energy_j, 1e-6);
 }
 
 TEST(Hover, PlanFromAStateUnderWayCoversTheUnservedGtsOnly) {

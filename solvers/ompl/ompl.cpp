@@ -126,8 +126,8 @@ struct OmplOptions {
   // step where the GTs served differ from the los_only prediction of the route being flown (a
   // GT woken early by a good fading draw, or left asleep at its hover point by a bad one), plan
   // the GTs still unserved from where the UAV is (HoverPlanner::plan from that state, with
-  // replan_ils perturbations) and fly that route if its los_only flight from here ends sooner
-  // than the current route's. Measured in README (issue 13).
+  // replan_ils perturbations) and fly that route if it is the better of the two from here
+  // (replan_samples; the objective's time or energy). Measured in README (issue 13).
   bool replan = true;
   int replan_ils = 100;
   // Flights of each route sampled in the channel's fading model to choose between the current
@@ -656,11 +656,12 @@ class Ompl final : public Solver {
       int base = 0;  // the step at which the route began
     };
     const double cruise = hover_->cruise_mps();
+    const bool energy = o_.objective == "energy";
     auto st = std::make_shared<Live>();
     st->follow = plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise);
     st->route = std::move(route);
     st->predicted = std::move(predicted);
-    return [this, &w, st, cruise](const env::Env& e) -> env::Action {
+    return [this, &w, st, cruise, energy](const env::Env& e) -> env::Action {
       const Vec3 q = e.position();
       auto& r = st->route;
       while (st->next < r.size()) {
@@ -682,14 +683,16 @@ class Ompl final : public Solver {
         Planned fresh = plan_route(w, from, hover_->plan(from, o_.replan_ils));
         bool better = fresh.sim.served_count > old.served_count ||
                       (fresh.sim.served_count == old.served_count &&
-                       fresh.sim.mission_time_s < old.mission_time_s - 1e-9);
+                       (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
+                               : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
         if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
           // Common seeds for both routes, drawn from the state (not the realization).
           const std::uint64_t seed = util::hash_draw(
               static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
               std::bit_cast<std::uint64_t>(q.y));
-          better = plan::mean_flight_s(w, from, fresh.route, o_.replan_samples, seed, cruise) <
-                   plan::mean_flight_s(w, from, rest, o_.replan_samples, seed, cruise) - 1e-9;
+          const auto a = plan::mean_flight(w, from, fresh.route, o_.replan_samples, seed, cruise);
+          const auto b = plan::mean_flight(w, from, rest, o_.replan_samples, seed, cruise);
+          better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
         }
         if (better) {
           rest = std::move(fresh.route);

@@ -758,12 +758,12 @@ LosFlight fly_los_only(const env::World& w, const Vec3& start, const Route& rout
   return fly_los_only(w, LosStart{start, {}, 0}, route, stop_after, cruise_mps);
 }
 
-double mean_flight_s(const env::World& w, const LosStart& from, const Route& route, int samples,
-                     std::uint64_t seed, double cruise_mps) {
+MeanFlight mean_flight(const env::World& w, const LosStart& from, const Route& route, int samples,
+                       std::uint64_t seed, double cruise_mps) {
   env::Env e(w.params, w.city, w.model);
   std::vector<unsigned char> served(e.gt_count(), 0);
   for (size_t k = 0; k < from.served.size() && k < served.size(); ++k) served[k] = from.served[k] != 0;
-  double sum = 0;
+  MeanFlight out;
   for (int s = 0; s < samples; ++s) {
     env::Realization r;
     r.start = from.position;
@@ -771,9 +771,10 @@ double mean_flight_s(const env::World& w, const LosStart& from, const Route& rou
     e.reset(r, served, from.steps_done);
     auto policy = follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise_mps);
     while (!e.done()) e.step(policy(e));
-    sum += e.metrics().mission_time_s;
+    out.time_s += e.metrics().mission_time_s / samples;
+    out.energy_j += e.metrics().energy_j / samples;
   }
-  return samples > 0 ? sum / samples : 0.0;
+  return out;
 }
 
 LosFlight fly_los_only(const env::World& w, const LosStart& from, const Route& route,

@@ -188,12 +188,15 @@ LosFlight fly_los_only(const env::World& world, const LosStart& from, const Rout
                        int stop_after = -1,
                        double cruise_mps = std::numeric_limits<double>::quiet_NaN());
 
-// The mean mission time (from `from`) of `samples` flights of the route with the shared
-// follower in the world's own fading model, with fading seeds drawn from `seed` (the
+// The mean mission time and energy (from `from`) of `samples` flights of the route with the
+// shared follower in the world's own fading model, with fading seeds drawn from `seed` (the
 // channel's statistics, never a realization's draws): how a route fares when GTs wake with
 // fading rather than at the los_only threshold. With los_only fading every sample is the same.
-double mean_flight_s(const env::World& world, const LosStart& from, const Route& route,
-                     int samples, std::uint64_t seed,
-                     double cruise_mps = std::numeric_limits<double>::quiet_NaN());
+struct MeanFlight {
+  double time_s = 0, energy_j = 0;
+};
+MeanFlight mean_flight(const env::World& world, const LosStart& from, const Route& route,
+                       int samples, std::uint64_t seed,
+                       double cruise_mps = std::numeric_limits<double>::quiet_NaN());
 
 }  // namespace tdctm::plan
