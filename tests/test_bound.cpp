@@ -99,6 +99,87 @@ TEST(Bound, EveryWokenGtLiesInsideItsDisk) {
   EXPECT_GT(woken, 20);
 }
 
+TEST(Bound, AShadowedColumnHasNoLineOfSightAnywhere) {
+  // Section 5's convexity argument, against the city's LoS: in every column a shadow map calls
+  // closed, random points at random heights of the flight band are NLoS from the GT; and
+  // closed columns exist (the paper's city shadows a good part of every disk).
+  const auto p = params(6);
+  const env::World w(p);
+  const WakeShadows sh(w);
+  util::Rng rng(5);
+  int closed = 0, open = 0;
+  for (int k = 0; k < 6; ++k) {
+    const auto win = sh.window(k, 250.0);
+    const Vec3 g = w.city.gt(k);
+    for (int dj = 0; dj < win->n; ++dj)
+      for (int di = 0; di < win->n; ++di) {
+        const double x0 = (win->i0 + di) * kColumnM, y0 = (win->j0 + dj) * kColumnM;
+        const double cx = std::clamp(g.x, x0, x0 + kColumnM), cy = std::clamp(g.y, y0, y0 + kColumnM);
+        if (std::hypot(cx - g.x, cy - g.y) > 250.0 || x0 >= p.city.area_m || y0 >= p.city.area_m)
+          continue;
+        if (win->open[static_cast<size_t>(dj) * win->n + di]) {
+          ++open;
+          continue;
+        }
+        ++closed;
+        for (int t = 0; t < 4; ++t) {
+          const Vec3 q{x0 + rng.uniform(0, kColumnM), y0 + rng.uniform(0, kColumnM),
+                       rng.uniform(p.uav.z_min_m, p.uav.z_max_m)};
+          ASSERT_FALSE(w.city.los(g, q)) << "GT " << k << " column " << di << "," << dj;
+        }
+      }
+  }
+  EXPECT_GT(closed, 1000);
+  EXPECT_GT(open, 1000);
+}
+
+TEST(Bound, EveryWokenGtIsWokenFromAnOpenColumn) {
+  // Section 5 against the environment: random rician flights; the column of every step that
+  // woke a GT is open in that GT's shadow map.
+  const auto p = params(25);
+  const env::World w(p);
+  const WakeShadows sh(w);
+  env::Env e(w.params, w.city, w.model);
+  int woken = 0;
+  for (int r = 0; r < 4; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto b = mission_lower_bound(w, real, &sh);
+    util::Rng rng(200 + r);
+    e.reset(real);
+    while (!e.done()) {
+      const auto& s = e.step({rng.uniform(0, 20), rng.uniform(0, 3.14159), rng.uniform(0, 6.28318)});
+      for (int k : s.woken) {
+        const auto win = sh.window(k, b.radius_m[k]);
+        const int i = static_cast<int>(std::floor(s.position.x / kColumnM)) - win->i0;
+        const int j = static_cast<int>(std::floor(s.position.y / kColumnM)) - win->j0;
+        ASSERT_TRUE(i >= 0 && j >= 0 && i < win->n && j < win->n) << k;
+        EXPECT_TRUE(win->open[static_cast<size_t>(j) * win->n + i]) << "GT " << k;
+        ++woken;
+      }
+    }
+  }
+  EXPECT_GT(woken, 15);
+}
+
+TEST(Bound, TheRegionPathTightensThePaperCitysBound) {
+  // The shadowed regions' path is far longer than the gap graph's in the paper's city, and the
+  // bound with a shared shadow map equals the one that builds its own.
+  const auto p = params(10);
+  const env::World w(p);
+  const WakeShadows sh(w);
+  double gap = 0, region = 0;
+  for (int r = 0; r < 5; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto b = mission_lower_bound(w, real, &sh);
+    EXPECT_EQ(b.region_gts, 10);
+    EXPECT_EQ(b.path_m, std::max(b.gap_path_m, b.region_path_m));
+    EXPECT_EQ(b.time_s, mission_lower_bound(w, real).time_s);
+    gap += b.gap_path_m / 5, region += b.region_path_m / 5;
+  }
+  std::printf("K = 10, 5 realizations: gap path %.0f m, region path %.0f m\n", gap, region);
+  EXPECT_GT(region, 1.5 * gap);
+}
+
 TEST(Bound, ExactWhenTheStartIsAboveTheOnlyGt) {
   // One GT, the UAV at z_min right above it, los_only: the best policy stays (one step) and
   // serves it by maximum-ratio transmission from d = z_min: exactly the bound.

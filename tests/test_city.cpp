@@ -64,6 +64,12 @@ void compare_with_oracle(const City& c, int n, double z_top, std::uint64_t seed)
     const bool fast = c.los(a, b), slow = c.los_brute(a, b);
     ASSERT_EQ(fast, slow) << "segment " << i << " (" << a.x << "," << a.y << "," << a.z
                           << ") - (" << b.x << "," << b.y << "," << b.z << ")";
+    // blockers(): exactly the buildings the segment meets, ascending.
+    std::vector<int> hits, oracle;
+    c.blockers(a, b, hits);
+    for (int k = 0; k < static_cast<int>(c.buildings().size()); ++k)
+      if (city::segment_hits_box(a, b, c.buildings()[k])) oracle.push_back(k);
+    ASSERT_EQ(hits, oracle) << "segment " << i;
     blocked += !slow;
   }
   // The test means something only if both outcomes occur often.

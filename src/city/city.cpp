@@ -217,6 +217,17 @@ bool City::los(const Vec3& a, const Vec3& b) const {
   return !blocked;
 }
 
+void City::blockers(const Vec3& a, const Vec3& b, std::vector<int>& out) const {
+  out.clear();
+  for_cells_along(a, b, [&](size_t c) {
+    for (int k = cell_start_[c]; k < cell_start_[c + 1]; ++k)
+      if (segment_hits_box(a, b, buildings_[cell_items_[k]])) out.push_back(cell_items_[k]);
+    return false;
+  });
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
 bool City::los_brute(const Vec3& a, const Vec3& b) const {
   for (const auto& box : buildings_)
     if (segment_hits_box(a, b, box)) return false;

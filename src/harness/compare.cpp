@@ -417,8 +417,10 @@ CompareResult run_compare(const CompareConfig& cfg) {
     // check that no run beat it: a run below its bound means the bound is wrong, never the run.
     {
       std::vector<double> lb(cfg.realizations);
+      const WakeShadows shadows(world);
       for (int r = 0; r < cfg.realizations; ++r)
-        lb[r] = mission_lower_bound(world, env::make_realization(world.params, world.city, r)).time_s;
+        lb[r] = mission_lower_bound(world, env::make_realization(world.params, world.city, r),
+                                    &shadows).time_s;
       for (size_t i = first; i < out.runs.size(); ++i) {
         auto& rec = out.runs[i];
         rec.lower_bound_s = lb[rec.realization];

@@ -40,6 +40,9 @@ class City {
   bool los(const Vec3& a, const Vec3& b) const;
   // The same by testing every building: the oracle of the tests.
   bool los_brute(const Vec3& a, const Vec3& b) const;
+  // The buildings (indices into buildings()) that meet the closed segment [a, b], each once,
+  // ascending; out is cleared first. Empty exactly when los(a, b).
+  void blockers(const Vec3& a, const Vec3& b, std::vector<int>& out) const;
   // Inside or on the boundary of a building.
   bool inside_building(const Vec3& q) const;
   // Inside or on the boundary of a building's footprint.

@@ -35,11 +35,31 @@
 //    max_j D_j / R_g >= D_k* / R_k*^max for k* its member of largest (H H^H)_kk, so still at
 //    least the smallest tau of its members.)
 // 4. Mission time = sum over steps of (delta_ft + hover) >= S_min delta_ft + H_min.
+// 5. Shadows and one wake point per GT (session 8; tighter than the gaps of 2, which let the
+//    path enter a disk at one point and leave it from another). If the NLoS gain cannot wake GT
+//    k at any draw (snr_c_NLoS U_k / rho_th < z_min^2), every wake position of GT k also has
+//    LoS to it. The shadow of one closed box B seen from the GT, {q : [w_k, q] meets B}, is
+//    convex: for q1 = w + t1 (b1 - w), q2 = w + t2 (b2 - w) with t1, t2 >= 1 and b1, b2 in B,
+//    l q1 + (1 - l) q2 = w + T (b' - w) with T = l t1 + (1 - l) t2 >= 1 and
+//    b' = (l t1 b1 + (1 - l) t2 b2) / T in B. So a box whose 8 corners one building shadows is
+//    NLoS everywhere. The flight band above each column of a kColumnM grid is cut into slabs of
+//    kColumnM height; a column with every slab so shadowed (each by one building), or farther
+//    than r_k, holds no wake position of GT k: the others ("open") cover GT k's wake positions
+//    horizontally. The open columns are grouped into blocks of kBlockColumns x kBlockColumns;
+//    with p_k the point where GT k is woken, in a block a_k of GT k, the path is at least
+//    |p_0 - p_{k1}| + |p_{k1} - p_{k2}| + ... in the order of the wake steps, and each term at
+//    least the distance between the bounding boxes of the blocks (of their open columns). So
+//    L >= the shortest path from the start that visits one block of each GT: a generalized
+//    travelling-salesman path, solved exactly by dynamic programming over (GTs visited, last
+//    block), for the K GTs if K <= kRegionGts, else for kRegionGts of them chosen farthest-first
+//    from the start (a path through all wake points passes through those of any subset).
+//    L is the larger of this and the gap bound of 2.
 //
-// What it ignores (why it is loose): buildings (no detour, LoS everywhere), that a GT woken at
-// its disk's edge needs a long hover, and that the best draws of different GTs fall on
+// What it ignores (why it is still loose): detours around buildings, that a GT woken at its
+// region's edge needs a long hover, and that the best draws of different GTs fall on
 // different steps.
 #pragma once
+#include <memory>
 #include <vector>
 
 #include "tdctm/env/env.hpp"
@@ -49,17 +69,50 @@ namespace tdctm::harness {
 
 // Exact shortest Hamiltonian path (Held-Karp) up to this many GTs; the 1-tree bound beyond.
 inline constexpr int kExactGts = 16;
+// Section 5: GTs of the exact region path, the column size (m) and the block size (columns).
+inline constexpr int kRegionGts = 10;
+inline constexpr double kColumnM = 10.0;
+inline constexpr int kBlockColumns = 5;
 
 struct MissionBound {
   double time_s = 0;     // lower bound on the mission time (+inf: some GT can never wake)
   int steps = 0;         // lower bound on the steps
-  double path_m = 0;     // lower bound L on the horizontal path (the gap graph's)
+  double path_m = 0;     // lower bound L on the horizontal path (the larger of the two below)
+  double gap_path_m = 0;     // the gap graph's (section 2)
+  double region_path_m = 0;  // the shadowed regions' (section 5; 0 if not computed)
+  int region_gts = 0;        // GTs of the region path
   double hover_s = 0;    // lower bound on the total hover time
   int earliest_step = 0; // the largest earliest wake step over the GTs
   std::vector<double> radius_m;  // r_k, horizontal wake radius per GT (NaN: never wakes)
 };
 
-MissionBound mission_lower_bound(const env::World& world, const env::Realization& r);
+// Section 5's shadow map of one world: per GT, which columns of the kColumnM grid may hold a
+// position with LoS to it (the others are NLoS at every height of the flight band). The same
+// for every realization of the world, so compare builds it once per scenario; thread-safe.
+class WakeShadows {
+ public:
+  explicit WakeShadows(const env::World& world);
+  ~WakeShadows();
+  // Columns within `radius_m` (horizontally, nearest point) of GT k: a square window of the
+  // global column grid, open[(j - j0) * n + (i - i0)] != 0 when column (i, j) may hold LoS.
+  struct Window {
+    int i0 = 0, j0 = 0, n = 0;
+    double radius_m = 0;
+    std::vector<char> open;
+  };
+  std::shared_ptr<const Window> window(int k, double radius_m) const;
+  int columns() const { return cols_; }  // per side
+
+ private:
+  const env::World* w_;
+  int cols_ = 0;
+  struct Cache;
+  std::unique_ptr<Cache> cache_;
+};
+
+// shadows: the world's shadow map, reused (nullptr: built for this call).
+MissionBound mission_lower_bound(const env::World& world, const env::Realization& r,
+                                 const WakeShadows* shadows = nullptr);
 
 // The bound on a Hamiltonian path's length in a gap graph (exposed for tests): gaps[0][j + 1]
 // from the start to GT j, gaps[i + 1][j + 1] between GTs; symmetric, >= 0. Exact (Held-Karp)
