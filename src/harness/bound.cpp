@@ -227,7 +227,10 @@ double region_path(const env::World& world, const WakeShadows& sh, const Vec3& s
     const int k = gts[g];
     const Vec3 w = world.city.gt(k);
     const auto win = sh.window(k, radius[k]);
-    const int nb = (win->n + kBlockColumns - 1) / kBlockColumns;
+    // Blocks on the global column grid (the same whatever window the map holds).
+    const int bi0 = win->i0 / kBlockColumns, bj0 = win->j0 / kBlockColumns;
+    const int nb = std::max((win->i0 + win->n - 1) / kBlockColumns - bi0,
+                            (win->j0 + win->n - 1) / kBlockColumns - bj0) + 1;
     std::vector<Rect> box(static_cast<size_t>(nb) * nb, Rect{kInf, kInf, -kInf, -kInf});
     for (int dj = 0; dj < win->n; ++dj)
       for (int di = 0; di < win->n; ++di) {
@@ -235,7 +238,8 @@ double region_path(const env::World& world, const WakeShadows& sh, const Vec3& s
         if (x0 >= sh.columns() * kColumnM || y0 >= sh.columns() * kColumnM) continue;
         if (rect_dist(w.x, w.y, x0, y0, x0 + kColumnM, y0 + kColumnM) > radius[k]) continue;
         if (shadow_ok[k] && !win->open[static_cast<size_t>(dj) * win->n + di]) continue;
-        auto& b = box[static_cast<size_t>(dj / kBlockColumns) * nb + di / kBlockColumns];
+        auto& b = box[static_cast<size_t>((win->j0 + dj) / kBlockColumns - bj0) * nb +
+                      (win->i0 + di) / kBlockColumns - bi0];
         b.x0 = std::min(b.x0, x0), b.y0 = std::min(b.y0, y0);
         b.x1 = std::max(b.x1, x0 + kColumnM), b.y1 = std::max(b.y1, y0 + kColumnM);
       }

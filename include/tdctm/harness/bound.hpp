@@ -70,9 +70,12 @@ namespace tdctm::harness {
 // Exact shortest Hamiltonian path (Held-Karp) up to this many GTs; the 1-tree bound beyond.
 inline constexpr int kExactGts = 16;
 // Section 5: GTs of the exact region path, the column size (m) and the block size (columns).
+// Measured (README, issue 13; mean bound over compare's 25 realizations at K = 10 / 25 / 40):
+// 3-column blocks 50.0 / 59.7 / 77.2 s, about 30 ms per realization; 5-column blocks about
+// 45 / 52 / 70 s; 2-column blocks about 53 / 64 / 80 s for ten times the time.
 inline constexpr int kRegionGts = 10;
 inline constexpr double kColumnM = 10.0;
-inline constexpr int kBlockColumns = 5;
+inline constexpr int kBlockColumns = 3;
 
 struct MissionBound {
   double time_s = 0;     // lower bound on the mission time (+inf: some GT can never wake)
