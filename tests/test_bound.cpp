@@ -75,16 +75,18 @@ TEST(Bound, OneTreeNeverExceedsTheExactPathAndIsNotTrivial) {
   EXPECT_LE(path_lower_bound(g), any_order + 1e-9);
 }
 
-TEST(Bound, EveryWokenGtLiesInsideItsDisk) {
-  // Part 1 of the proof, against the environment: random flights in the rician mode, every GT
-  // woken at a step lies horizontally within r_k of the UAV.
+TEST(Bound, EveryWokenGtLiesInsideItsDiskAndAnOpenColumn) {
+  // Parts 1 and 5 of the proof, against the environment: random flights in the rician mode,
+  // every GT woken at a step lies horizontally within r_k of the UAV, and the UAV's column is
+  // open in that GT's shadow map.
   const auto p = params(25);
   const env::World w(p);
+  const WakeShadows sh(w);
   env::Env e(w.params, w.city, w.model);
   int woken = 0;
   for (int r = 0; r < 6; ++r) {
     const auto real = env::make_realization(p, w.city, r);
-    const auto b = mission_lower_bound(w, real);
+    const auto b = mission_lower_bound(w, real, &sh);
     util::Rng rng(100 + r);
     e.reset(real);
     while (!e.done()) {
@@ -92,6 +94,11 @@ TEST(Bound, EveryWokenGtLiesInsideItsDisk) {
       for (int k : s.woken) {
         const Vec3 g = w.city.gt(k);
         EXPECT_LE(std::hypot(s.position.x - g.x, s.position.y - g.y), b.radius_m[k] + 1e-9);
+        const auto win = sh.window(k, b.radius_m[k]);
+        const int i = static_cast<int>(std::floor(s.position.x / kColumnM)) - win->i0;
+        const int j = static_cast<int>(std::floor(s.position.y / kColumnM)) - win->j0;
+        ASSERT_TRUE(i >= 0 && j >= 0 && i < win->n && j < win->n) << k;
+        EXPECT_TRUE(win->open[static_cast<size_t>(j) * win->n + i]) << "GT " << k;
         ++woken;
       }
     }
@@ -131,34 +138,6 @@ TEST(Bound, AShadowedColumnHasNoLineOfSightAnywhere) {
   }
   EXPECT_GT(closed, 1000);
   EXPECT_GT(open, 1000);
-}
-
-TEST(Bound, EveryWokenGtIsWokenFromAnOpenColumn) {
-  // Section 5 against the environment: random rician flights; the column of every step that
-  // woke a GT is open in that GT's shadow map.
-  const auto p = params(25);
-  const env::World w(p);
-  const WakeShadows sh(w);
-  env::Env e(w.params, w.city, w.model);
-  int woken = 0;
-  for (int r = 0; r < 4; ++r) {
-    const auto real = env::make_realization(p, w.city, r);
-    const auto b = mission_lower_bound(w, real, &sh);
-    util::Rng rng(200 + r);
-    e.reset(real);
-    while (!e.done()) {
-      const auto& s = e.step({rng.uniform(0, 20), rng.uniform(0, 3.14159), rng.uniform(0, 6.28318)});
-      for (int k : s.woken) {
-        const auto win = sh.window(k, b.radius_m[k]);
-        const int i = static_cast<int>(std::floor(s.position.x / kColumnM)) - win->i0;
-        const int j = static_cast<int>(std::floor(s.position.y / kColumnM)) - win->j0;
-        ASSERT_TRUE(i >= 0 && j >= 0 && i < win->n && j < win->n) << k;
-        EXPECT_TRUE(win->open[static_cast<size_t>(j) * win->n + i]) << "GT " << k;
-        ++woken;
-      }
-    }
-  }
-  EXPECT_GT(woken, 15);
 }
 
 TEST(Bound, TheRegionPathTightensThePaperCitysBound) {
