@@ -121,6 +121,45 @@ TEST(Learner, StallFeatureCountsStepsSinceTheLastServiceAndSaturates) {
   EXPECT_FLOAT_EQ(stall(), 0.0f);
 }
 
+TEST(Learner, LosFlagMarksTheListedGtsTheUavSeesOnTheMap) {
+  // The four GTs of four_gts(), and a 60 m tower between the UAV (500, 500, 100) and GT 0
+  // (800, 500): the segment to GT 0 is at height 100 - 100 * (650 - 500) / 300 = 50 m where it
+  // crosses the tower (x in [640, 660]), below its roof; the other three are in the open.
+  World w(los_only(4), city::City(1000.0, {{640, 480, 660, 520, 60}},
+                                  {{800, 500}, {500, 600}, {0, 500}, {500, 400}}));
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  auto o = nearest(5);
+  o.los = true;
+  const ddpg::Learner l(w.p, o);
+  ASSERT_EQ(l.state_dim(4), 5 * 5 + 5);
+  std::vector<float> s(l.state_dim(4), -9.0f);
+  l.observe(e, s.data());
+  // Sorted 1, 3, 0, 2 (as without the flag); the fifth float of each slot is the flag, and
+  // the padded slot is all zeros.
+  const std::array<float, 5> flag = {1, 1, 0, 1, 0};
+  for (int i = 0; i < 5; ++i) EXPECT_FLOAT_EQ(s[5 * i + 4], flag[i]) << "slot " << i;
+  EXPECT_FLOAT_EQ(s[5 * 2 + 0], 0.3f);  // slot 2 is GT 0, 300 m east
+  for (int j = 0; j < 5; ++j) EXPECT_FLOAT_EQ(s[5 * 4 + j], 0.0f);
+  // The first four floats of each slot and the own facts are those of the state without it.
+  o.los = false;
+  const ddpg::Learner plain(w.p, o);
+  std::vector<float> s0(plain.state_dim(4));
+  plain.observe(e, s0.data());
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 4; ++j) EXPECT_EQ(s[5 * i + j], s0[4 * i + j]) << i << "," << j;
+  for (int j = 0; j < 5; ++j) EXPECT_EQ(s[25 + j], s0[20 + j]) << j;
+  // Above the tower's roof on the way to GT 0, the flag turns on.
+  e.reset({0, {640, 500, 120}, 1});
+  l.observe(e, s.data());
+  int slot0 = -1;
+  for (int i = 0; i < 4; ++i)
+    if (std::abs(s[5 * i] - 0.16f) < 1e-6f && std::abs(s[5 * i + 1]) < 1e-6f) slot0 = i;
+  ASSERT_GE(slot0, 0);
+  EXPECT_TRUE(w.city.los({640, 500, 120}, {800, 500, 0}));
+  EXPECT_FLOAT_EQ(s[5 * slot0 + 4], 1.0f);
+}
+
 TEST(Learner, PaperStateIsTheEnvironmentsObservation) {
   auto w = four_gts();
   env::Env e(w.p, w.city, w.model);
@@ -278,4 +317,8 @@ TEST(Learner, OptionsOutOfRangeAreRefusedByName) {
   paper.stall = 10;
   EXPECT_FALSE(paper.is_valid(&err));
   EXPECT_NE(err.find("needs state=nearest"), std::string::npos) << err;
+  paper = ddpg::LearnerOptions{};
+  paper.los = true;
+  EXPECT_FALSE(paper.is_valid(&err));
+  EXPECT_NE(err.find("los = true needs state=nearest"), std::string::npos) << err;
 }

@@ -371,7 +371,7 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   const env::World w(small());
   const auto id = ddpg::Trainer(w, ddpg::TrainOptions{}, 1).identity();
   for (const char* k : {"state", "action", "shaping", "noise_min", "envs", "pitch_noise", "nearest",
-                        "stall", "general"})
+                        "stall", "los", "general"})
     EXPECT_FALSE(id.contains(k)) << k;
 }
 

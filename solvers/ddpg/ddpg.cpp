@@ -82,6 +82,9 @@ class Ddpg final : public Solver {
     set_.add("stall", &t.learner.stall, 0, 100000,
              "state=nearest|gts: add min(1, steps since the last service / stall) to the state "
              "(0 = off)");
+    set_.add("los", &t.learner.los,
+             "state=nearest: add each listed GT's line-of-sight flag from the city map (README, "
+             "issue 17)");
     set_.add("action", &action_, {"polar", "cartesian"},
              "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
@@ -371,6 +374,7 @@ class Ddpg final : public Solver {
            reward_ == def.reward_ && potential_ == def.potential_ &&
            o_.train.learner.nearest == def.o_.train.learner.nearest &&
            o_.train.learner.stall == def.o_.train.learner.stall &&
+           o_.train.learner.los == def.o_.train.learner.los &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&

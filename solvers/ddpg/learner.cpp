@@ -31,6 +31,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
   if (stall > 0 && state == StateKind::kPaper)
     return fail("stall = " + std::to_string(stall) + " needs state=nearest or state=gts (the "
                 "paper's state has no such feature)");
+  if (los && state != StateKind::kNearest)
+    return fail(std::string("los = true needs state=nearest (state is ") + to_string(state) + ")");
   if (!(std::isfinite(shaping) && shaping >= 0))
     return fail("shaping = " + std::to_string(shaping) + ", allowed: >= 0");
   return true;
@@ -46,7 +48,7 @@ Learner::Learner(const scenario::Params& p, const LearnerOptions& o) : p_(&p), o
 int Learner::state_dim(int k) const {
   switch (o_.state) {
     case StateKind::kPaper: return 2 * k + 4;
-    case StateKind::kNearest: return kNearestFeatures * o_.nearest + 5 + (o_.stall > 0);
+    case StateKind::kNearest: return nearest_features() * o_.nearest + 5 + (o_.stall > 0);
     case StateKind::kGts: return 3 * k + 5 + (o_.stall > 0);
   }
   return 0;
@@ -92,9 +94,10 @@ void Learner::observe(const env::Env& e, float* out) const {
     }
     best[i] = {d2, k};
   }
-  for (int i = 0; i < m; ++i, o += kNearestFeatures) {
+  const int nf = nearest_features();
+  for (int i = 0; i < m; ++i, o += nf) {
     if (i >= found) {
-      std::fill(o, o + kNearestFeatures, 0.0f);
+      std::fill(o, o + nf, 0.0f);
       continue;
     }
     const Vec3 g = e.city().gt(best[i].second);
@@ -102,6 +105,7 @@ void Learner::observe(const env::Env& e, float* out) const {
     o[1] = static_cast<float>((g.y - q.y) / D);
     o[2] = static_cast<float>(std::sqrt(best[i].first) / D);
     o[3] = 1.0f;
+    if (o_.los) o[4] = e.city().los(q, g) ? 1.0f : 0.0f;
   }
   write_own(e, o);
 }

@@ -56,6 +56,16 @@ struct LearnerOptions {
   // tell a fresh approach from a stall and act differently. 0 = off (the state of the paper
   // and of the earlier profiles).
   int stall = 0;
+  // state=nearest: one more feature per listed GT, 1 when the straight segment from the UAV to
+  // it meets no building, else 0 (City::los on the known map; no fading, no channel). In the
+  // paper's city a GT is in line of sight from few places (roofs up to 50 m, 144 per km^2), and
+  // a GT out of sight does not wake however near the UAV is: without the flag the state of a
+  // UAV 80 m beside a hidden GT equals that of one 80 m beside a visible GT about to wake, and
+  // a policy trained over many layouts learns to stop at the usual waking distance (measured:
+  // issue 17's general actors circle there for the rest of the mission). The buildings are
+  // part of the world the UAV is sent into (every planner reads them), so the flag is an
+  // observation of a known map, not an oracle of the realization. false = off.
+  bool los = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -66,7 +76,8 @@ const char* to_string(ActionKind a);
 const char* to_string(RewardKind r);
 const char* to_string(PotentialKind p);
 
-// Features per listed GT in the kNearest state: dx/D, dy/D, horizontal distance/D, present.
+// Features per listed GT in the kNearest state: dx/D, dy/D, horizontal distance/D, present
+// (and, with los, the line-of-sight flag).
 inline constexpr int kNearestFeatures = 4;
 
 class Learner {
@@ -74,14 +85,16 @@ class Learner {
   // Throws std::invalid_argument if !o.is_valid().
   Learner(const scenario::Params& p, const LearnerOptions& o);
 
-  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest), 3K + 5 (kGts),
-  // plus 1 with stall > 0.
+  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest; 5M + 5 with los),
+  // 3K + 5 (kGts), plus 1 with stall > 0.
   int state_dim(int k) const;
+  // Floats per listed GT of the kNearest state.
+  int nearest_features() const { return kNearestFeatures + (o_.los ? 1 : 0); }
   // Writes the state of e into out (state_dim(K) floats). Allocates nothing; const, so one
   // Learner serves every thread.
   //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
-  //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1, or four zeros when fewer than i + 1
-  //   GTs are unserved; then x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max and the share of
+  //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1 (with los: then 1 if the UAV sees
+  //   it, else 0), or zeros when fewer than i + 1 GTs are unserved; then x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max and the share of
   //   GTs still unserved; with stall > 0, min(1, (n - last service step) / stall).
   //   kGts: for k = 1..K, (x_k - x)/D, (y_k - y)/D, 1 while GT k is unserved, three zeros once
   //   it is served; then the same five own facts. The network sees the whole layout, so it can

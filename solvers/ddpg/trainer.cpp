@@ -156,7 +156,8 @@ const nlohmann::json& identity_defaults() {
                                    {"shaping", 0.0},     {"noise_min", 0.0},
                                    {"reward", "paper"},  {"n_step", 1},
                                    {"demos", 0},         {"potential", "nearest"},
-                                   {"keep_best", false}, {"stall", 0}};
+                                   {"keep_best", false}, {"stall", 0},
+                                   {"los", false}};
   return d;
 }
 
@@ -166,7 +167,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "action", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "los", "action", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -336,6 +337,7 @@ nlohmann::json Trainer::identity() const {
   put_if("state", to_string(l.state));
   if (l.state == StateKind::kNearest) id["nearest"] = l.nearest;
   put_if("stall", l.stall);
+  put_if("los", l.los);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
