@@ -8,6 +8,7 @@
 
 #include "ddpg/trainer.hpp"
 #include "tdctm/harness/compare.hpp"
+#include "tdctm/plan/follower.hpp"
 #include "tdctm/scenario/load.hpp"
 #include "test_util.hpp"
 
@@ -140,6 +141,37 @@ TEST(GeneralTraining, DrawsAFreshWorldPerEpisodeReproduciblyAndNamesItsRanges) {
   o = general_training(1);
   o.general.cities = {"nowhere"};
   EXPECT_THROW(ddpg::Trainer(w, o, 1), std::exception);
+}
+
+// Demonstrations in a general training: each demonstrated episode's policy is made for the
+// world that episode flies (its own drawn K and city), for the first `demos` episodes only.
+TEST(GeneralTraining, DemonstrationsAreMadeForEachEpisodesOwnWorld) {
+  const env::World w(small());
+  auto o = general_training(6);
+  o.demos = 4;
+  o.eval_realizations = 0;
+  ddpg::Trainer t(w, o, 5);
+  std::vector<int> ks;
+  std::vector<std::string> hashes;
+  t.set_demonstrator([&](const env::World& world, const env::Realization&) {
+    ks.push_back(world.params.gts.count);
+    hashes.push_back(world.world_hash);
+    return plan::follow_route({}, world.params.uav.z_max_m);
+  });
+  t.run(harness::Budget(), "", false);
+  ASSERT_EQ(ks.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(ks[i], t.log()[i].gts) << i;
+  EXPECT_EQ(std::set<std::string>(hashes.begin(), hashes.end()).size(), 4u) << "one world each";
+  for (const auto& h : hashes) EXPECT_NE(h, w.world_hash);
+  // Through the solver: the hover planner of each drawn world demonstrates.
+  const auto dir = test::temp_dir();
+  auto s = harness::registry().create(
+      {"ddpg", {{"general", "true"}, {"k_min", "2"}, {"k_max", "4"}, {"demos", "2"},
+                {"episodes", "3"}, {"eval_realizations", "0"}, {"warmup", "100"}, {"batch", "16"},
+                {"cache_dir", ""}, {"models_dir", dir + "/none"}, {"progress", "false"},
+                {"out", dir + "/train"}}});
+  const auto sum = s->prepare(w, harness::Budget());
+  EXPECT_EQ(sum.iterations, 3) << sum.message;
 }
 
 TEST(GeneralTraining, ResumeEqualsAnUninterruptedRun) {

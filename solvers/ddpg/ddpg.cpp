@@ -144,7 +144,6 @@ class Ddpg final : public Solver {
       if (o_.train.general.k_min > o_.train.general.k_max)
         return "k_min = " + std::to_string(o_.train.general.k_min) + " is above k_max = " +
                std::to_string(o_.train.general.k_max);
-      if (o_.train.demos > 0) return "general=true: demos are not supported";
       const auto names = scenario::preset_names();
       for (const auto& c : split_cities())
         if (std::find(names.begin(), names.end(), c) == names.end()) {
@@ -269,13 +268,24 @@ class Ddpg final : public Solver {
     std::unique_ptr<plan::Coverage> cov;
     std::unique_ptr<plan::HoverPlanner> hover;
     if (o_.train.demos > 0 && trainer.episodes_done() < o_.train.demos) {
-      cov = std::make_unique<plan::Coverage>(w);
-      hover = std::make_unique<plan::HoverPlanner>(w, *cov);
-      const double z_top = w.params.uav.z_max_m;
-      trainer.set_demonstrator([h = hover.get(), z_top](const env::Realization& r) {
+      if (!o_.train.general.on) {
+        cov = std::make_unique<plan::Coverage>(w);
+        hover = std::make_unique<plan::HoverPlanner>(w, *cov);
+      }
+      // A general training's episode flies its own drawn world: its regions and planner are
+      // built for that episode (about the plan's own time again) and dropped with it.
+      trainer.set_demonstrator([h = hover.get(), &w](const env::World& world, const env::Realization& r) {
+        std::unique_ptr<plan::Coverage> c;
+        std::unique_ptr<plan::HoverPlanner> own;
+        const plan::HoverPlanner* planner = h;
+        if (!h || &world != &w) {
+          c = std::make_unique<plan::Coverage>(world);
+          own = std::make_unique<plan::HoverPlanner>(world, *c);
+          planner = own.get();
+        }
         plan::Route route;
-        for (const auto& p : h->plan(r.start).points) route.push_back({p.position, p.gts});
-        return plan::follow_route(std::move(route), z_top);
+        for (const auto& p : planner->plan(r.start).points) route.push_back({p.position, p.gts});
+        return plan::follow_route(std::move(route), world.params.uav.z_max_m);
       });
     }
     const int done = trainer.run(budget, o_.out, o_.progress);

@@ -269,7 +269,6 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
       throw std::invalid_argument("general: k_min = " + std::to_string(g.k_min) + ", k_max = " +
                                   std::to_string(g.k_max) + ", allowed: 1 <= k_min <= k_max");
     if (g.cities.empty()) throw std::invalid_argument("general: no city preset to train on");
-    if (o_.demos > 0) throw std::invalid_argument("general=true: demos are not supported");
     // general_ranges applies each preset: an unknown one throws, naming the allowed ones.
     if (const auto m = general_mismatch(general_ranges(g, world.params), world.params); !m.empty())
       throw std::invalid_argument("general=true: the scenario lies outside the ranges it trains "
@@ -392,7 +391,7 @@ void Trainer::episode() {
   learner_.observe(env_, s_.data());
   double phi = learner_.potential(env_);
   env::Policy demo;
-  if (episode_ < o_.demos && demonstrator_) demo = demonstrator_(real);
+  if (episode_ < o_.demos && demonstrator_) demo = demonstrator_(slot_world(0), real);
   while (!env_.done()) {
     choose(env_, s_.data(), noise, &demo, u_.data());
     check_finite_action(u_.data(), "training");
@@ -440,7 +439,7 @@ void Trainer::round(int n) {
     const auto real = start_episode(*e, i, episode_ + i);
     e->reset(real);
     Slot sl{e, {}, {}, noise_at(episode_ + i)};
-    if (episode_ + i < o_.demos && demonstrator_) sl.demo = demonstrator_(real);
+    if (episode_ + i < o_.demos && demonstrator_) sl.demo = demonstrator_(slot_world(i), real);
     sl.row.episode = episode_ + i;
     sl.row.noise_std = sl.noise;
     sl.s.resize(o_.agent.state_dim);

@@ -139,9 +139,10 @@ class Trainer {
   // Throws std::runtime_error for a truncated, corrupted, foreign or mismatched file.
   void load_checkpoint(const std::string& path);
 
-  // A fresh demonstrating policy per realization (each with its own progress state), used for
-  // the first options.demos episodes.
-  using Demonstrator = std::function<env::Policy(const env::Realization&)>;
+  // A fresh demonstrating policy per realization of a world (each with its own progress state),
+  // used for the first options.demos episodes. The world is the training's own, or with
+  // general.on the episode's drawn world.
+  using Demonstrator = std::function<env::Policy(const env::World&, const env::Realization&)>;
   void set_demonstrator(Demonstrator d) { demonstrator_ = std::move(d); }
   DdpgAgent& agent() { return *agent_; }
   // The actor to deploy: the best evaluation's if keep_best and one was taken, else the last.
@@ -193,6 +194,10 @@ class Trainer {
   // The actor's noisy output for state s, or (episode < demos) the demonstration's action
   // as an output with the same noise; u_out gets 3 floats.
   void choose(const env::Env& e, const float* s, double noise, env::Policy* demo, float* u_out);
+  // The world environment slot `slot` flies this episode (start_episode sets it).
+  const env::World& slot_world(int slot) const {
+    return o_.general.on ? *slot_worlds_[static_cast<size_t>(slot)] : world_;
+  }
   int episode_ = 0;
   std::vector<EpisodeLog> log_;
   std::vector<EvalLog> evals_;
