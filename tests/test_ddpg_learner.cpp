@@ -160,6 +160,52 @@ TEST(Learner, LosFlagMarksTheListedGtsTheUavSeesOnTheMap) {
   EXPECT_FLOAT_EQ(s[5 * slot0 + 4], 1.0f);
 }
 
+TEST(Learner, StayInsideSlidesAlongTheBoxFaceInsteadOfBeingRefused) {
+  auto w = four_gts();
+  auto o = nearest(2);
+  o.action = ddpg::ActionKind::kCartesian;
+  const ddpg::Learner plain(w.p, o);
+  o.stay_inside = true;
+  const ddpg::Learner inside(w.p, o);
+  env::Env e(w.p, w.city, w.model);
+  // 5 m below the north face; one full step north-east would end 30 m outside the area.
+  const float ne[3] = {1.0f, 1.0f, 0.0f};
+  e.reset({0, {500, 995, 100}, 1});
+  const auto& refused = e.step(plain.action(e, ne));
+  EXPECT_FALSE(refused.moved);
+  EXPECT_EQ(e.metrics().violations, 1);
+  e.reset({0, {500, 995, 100}, 1});
+  const auto& slid = e.step(inside.action(e, ne));
+  EXPECT_TRUE(slid.moved);
+  EXPECT_EQ(e.metrics().violations, 0);
+  EXPECT_NEAR(e.position().x, 500 + 50 / std::sqrt(2.0), 1e-6);  // the eastward part, whole
+  EXPECT_NEAR(e.position().y, 1000.0, 1e-6);                     // on the face
+  EXPECT_NEAR(e.position().z, 100.0, 1e-9);
+  // Inside the box the action is the plain map's: the same landing point.
+  e.reset({0, {500, 500, 100}, 1});
+  const float u[3] = {0.3f, -0.4f, 0.2f};
+  const auto a = plain.action(e, u), b = inside.action(e, u);
+  auto land = [](const env::Action& x) {
+    const double m = 2.5 * x.v;
+    return Vec3{m * std::sin(x.phi) * std::cos(x.theta), m * std::sin(x.phi) * std::sin(x.theta),
+                m * std::cos(x.phi)};
+  };
+  EXPECT_NEAR(land(a).x, land(b).x, 1e-9);
+  EXPECT_NEAR(land(a).y, land(b).y, 1e-9);
+  EXPECT_NEAR(land(a).z, land(b).z, 1e-9);
+  // Below z_min: cut back to the floor of the band.
+  e.reset({0, {500, 500, 76}, 1});
+  const float down[3] = {0.0f, 0.0f, -1.0f};
+  e.step(inside.action(e, down));
+  EXPECT_EQ(e.metrics().violations, 0);
+  EXPECT_NEAR(e.position().z, w.p.uav.z_min_m, 1e-6);
+  // Only with the Cartesian map.
+  o.action = ddpg::ActionKind::kPolar;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("stay_inside = true needs action=cartesian"), std::string::npos) << err;
+}
+
 TEST(Learner, PaperStateIsTheEnvironmentsObservation) {
   auto w = four_gts();
   env::Env e(w.p, w.city, w.model);

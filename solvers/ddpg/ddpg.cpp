@@ -87,6 +87,9 @@ class Ddpg final : public Solver {
              "issue 17)");
     set_.add("action", &action_, {"polar", "cartesian"},
              "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
+    set_.add("stay_inside", &t.learner.stay_inside,
+             "action=cartesian: cut a move that would leave the flight box back to its face "
+             "(README, issue 17)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -328,7 +331,7 @@ class Ddpg final : public Solver {
     ep.policy = [st](const env::Env& e) {
       st->learner->observe(e, st->x.data());
       const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
-      return st->learner->action(y.data());
+      return st->learner->action(e, y.data());
     };
     return ep;
   }
@@ -385,6 +388,7 @@ class Ddpg final : public Solver {
            o_.train.learner.nearest == def.o_.train.learner.nearest &&
            o_.train.learner.stall == def.o_.train.learner.stall &&
            o_.train.learner.los == def.o_.train.learner.los &&
+           o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&

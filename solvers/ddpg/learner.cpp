@@ -1,5 +1,7 @@
 #include "ddpg/learner.hpp"
 
+#include "tdctm/plan/follower.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -31,6 +33,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
   if (stall > 0 && state == StateKind::kPaper)
     return fail("stall = " + std::to_string(stall) + " needs state=nearest or state=gts (the "
                 "paper's state has no such feature)");
+  if (stay_inside && action != ActionKind::kCartesian)
+    return fail("stay_inside = true needs action=cartesian");
   if (los && state != StateKind::kNearest)
     return fail(std::string("los = true needs state=nearest (state is ") + to_string(state) + ")");
   if (!(std::isfinite(shaping) && shaping >= 0))
@@ -137,6 +141,16 @@ env::Action Learner::action(const float* u) const {
   double theta = std::atan2(dy, dx);
   if (theta <= 0) theta += 2 * std::numbers::pi;
   return {f * vmax, std::acos(std::clamp(dz / len, -1.0, 1.0)), theta};
+}
+
+env::Action Learner::action(const env::Env& e, const float* u) const {
+  const env::Action a = action(u);
+  if (!o_.stay_inside || a.v == 0) return a;
+  const double m = p_->uav.flight_time_s * a.v;
+  const Vec3 q = e.position();
+  const Vec3 to{q.x + m * std::sin(a.phi) * std::cos(a.theta),
+                q.y + m * std::sin(a.phi) * std::sin(a.theta), q.z + m * std::cos(a.phi)};
+  return plan::step_toward(e, q, to);
 }
 
 void Learner::output_of(const env::Action& a, float* u) const {

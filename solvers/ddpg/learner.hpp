@@ -66,6 +66,14 @@ struct LearnerOptions {
   // part of the world the UAV is sent into (every planner reads them), so the flag is an
   // observation of a known map, not an oracle of the realization. false = off.
   bool los = false;
+  // action=cartesian: a displacement that would leave the flight box (the area, z_min..z_max)
+  // is cut back to the box's face (the landing point clamped into it, plan::step_toward), so a
+  // move along a face slides along it instead of being refused whole. SPEC 6 refuses a move
+  // that leaves the box and the UAV stays put; a deterministic actor pressed on a face then
+  // sees a state that no longer changes and repeats the move to N_max (measured: issue 17's
+  // general actors, up to 197 refused moves in one mission). The environment and the cost of
+  // a step are unchanged; only the map from the actor's output to the action. false = off.
+  bool stay_inside = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -103,6 +111,8 @@ class Learner {
   void observe(const env::Env& e, float* out) const;
   // The action of the actor's output u (3 floats in [-1, 1]).
   env::Action action(const float* u) const;
+  // The same from the UAV's state in e: with stay_inside, cut back into the flight box.
+  env::Action action(const env::Env& e, const float* u) const;
   // The output u (clipped to [-1, 1]) whose action is closest to a (the inverse of action()
   // where a is reachable): how a demonstration's action is stored as if the actor had chosen
   // it.

@@ -157,7 +157,8 @@ const nlohmann::json& identity_defaults() {
                                    {"reward", "paper"},  {"n_step", 1},
                                    {"demos", 0},         {"potential", "nearest"},
                                    {"keep_best", false}, {"stall", 0},
-                                   {"los", false}};
+                                   {"los", false},
+                                   {"stay_inside", false}};
   return d;
 }
 
@@ -167,7 +168,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "action", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "los", "action", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -337,6 +338,7 @@ nlohmann::json Trainer::identity() const {
   if (l.state == StateKind::kNearest) id["nearest"] = l.nearest;
   put_if("stall", l.stall);
   put_if("los", l.los);
+  put_if("stay_inside", l.stay_inside);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
@@ -395,7 +397,7 @@ void Trainer::episode() {
   while (!env_.done()) {
     choose(env_, s_.data(), noise, &demo, u_.data());
     check_finite_action(u_.data(), "training");
-    const auto& info = env_.step(learner_.action(u_.data()));
+    const auto& info = env_.step(learner_.action(env_, u_.data()));
     learner_.observe(env_, s2_.data());
     const double phi2 = learner_.potential(env_);
     const double r = learner_.train_reward(info, phi, phi2, gamma);
@@ -456,7 +458,7 @@ void Trainer::round(int n) {
       if (!sl.stepped) continue;
       choose(*sl.env, sl.s.data(), sl.noise, &sl.demo, u_.data());
       check_finite_action(u_.data(), "training");
-      const auto& info = sl.env->step(learner_.action(u_.data()));
+      const auto& info = sl.env->step(learner_.action(*sl.env, u_.data()));
       learner_.observe(*sl.env, s2_.data());
       const double phi2 = learner_.potential(*sl.env);
       const double r = learner_.train_reward(info, sl.phi, phi2, gamma);
@@ -510,7 +512,7 @@ void Trainer::evaluate() {
       learner_.observe(env_, s_.data());
       agent_->act(s_.data(), u_.data());
       check_finite_action(u_.data(), "evaluation");
-      rsum += env_.step(learner_.action(u_.data())).reward;
+      rsum += env_.step(learner_.action(env_, u_.data())).reward;
     }
     if (env_.metrics().success) ++ok, tsum += env_.metrics().mission_time_s;
     served += env_.metrics().served;
