@@ -275,13 +275,14 @@ class Ddpg final : public Solver {
         cov = std::make_unique<plan::Coverage>(w);
         hover = std::make_unique<plan::HoverPlanner>(w, *cov);
       }
-      // A general training's episode flies its own drawn world: its regions and planner are
-      // built for that episode (about the plan's own time again) and dropped with it.
-      trainer.set_demonstrator([h = hover.get(), &w](const env::World& world, const env::Realization& r) {
+      // A general training's episode flies its own drawn world (hover is null then): its
+      // regions and planner are built for that episode (about the plan's own time again) and
+      // dropped with it.
+      trainer.set_demonstrator([h = hover.get()](const env::World& world, const env::Realization& r) {
         std::unique_ptr<plan::Coverage> c;
         std::unique_ptr<plan::HoverPlanner> own;
         const plan::HoverPlanner* planner = h;
-        if (!h || &world != &w) {
+        if (!h) {
           c = std::make_unique<plan::Coverage>(world);
           own = std::make_unique<plan::HoverPlanner>(world, *c);
           planner = own.get();

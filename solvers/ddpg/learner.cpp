@@ -146,11 +146,8 @@ env::Action Learner::action(const float* u) const {
 env::Action Learner::action(const env::Env& e, const float* u) const {
   const env::Action a = action(u);
   if (!o_.stay_inside || a.v == 0) return a;
-  const double m = p_->uav.flight_time_s * a.v;
   const Vec3 q = e.position();
-  const Vec3 to{q.x + m * std::sin(a.phi) * std::cos(a.theta),
-                q.y + m * std::sin(a.phi) * std::sin(a.theta), q.z + m * std::cos(a.phi)};
-  return plan::step_toward(e, q, to);
+  return plan::step_toward(e, q, plan::landing(e, q, a));
 }
 
 void Learner::output_of(const env::Action& a, float* u) const {

@@ -102,8 +102,8 @@ class Learner {
   // Learner serves every thread.
   //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
   //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1 (with los: then 1 if the UAV sees
-  //   it, else 0), or zeros when fewer than i + 1 GTs are unserved; then x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max and the share of
-  //   GTs still unserved; with stall > 0, min(1, (n - last service step) / stall).
+  //   it, else 0), or zeros when fewer than i + 1 GTs are unserved; then x/D, y/D,
+  //   (z - z_min)/(z_max - z_min), n/N_max and the share of GTs still unserved; with stall > 0, min(1, (n - last service step) / stall).
   //   kGts: for k = 1..K, (x_k - x)/D, (y_k - y)/D, 1 while GT k is unserved, three zeros once
   //   it is served; then the same five own facts. The network sees the whole layout, so it can
   //   plan the order; the size grows with K and the network belongs to one layout. A UAV that knows where its GTs are (the paper's UAV does: it plans

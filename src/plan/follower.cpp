@@ -29,13 +29,13 @@ env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target, double cr
   return {v, phi, theta};
 }
 
-namespace {
-// Where an action takes the UAV from q (the environment's kinematics, SPEC 6).
 Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a) {
   const double m = e.params().uav.flight_time_s * a.v;
   return {q.x + m * std::sin(a.phi) * std::cos(a.theta), q.y + m * std::sin(a.phi) * std::sin(a.theta),
           q.z + m * std::cos(a.phi)};
 }
+
+namespace {
 
 // The action toward target; if its flight would meet a building (possible only where roofs
 // reach the flight band), the first admissible of: a climb of at least 1 m (at most to z_max),

@@ -16,6 +16,10 @@ struct Waypoint {
 
 using Route = std::vector<Waypoint>;
 
+// Where action a takes the UAV from q (the environment's kinematics, SPEC 6; the move is not
+// checked).
+Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a);
+
 // The action that flies straight from q toward target at up to the cruise speed (NaN or above
 // v_max: v_max), stopping on it if it is closer than one step (speed * delta_ft). The target is
 // first clamped into the flight box, 0.1 um inside it.
