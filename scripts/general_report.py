@@ -50,7 +50,15 @@ lines += [f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
           "one core; `results/train/general/` holds its curves)",
           "- Trained on: a fresh world per episode, the paper's or the urban city generator, K drawn "
           "in [10, 40], city and GT seeds drawn with bit 62 set (so never seed 1 or 101); "
-          "the default profile's state, action, reward and shaping",
+          "the default profile's state, action, reward and shaping, with `stay_inside=true` "
+          "(a move leaving the flight box is cut back to its face) and `keep_best=true` (the "
+          "actor deployed is the one that did best on the trainer's 25 held-out worlds), "
+          "training seed 1",
+          "- Per-world actors: the default profile, 8 000 episodes, seed 1, on exactly the world of "
+          "the row (the paper's worlds: issue 12's shipped actors; the fresh worlds: trained by "
+          "`scripts/general` into `results/train/perworld-*`)",
+          "- Issue 17's goal: at least 24 of 25 completed and a mean mission time within 10 % "
+          "of the per-world actor's, with no training for the new world",
           "- Every row below is a world the general actor never flew in training; 25 realizations "
           "(starts and fading of `compare`), the same for every solver of a table.", ""]
 if evals:
@@ -94,6 +102,10 @@ for ax, (folder, title) in zip(axes, GROUPS):
             lines += ["", "General actor's mean mission time over the per-world actor's: " +
                       ", ".join(f"K={k}: {fnum(gen[k]['mission_time_mean_s']) / fnum(per[k]['mission_time_mean_s']):.3f}"
                                 for k in ks if k in gen and k in per and int(gen[k]["successes"]) and int(per[k]["successes"])) + "."]
+        met = [k for k in ks if k in gen and k in per and int(gen[k]["successes"]) >= 24 and int(per[k]["successes"])
+               and fnum(gen[k]["mission_time_mean_s"]) <= 1.1 * fnum(per[k]["mission_time_mean_s"])]
+        lines += ["", f"Goal (>= 24/25 and within 10 % of the per-world actor) met at {len(met)} of {len(ks)} K"
+                  + (": K = " + ", ".join(map(str, met)) if met else "") + "."]
     lines.append("")
     for x in roles:
         rr = sorted((r for r in rows if role(r["solver"]) == x), key=lambda r: int(r["K"]))

@@ -240,3 +240,59 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   EXPECT_THROW(s3->prepare(outside, harness::Budget()), std::runtime_error);
   EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
 }
+
+// A shipped general actor trained with stay_inside = true is found for an unseen world by the
+// plain solver (whose own option is off) and flown with its own action map: every action of
+// the solver's policy is the stay_inside map of the actor's output, and it differs from the
+// plain map where the plain move would leave the flight box.
+TEST(GeneralActor, ShippedActorIsFlownWithTheActionMapItWasTrainedWith) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  auto o = general_training(4);
+  o.learner.stay_inside = true;
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), dir, false);
+  const auto models = dir + "/models";
+  std::filesystem::create_directories(models);
+  t.save_policy_actor(models + "/general-" + scenario::world_class_hash(w.params) + "-0123abcd.actor");
+  auto p = small();
+  p.gts.seed = 777;
+  const env::World unseen(p);
+  auto s = harness::registry().create(
+      {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto sum = s->prepare(unseen, harness::Budget());
+  EXPECT_EQ(sum.iterations, 0);
+  EXPECT_NE(sum.message.find("flown with its own action map (stay_inside=true)"), std::string::npos)
+      << sum.message;
+  const ddpg::Learner inside(unseen.params, o.learner);
+  auto plain_options = o.learner;
+  plain_options.stay_inside = false;
+  const ddpg::Learner plain(unseen.params, plain_options);
+  const auto actor = t.policy_actor();
+  ddpg::MlpWorkspace ws(actor, 1);
+  ddpg::Matrix x(actor.in_dim(), 1);
+  env::Env e(unseen.params, unseen.city, unseen.model);
+  auto real = env::make_realization(unseen.params, unseen.city, 0);
+  const auto policy = s->episode(unseen, real).policy;
+  int differs = 0;
+  // From each of the flight box's 8 corners, and from its middle.
+  const double d = unseen.params.city.area_m;
+  std::vector<Vec3> starts{{d / 2, d / 2, 100}};
+  for (const double z : {unseen.params.uav.z_min_m, unseen.params.uav.z_max_m})
+    for (const double x : {0.0, d})
+      for (const double y : {0.0, d}) starts.push_back({x, y, z});
+  for (const Vec3& start : starts) {
+    real.start = start;
+    e.reset(real);
+    inside.observe(e, x.data());
+    const auto& u = ddpg::forward(actor, ws, x);
+    const auto got = policy(e), want = inside.action(e, u.data()), other = plain.action(e, u.data());
+    EXPECT_DOUBLE_EQ(got.v, want.v);
+    EXPECT_DOUBLE_EQ(got.phi, want.phi);
+    EXPECT_DOUBLE_EQ(got.theta, want.theta);
+    if (got.v != other.v || got.phi != other.phi || got.theta != other.theta) ++differs;
+  }
+  // At least one corner's move would leave the box under the plain map (a move from a corner
+  // stays inside only if it points into the box in all three axes).
+  EXPECT_GT(differs, 0);
+}

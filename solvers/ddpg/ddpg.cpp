@@ -198,7 +198,9 @@ class Ddpg final : public Solver {
     const auto id = trainer.identity();
     // A general training's world_hash is "general-CLASS" (any world inside its ranges).
     const std::string key = id.value("world_hash", w.world_hash) + "-" + options_key(id) + ".actor";
-    auto use = [&](const std::string& path, const std::string& what) {
+    // own_action_map: a shipped general actor found for an unseen world is flown with the
+    // action map it was trained with (action_map_fields), whatever this solver's options say.
+    auto use = [&](const std::string& path, const std::string& what, bool own_action_map = false) {
       // The world first (another world's file is refused as such), then the definition. A
       // general actor's world is any inside its ranges.
       const auto header = load_actor_header(path);
@@ -209,8 +211,11 @@ class Ddpg final : public Solver {
                                    "ranges it was trained on: " + m);
         world = header.value("world_hash", std::string("?"));
       }
+      auto learner = o_.train.learner;
+      if (own_action_map) learner = with_action_map(learner, header);
+      const auto mine = own_action_map ? with_action_map(id, header) : id;
       if (header.value("world_hash", std::string("?")) == world)
-        if (const auto d = ddpg::definition_mismatch(header, id); !d.empty())
+        if (const auto d = ddpg::definition_mismatch(header, mine); !d.empty())
           throw std::runtime_error(path + ": another state or action definition (" + d + ")");
       const auto h = ddpg::load_actor_or_checkpoint(path, trainer, world);
       ddpg::Mlp deployed = trainer.agent().actor();
@@ -221,10 +226,12 @@ class Ddpg final : public Solver {
           deployed.params() = Eigen::Map<const ddpg::Vector>(p.data(), deployed.num_params());
       }
       actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
-      learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
+      learner_ = std::make_shared<ddpg::Learner>(w.params, learner);
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       if (header.contains("general"))
         s.message += "; a general actor: " + describe_ranges(header["general"]);
+      if (own_action_map && learner.stay_inside != o_.train.learner.stay_inside)
+        s.message += "; flown with its own action map (stay_inside=true)";
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
                  {"model_key", key}};
       if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
@@ -255,7 +262,7 @@ class Ddpg final : public Solver {
         }
       // No actor of this world: a shipped general actor whose ranges hold it (issue 17).
       if (training_options_default())
-        if (const auto p = shipped_general(w.params, id); !p.empty()) return use(p, "shipped actor");
+        if (const auto p = shipped_general(w.params, id); !p.empty()) return use(p, "shipped actor", true);
     }
     if (o_.resume) {
       trainer.load_checkpoint(o_.out + "/checkpoint.bin");
@@ -430,13 +437,34 @@ class Ddpg final : public Solver {
       return ddpg::definition_mismatch(h, id).empty();
     });
   }
-  // A shipped general actor (file "general-CLASS-*.actor") of this state and action definition
-  // whose ranges hold the scenario, or "".
+  // A shipped general actor (file "general-CLASS-*.actor") of this state definition whose
+  // ranges hold the scenario, or "". Its action map (action_map_fields) may differ from this
+  // solver's options: it is flown with its own (use(..., true)).
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
       return h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
-             ddpg::definition_mismatch(h, id).empty();
+             ddpg::definition_mismatch(h, with_action_map(id, h)).empty();
     });
+  }
+  // The fields of a definition that only map the actor's output to an action (neither the
+  // network's shape nor its input): stay_inside and vertical_scale (action=cartesian).
+  static constexpr const char* kActionMapFields[] = {"stay_inside", "vertical_scale"};
+  // `id` with the action map of the file header `h`.
+  static nlohmann::json with_action_map(nlohmann::json id, const nlohmann::json& h) {
+    for (const char* k : kActionMapFields) {
+      if (h.contains(k))
+        id[k] = h[k];
+      else
+        id.erase(k);
+    }
+    return id;
+  }
+  // Learner options with the action map of the file header `h` (absent = the paper's value).
+  static ddpg::LearnerOptions with_action_map(ddpg::LearnerOptions l, const nlohmann::json& h) {
+    const auto& d = ddpg::identity_defaults();
+    l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
+    l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
+    return l;
   }
   static std::string describe_ranges(const nlohmann::json& r) {
     std::string cities;
