@@ -368,3 +368,61 @@ TEST(Learner, OptionsOutOfRangeAreRefusedByName) {
   EXPECT_FALSE(paper.is_valid(&err));
   EXPECT_NE(err.find("los = true needs state=nearest"), std::string::npos) << err;
 }
+
+// rotate: the listed GTs are written in the frame turned toward the nearest unserved GT (it lies
+// on +x), cos and sin of the turn are appended, and u = (1, 0, 0) flies one full step straight
+// at the nearest GT whatever its direction; output_of inverts the map in that frame.
+TEST(Learner, RotateTurnsTheStateAndTheActionTowardTheNearestGt) {
+  // GTs north-west (nearest, 100 m) and east (300 m) of the UAV at (500, 500, 100).
+  const auto p = los_only(2);
+  const World w(p, city::City(1000.0, {}, {{500 - 100 / std::sqrt(2.0), 500 + 100 / std::sqrt(2.0)}, {800, 500}}));
+  auto o = nearest(3);
+  o.action = ddpg::ActionKind::kCartesian;
+  o.rotate = true;
+  const ddpg::Learner l(w.p, o);
+  ASSERT_EQ(l.state_dim(2), 4 * 3 + 5 + 2);
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  std::vector<float> s(l.state_dim(2), -9.0f);
+  l.observe(e, s.data());
+  const double alpha = 3 * std::numbers::pi / 4;
+  EXPECT_NEAR(l.frame_angle(e), alpha, 1e-12);
+  EXPECT_NEAR(s[0], 0.1, 1e-6);  // the nearest on +x
+  EXPECT_NEAR(s[1], 0.0, 1e-6);
+  EXPECT_NEAR(s[2], 0.1, 1e-6);
+  // The east GT (0.3, 0) turned by -135 degrees.
+  EXPECT_NEAR(s[4], 0.3 * std::cos(-alpha), 1e-6);
+  EXPECT_NEAR(s[5], 0.3 * std::sin(-alpha), 1e-6);
+  EXPECT_NEAR(s[6], 0.3, 1e-6);
+  EXPECT_FLOAT_EQ(s[8], 0.0f);  // the third slot is padding
+  EXPECT_NEAR(s[17], std::cos(alpha), 1e-6);
+  EXPECT_NEAR(s[18], std::sin(alpha), 1e-6);
+  // Without rotate the same state, unturned, and two floats shorter.
+  auto plain = o;
+  plain.rotate = false;
+  const ddpg::Learner l0(w.p, plain);
+  std::vector<float> s0(l0.state_dim(2));
+  l0.observe(e, s0.data());
+  EXPECT_NEAR(s0[0], -0.1 / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(s0[1], 0.1 / std::sqrt(2.0), 1e-6);
+  for (int i = 12; i < 17; ++i) EXPECT_FLOAT_EQ(s0[i], s[i]) << i;  // the own facts
+  // Straight at the nearest: a full 50 m step north-west.
+  const float ahead[3] = {1.0f, 0.0f, 0.0f};
+  const auto a = l.action(e, ahead);
+  e.step(a);
+  EXPECT_NEAR(e.position().x, 500 - 50 / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(e.position().y, 500 + 50 / std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(e.position().z, 100, 1e-9);
+  // output_of inverts it in the frame of the state it was chosen in.
+  e.reset({0, {500, 500, 100}, 1});
+  for (const auto& u : std::vector<std::array<float, 3>>{{0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}}) {
+    float back[3];
+    l.output_of(e, l.action(e, u.data()), back);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], u[i], 1e-5) << i;
+  }
+  // Only with the nearest state and the Cartesian map.
+  o.action = ddpg::ActionKind::kPolar;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("rotate = true needs state=nearest and action=cartesian"), std::string::npos);
+}

@@ -90,6 +90,9 @@ class Ddpg final : public Solver {
     set_.add("stay_inside", &t.learner.stay_inside,
              "action=cartesian: cut a move that would leave the flight box back to its face "
              "(README, issue 17)");
+    set_.add("rotate", &t.learner.rotate,
+             "state=nearest, action=cartesian: GT vectors and the action's horizontal part in a "
+             "frame turned toward the nearest unserved GT (README, issue 17)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -397,6 +400,7 @@ class Ddpg final : public Solver {
            o_.train.learner.stall == def.o_.train.learner.stall &&
            o_.train.learner.los == def.o_.train.learner.los &&
            o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
+           o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <utility>
@@ -35,6 +36,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
                 "paper's state has no such feature)");
   if (stay_inside && action != ActionKind::kCartesian)
     return fail("stay_inside = true needs action=cartesian");
+  if (rotate && (state != StateKind::kNearest || action != ActionKind::kCartesian))
+    return fail("rotate = true needs state=nearest and action=cartesian");
   if (los && state != StateKind::kNearest)
     return fail(std::string("los = true needs state=nearest (state is ") + to_string(state) + ")");
   if (!(std::isfinite(shaping) && shaping >= 0))
@@ -52,7 +55,8 @@ Learner::Learner(const scenario::Params& p, const LearnerOptions& o) : p_(&p), o
 int Learner::state_dim(int k) const {
   switch (o_.state) {
     case StateKind::kPaper: return 2 * k + 4;
-    case StateKind::kNearest: return nearest_features() * o_.nearest + 5 + (o_.stall > 0);
+    case StateKind::kNearest:
+      return nearest_features() * o_.nearest + 5 + (o_.stall > 0) + (o_.rotate ? 2 : 0);
     case StateKind::kGts: return 3 * k + 5 + (o_.stall > 0);
   }
   return 0;
@@ -78,7 +82,7 @@ void Learner::observe(const env::Env& e, float* out) const {
       o[1] = static_cast<float>((g.y - q.y) / D);
       o[2] = 1.0f;
     }
-    write_own(e, o);
+    write_own(e, o, 0.0);
     return;
   }
   const int m = o_.nearest;
@@ -98,6 +102,13 @@ void Learner::observe(const env::Env& e, float* out) const {
     }
     best[i] = {d2, k};
   }
+  // rotate: the frame of the nearest (best[0]); the same choice as frame_angle().
+  double alpha = 0, ca = 1, sa = 0;
+  if (o_.rotate && found > 0) {
+    const Vec3 g = e.city().gt(best[0].second);
+    alpha = std::atan2(g.y - q.y, g.x - q.x);
+    ca = std::cos(alpha), sa = std::sin(alpha);
+  }
   const int nf = nearest_features();
   for (int i = 0; i < m; ++i, o += nf) {
     if (i >= found) {
@@ -105,16 +116,31 @@ void Learner::observe(const env::Env& e, float* out) const {
       continue;
     }
     const Vec3 g = e.city().gt(best[i].second);
-    o[0] = static_cast<float>((g.x - q.x) / D);
-    o[1] = static_cast<float>((g.y - q.y) / D);
+    const double dx = (g.x - q.x) / D, dy = (g.y - q.y) / D;
+    // Turned by -alpha (identity without rotate).
+    o[0] = static_cast<float>(ca * dx + sa * dy);
+    o[1] = static_cast<float>(-sa * dx + ca * dy);
     o[2] = static_cast<float>(std::sqrt(best[i].first) / D);
     o[3] = 1.0f;
     if (o_.los) o[4] = e.city().los(q, g) ? 1.0f : 0.0f;
   }
-  write_own(e, o);
+  write_own(e, o, alpha);
 }
 
-void Learner::write_own(const env::Env& e, float* o) const {
+double Learner::frame_angle(const env::Env& e) const {
+  if (!o_.rotate) return 0.0;
+  const Vec3 q = e.position();
+  double best = std::numeric_limits<double>::infinity(), alpha = 0;
+  for (int k = 0; k < e.gt_count(); ++k) {
+    if (e.served(k)) continue;
+    const Vec3 g = e.city().gt(k);
+    const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
+    if (d2 < best) best = d2, alpha = std::atan2(g.y - q.y, g.x - q.x);
+  }
+  return alpha;
+}
+
+void Learner::write_own(const env::Env& e, float* o, double alpha) const {
   const double D = p_->city.area_m;
   const Vec3 q = e.position();
   const auto& u = p_->uav;
@@ -124,9 +150,14 @@ void Learner::write_own(const env::Env& e, float* o) const {
   o[3] = static_cast<float>(static_cast<double>(e.step_index()) / p_->mission.max_steps);
   o[4] = static_cast<float>(static_cast<double>(e.gt_count() - e.served_count()) /
                             std::max(1, e.gt_count()));
+  int n = 5;
   if (o_.stall > 0)
-    o[5] = static_cast<float>(
+    o[n++] = static_cast<float>(
         std::min(1.0, static_cast<double>(e.step_index() - e.last_service_step()) / o_.stall));
+  if (o_.rotate) {
+    o[n++] = static_cast<float>(std::cos(alpha));
+    o[n++] = static_cast<float>(std::sin(alpha));
+  }
 }
 
 env::Action Learner::action(const float* u) const {
@@ -144,7 +175,12 @@ env::Action Learner::action(const float* u) const {
 }
 
 env::Action Learner::action(const env::Env& e, const float* u) const {
-  const env::Action a = action(u);
+  env::Action a = action(u);
+  if (o_.rotate && a.v != 0) {
+    // The heading turned by +alpha, into the world's frame (theta kept in (0, 2 pi]).
+    a.theta += frame_angle(e);
+    a.theta -= 2 * std::numbers::pi * std::ceil(a.theta / (2 * std::numbers::pi) - 1);
+  }
   if (!o_.stay_inside || a.v == 0) return a;
   const Vec3 q = e.position();
   return plan::step_toward(e, q, plan::landing(e, q, a));
@@ -164,6 +200,12 @@ void Learner::output_of(const env::Action& a, float* u) const {
   u[0] = clip(f * std::sin(a.phi) * std::cos(theta));
   u[1] = clip(f * std::sin(a.phi) * std::sin(theta));
   u[2] = clip(f * std::cos(a.phi) / o_.vertical_scale);
+}
+
+void Learner::output_of(const env::Env& e, const env::Action& a, float* u) const {
+  env::Action b = a;
+  b.theta -= frame_angle(e);  // output_of takes theta modulo 2 pi
+  output_of(b, u);
 }
 
 double Learner::potential(const env::Env& e) const {

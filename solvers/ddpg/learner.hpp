@@ -74,6 +74,14 @@ struct LearnerOptions {
   // general actors, up to 197 refused moves in one mission). The environment and the cost of
   // a step are unchanged; only the map from the actor's output to the action. false = off.
   bool stay_inside = false;
+  // state=nearest and action=cartesian: the listed GTs' vectors and the action's horizontal
+  // part are written in a frame turned so that the nearest unserved GT lies along +x (angle
+  // alpha of its horizontal vector from the UAV; 0 when none is left), and the state gets
+  // cos alpha and sin alpha (so it still determines the absolute vectors: no information is
+  // lost). "Toward the nearest GT" is then one constant output, u = (1, 0, .), the same in every
+  // layout, and what a policy learns over random layouts is how to depart from it. The
+  // environment and the cost of a step are unchanged. false = off.
+  bool rotate = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -94,7 +102,7 @@ class Learner {
   Learner(const scenario::Params& p, const LearnerOptions& o);
 
   // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest; 5M + 5 with los),
-  // 3K + 5 (kGts), plus 1 with stall > 0.
+  // 3K + 5 (kGts), plus 1 with stall > 0, plus 2 with rotate.
   int state_dim(int k) const;
   // Floats per listed GT of the kNearest state.
   int nearest_features() const { return kNearestFeatures + (o_.los ? 1 : 0); }
@@ -111,12 +119,18 @@ class Learner {
   void observe(const env::Env& e, float* out) const;
   // The action of the actor's output u (3 floats in [-1, 1]).
   env::Action action(const float* u) const;
-  // The same from the UAV's state in e: with stay_inside, cut back into the flight box.
+  // The same from the UAV's state in e: with rotate, turned from the nearest-GT frame into the
+  // world's; with stay_inside, cut back into the flight box.
   env::Action action(const env::Env& e, const float* u) const;
   // The output u (clipped to [-1, 1]) whose action is closest to a (the inverse of action()
   // where a is reachable): how a demonstration's action is stored as if the actor had chosen
   // it.
   void output_of(const env::Action& a, float* u) const;
+  // The same for the UAV's state in e (with rotate, in the nearest-GT frame of e).
+  void output_of(const env::Env& e, const env::Action& a, float* u) const;
+  // With rotate: the angle alpha of the nearest unserved GT's horizontal vector from the UAV
+  // (ties: lower index; 0 when every GT is served). 0 without rotate.
+  double frame_angle(const env::Env& e) const;
   // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
   // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.
   // Serving a GT raises Phi by 1 - (d' - d) / (sqrt(2) D) >= 0 even when the next nearest GT
@@ -148,8 +162,9 @@ class Learner {
  private:
   mutable std::vector<double> mst_d_;  // Prim's distances (one Learner per thread for kTour)
   mutable std::vector<int> mst_i_;
-  // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall).
-  void write_own(const env::Env& e, float* o) const;
+  // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall),
+  // then cos alpha, sin alpha with rotate.
+  void write_own(const env::Env& e, float* o, double alpha) const;
   const scenario::Params* p_;
   LearnerOptions o_;
 };

@@ -158,7 +158,8 @@ const nlohmann::json& identity_defaults() {
                                    {"demos", 0},         {"potential", "nearest"},
                                    {"keep_best", false}, {"stall", 0},
                                    {"los", false},
-                                   {"stay_inside", false}};
+                                   {"stay_inside", false},
+                                   {"rotate", false}};
   return d;
 }
 
@@ -168,7 +169,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "action", "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "action", "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -339,6 +340,7 @@ nlohmann::json Trainer::identity() const {
   put_if("stall", l.stall);
   put_if("los", l.los);
   put_if("stay_inside", l.stay_inside);
+  put_if("rotate", l.rotate);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
@@ -376,7 +378,7 @@ void Trainer::choose(const env::Env& e, const float* s, double noise, env::Polic
     agent_->act_explore(s, static_cast<float>(noise), u_out);
     return;
   }
-  learner_.output_of((*demo)(e), u_out);
+  learner_.output_of(e, (*demo)(e), u_out);
   agent_->add_noise(static_cast<float>(noise), u_out);
 }
 
