@@ -241,15 +241,16 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
 }
 
-// A shipped general actor trained with stay_inside = true is found for an unseen world by the
-// plain solver (whose own option is off) and flown with its own action map: every action of
-// the solver's policy is the stay_inside map of the actor's output, and it differs from the
-// plain map where the plain move would leave the flight box.
-TEST(GeneralActor, ShippedActorIsFlownWithTheActionMapItWasTrainedWith) {
+// A shipped general actor trained with rotate = true and stay_inside = true is found for an
+// unseen world by the plain solver (whose own options are off) and flown with its own state and
+// action map: every action of the solver's policy is that map of the actor's output for that
+// state (two floats longer than the plain one), and it differs from the plain map.
+TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   const auto dir = test::temp_dir();
   const env::World w(small());
   auto o = general_training(4);
   o.learner.stay_inside = true;
+  o.learner.rotate = true;
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), dir, false);
   const auto models = dir + "/models";
@@ -262,13 +263,16 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheActionMapItWasTrainedWith) {
       {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
   const auto sum = s->prepare(unseen, harness::Budget());
   EXPECT_EQ(sum.iterations, 0);
-  EXPECT_NE(sum.message.find("flown with its own action map (stay_inside=true)"), std::string::npos)
+  EXPECT_NE(sum.message.find("flown with its own rotate=true, stay_inside=true"), std::string::npos)
       << sum.message;
   const ddpg::Learner inside(unseen.params, o.learner);
   auto plain_options = o.learner;
   plain_options.stay_inside = false;
+  plain_options.rotate = false;
   const ddpg::Learner plain(unseen.params, plain_options);
   const auto actor = t.policy_actor();
+  ASSERT_EQ(actor.in_dim(), inside.state_dim(unseen.params.gts.count));
+  ASSERT_EQ(actor.in_dim(), plain.state_dim(unseen.params.gts.count) + 2);
   ddpg::MlpWorkspace ws(actor, 1);
   ddpg::Matrix x(actor.in_dim(), 1);
   env::Env e(unseen.params, unseen.city, unseen.model);
@@ -292,7 +296,6 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheActionMapItWasTrainedWith) {
     EXPECT_DOUBLE_EQ(got.theta, want.theta);
     if (got.v != other.v || got.phi != other.phi || got.theta != other.theta) ++differs;
   }
-  // At least one corner's move would leave the box under the plain map (a move from a corner
-  // stays inside only if it points into the box in all three axes).
+  // The plain map neither turns the move nor cuts it back.
   EXPECT_GT(differs, 0);
 }

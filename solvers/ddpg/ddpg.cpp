@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <iostream>
 
@@ -201,9 +202,10 @@ class Ddpg final : public Solver {
     const auto id = trainer.identity();
     // A general training's world_hash is "general-CLASS" (any world inside its ranges).
     const std::string key = id.value("world_hash", w.world_hash) + "-" + options_key(id) + ".actor";
-    // own_action_map: a shipped general actor found for an unseen world is flown with the
-    // action map it was trained with (action_map_fields), whatever this solver's options say.
-    auto use = [&](const std::string& path, const std::string& what, bool own_action_map = false) {
+    // own_definition: a shipped general actor found for an unseen world is flown with the
+    // state and action details it was trained with (kOwnFields), whatever this solver's
+    // options say.
+    auto use = [&](const std::string& path, const std::string& what, bool own_definition = false) {
       // The world first (another world's file is refused as such), then the definition. A
       // general actor's world is any inside its ranges.
       const auto header = load_actor_header(path);
@@ -214,14 +216,17 @@ class Ddpg final : public Solver {
                                    "ranges it was trained on: " + m);
         world = header.value("world_hash", std::string("?"));
       }
-      auto learner = o_.train.learner;
-      if (own_action_map) learner = with_action_map(learner, header);
-      const auto mine = own_action_map ? with_action_map(id, header) : id;
+      auto options = o_.train;
+      if (own_definition) options.learner = with_own_fields(options.learner, header);
+      // The file is read into a trainer of its own definition (its network's input size).
+      std::optional<ddpg::Trainer> own;
+      if (own_definition) own.emplace(w, options, static_cast<std::uint64_t>(o_.seed));
+      ddpg::Trainer& reader = own ? *own : trainer;
       if (header.value("world_hash", std::string("?")) == world)
-        if (const auto d = ddpg::definition_mismatch(header, mine); !d.empty())
+        if (const auto d = ddpg::definition_mismatch(header, reader.identity()); !d.empty())
           throw std::runtime_error(path + ": another state or action definition (" + d + ")");
-      const auto h = ddpg::load_actor_or_checkpoint(path, trainer, world);
-      ddpg::Mlp deployed = trainer.agent().actor();
+      const auto h = ddpg::load_actor_or_checkpoint(path, reader, world);
+      ddpg::Mlp deployed = reader.agent().actor();
       // A full checkpoint of a keep_best training deploys its kept actor, as its actor.bin does.
       if (o_.train.keep_best && h.contains("best")) {
         const auto p = h["best"]["params"].get<std::vector<float>>();
@@ -229,12 +234,17 @@ class Ddpg final : public Solver {
           deployed.params() = Eigen::Map<const ddpg::Vector>(p.data(), deployed.num_params());
       }
       actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
-      learner_ = std::make_shared<ddpg::Learner>(w.params, learner);
+      learner_ = std::make_shared<ddpg::Learner>(w.params, options.learner);
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       if (header.contains("general"))
         s.message += "; a general actor: " + describe_ranges(header["general"]);
-      if (own_action_map && learner.stay_inside != o_.train.learner.stay_inside)
-        s.message += "; flown with its own action map (stay_inside=true)";
+      if (own_definition) {
+        std::string own_fields;
+        for (const char* k : kOwnFields)
+          if (header.contains(k) && (!id.contains(k) || id[k] != header[k]))
+            own_fields += std::string(own_fields.empty() ? "" : ", ") + k + "=" + header[k].dump();
+        if (!own_fields.empty()) s.message += "; flown with its own " + own_fields;
+      }
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
                  {"model_key", key}};
       if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
@@ -441,31 +451,38 @@ class Ddpg final : public Solver {
       return ddpg::definition_mismatch(h, id).empty();
     });
   }
-  // A shipped general actor (file "general-CLASS-*.actor") of this state definition whose
-  // ranges hold the scenario, or "". Its action map (action_map_fields) may differ from this
-  // solver's options: it is flown with its own (use(..., true)).
+  // A shipped general actor (file "general-CLASS-*.actor") of this state and action kind
+  // (nearest, cartesian) and network width whose ranges hold the scenario, or "". Its details
+  // (kOwnFields) may differ from this solver's options: it is flown with its own
+  // (use(..., true)), which also checks that they give the file's state size.
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
       return h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
-             ddpg::definition_mismatch(h, with_action_map(id, h)).empty();
+             ddpg::definition_mismatch(h, with_own_fields(id, h)).empty();
     });
   }
-  // The fields of a definition that only map the actor's output to an action (neither the
-  // network's shape nor its input): stay_inside and vertical_scale (action=cartesian).
-  static constexpr const char* kActionMapFields[] = {"stay_inside", "vertical_scale"};
-  // `id` with the action map of the file header `h`.
-  static nlohmann::json with_action_map(nlohmann::json id, const nlohmann::json& h) {
-    for (const char* k : kActionMapFields) {
+  // The details of a state and action definition a general actor brings with it: what the
+  // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
+  static constexpr const char* kOwnFields[] = {"nearest", "stall", "los", "rotate", "stay_inside",
+                                               "vertical_scale"};
+  // `id` with the details (and so the state size) of the file header `h`.
+  static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
+    for (const char* k : kOwnFields) {
       if (h.contains(k))
         id[k] = h[k];
       else
         id.erase(k);
     }
+    if (h.contains("state_dim")) id["state_dim"] = h["state_dim"];
     return id;
   }
-  // Learner options with the action map of the file header `h` (absent = the paper's value).
-  static ddpg::LearnerOptions with_action_map(ddpg::LearnerOptions l, const nlohmann::json& h) {
+  // Learner options with the details of the file header `h` (absent = the paper's value).
+  static ddpg::LearnerOptions with_own_fields(ddpg::LearnerOptions l, const nlohmann::json& h) {
     const auto& d = ddpg::identity_defaults();
+    l.nearest = h.value("nearest", d["nearest"].get<int>());
+    l.stall = h.value("stall", d["stall"].get<int>());
+    l.los = h.value("los", d["los"].get<bool>());
+    l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
     l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
     return l;
