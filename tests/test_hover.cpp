@@ -348,3 +348,95 @@ TEST(Hover, SearchOptionsAreChecked) {
   o.ils_iterations = -1;
   EXPECT_NE(o.validate().find("ils_iterations"), std::string::npos) << o.validate();
 }
+
+namespace {
+// Every order of pts, each GT given to the first point of the order serving it (points left
+// with none dropped), priced by step_cost_s: the least over all orders.
+double best_order_step_cost(const HoverPlanner& hp, const Coverage& cov, const Vec3& start,
+                            std::vector<HoverPoint> pts, int K) {
+  std::vector<int> idx(pts.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  double best = std::numeric_limits<double>::infinity();
+  do {
+    std::vector<char> done(K, 0);
+    std::vector<HoverPoint> seq;
+    for (int i : idx) {
+      HoverPoint h = pts[i];
+      h.gts.clear();
+      for (int k = 0; k < K; ++k)
+        if (!done[k] && cov.serves(k, h.position)) h.gts.push_back(k), done[k] = 1;
+      if (h.gts.empty()) continue;
+      h.hover_s = hp.hover_time_s(h.position, h.gts);
+      seq.push_back(h);
+    }
+    if (std::all_of(done.begin(), done.end(), [](char c) { return c != 0; }))
+      best = std::min(best, hp.step_cost_s(start, seq));
+  } while (std::next_permutation(idx.begin(), idx.end()));
+  return best;
+}
+}  // namespace
+
+// The exact search: its plan serves every GT (in the plan and in a los_only rollout), and no
+// order of its seed's points (which join its pool) costs less in its own whole-step cost.
+TEST(Hover, ExactSearchIsNoWorseThanAnyOrderOfItsSeedAndServesEveryGt) {
+  for (std::uint64_t seed : {1u, 2u}) {
+    const auto p = params("paper", 7, seed);
+    const env::World world(p);
+    const Coverage cov(world, coverage_options());
+    HoverOptions o;
+    o.ils_iterations = 50;
+    const HoverPlanner hp(world, cov, o);
+    const Vec3 start = env::make_realization(p, world.city, 0).start;
+    const auto searched = hp.plan(start);
+    ASSERT_LE(searched.points.size(), 8u);
+    const auto ex = hp.exact_plan(LosStart{start, {}, 0}, searched.points);
+    ASSERT_FALSE(ex.points.empty()) << "seed " << seed;
+    expect_covers(cov, ex.points, 7, "exact plan");
+    const double exact = hp.step_cost_s(start, ex.points);
+    const double orders = best_order_step_cost(hp, cov, start, searched.points, 7);
+    EXPECT_LE(exact, orders + 1e-4) << "seed " << seed;
+    EXPECT_LE(exact, hp.step_cost_s(start, searched.points) + 1e-4) << "seed " << seed;
+    const auto f = fly_los_only(world, start, route_of(ex));
+    EXPECT_EQ(f.served_count, 7) << "seed " << seed;
+  }
+}
+
+// A mission under way: the exact plan covers only the GTs still unserved.
+TEST(Hover, ExactSearchFromAStateUnderWayPlansTheUnservedGtsOnly) {
+  const env::World world(params("paper", 10, 3));
+  const Coverage cov(world, coverage_options());
+  const HoverPlanner hp(world, cov);
+  LosStart from{Vec3{500, 500, 100}, std::vector<char>(10, 0), 7};
+  for (int k : {0, 3, 4, 8}) from.served[k] = 1;
+  const auto ex = hp.exact_plan(from);
+  ASSERT_FALSE(ex.points.empty());
+  std::vector<int> got;
+  for (const auto& h : ex.points) got.insert(got.end(), h.gts.begin(), h.gts.end());
+  std::sort(got.begin(), got.end());
+  EXPECT_EQ(got, (std::vector<int>{1, 2, 5, 6, 7, 9}));
+}
+
+// plan() with the exact search keeps it only when its flight is faster: never slower than the
+// same search without it; and the option is range-checked.
+TEST(Hover, PlanWithTheExactSearchNeverFliesSlower) {
+  const env::World world(params("paper", 10, 1));
+  const Coverage cov(world, coverage_options());
+  HoverOptions o;
+  o.ils_iterations = 30;
+  const HoverPlanner off(world, cov, o);
+  o.exact_max_gts = 12;
+  const HoverPlanner on(world, cov, o);
+  int gained = 0;
+  for (const Vec3 start : {Vec3{0, 0, 100}, Vec3{1000, 0, 75}, Vec3{500, 900, 125}}) {
+    const auto a = fly_los_only(world, start, route_of(off.plan(start)));
+    const auto pb = on.plan(start);
+    const auto b = fly_los_only(world, start, route_of(pb));
+    ASSERT_EQ(b.served_count, 10);
+    EXPECT_LE(b.mission_time_s, a.mission_time_s + 1e-9);
+    EXPECT_FALSE(std::isnan(pb.exact_gain_s));
+    gained += b.mission_time_s < a.mission_time_s - 1e-9;
+  }
+  RecordProperty("starts_gained", gained);
+  o.exact_max_gts = 17;
+  EXPECT_NE(o.validate().find("exact_max_gts = 17"), std::string::npos) << o.validate();
+}

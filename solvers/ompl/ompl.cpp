@@ -103,6 +103,9 @@ struct OmplOptions {
   int ils_iterations = 300;
   int ils_remove_max = 4;
   bool ils_flown = true;
+  // Exact search of the hover plan when at most this many GTs are left (plan/hover.hpp), also
+  // in each replan. Measured in README (issue 13): K = 10 90.3 -> 89.9 s.
+  int exact_max_gts = 12;
   // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
   std::string objective = "time";
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
@@ -155,6 +158,7 @@ struct OmplOptions {
           range("improve_rounds", improve_rounds, 0, 1000), range("retries", retries, 0, 100),
           range("ils_iterations", ils_iterations, 0, 1000000),
           range("ils_remove_max", ils_remove_max, 1, 1000),
+          range("exact_max_gts", exact_max_gts, 0, 16),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000),
           range("replan_ils", replan_ils, 0, 1000000),
@@ -272,6 +276,9 @@ class Ompl final : public Solver {
              "hover plan: iterated-local-search perturbations per start (0 = none)");
     set_.add("ils_remove_max", &o.ils_remove_max, 1, 1000,
              "hover plan: at most this many consecutive points removed per perturbation");
+    set_.add("exact_max_gts", &o.exact_max_gts, 0, 16,
+             "hover plan: exact search (sets of GTs x last point) when at most this many GTs "
+             "are left; 0 = never");
     set_.add("objective", &o.objective, {"time", "energy"},
              "what the plan minimises: mission time, or propulsion energy ([energy]; the route "
              "is flown at the speed of least energy per metre)");
@@ -315,6 +322,7 @@ class Ompl final : public Solver {
     ho.ils_iterations = o_.ils_iterations;
     ho.ils_remove_max = o_.ils_remove_max;
     ho.ils_flown = o_.ils_flown;
+    ho.exact_max_gts = o_.exact_max_gts;
     ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;

@@ -35,6 +35,8 @@ std::string HoverOptions::validate() const {
     return bad("ils_iterations", ils_iterations, "in [0, 1000000]");
   if (ils_remove_max < 1 || ils_remove_max > 1000)
     return bad("ils_remove_max", ils_remove_max, "in [1, 1000]");
+  if (exact_max_gts < 0 || exact_max_gts > 16)
+    return bad("exact_max_gts", exact_max_gts, "in [0, 16]");
   return tour.validate();
 }
 
@@ -49,6 +51,7 @@ nlohmann::json HoverPlan::to_json() const {
   j["hover_time_s"] = hover_time_s;
   j["rounds"] = rounds;
   j["ils_accepted"] = ils_accepted;
+  if (!std::isnan(exact_gain_s)) j["exact_gain_s"] = exact_gain_s;
   return j;
 }
 
@@ -676,7 +679,177 @@ struct HoverPlanner::Search {
       j = from[i][j];
     }
   }
+
+  // The exact search of HoverOptions::exact_max_gts for the GTs `gts` (at most 16) from the
+  // start: a plan minimising sum over legs of max(1, ceil(|leg| / step)) delta_ft + hover of
+  // the GTs each point serves first, over the points of the pool (no GT is assumed woken en
+  // route; the caller scores the plan by its flight). `seed` points join the pool.
+  // Returns false (p untouched) when no sequence of pool points serves every GT.
+  bool exact(const std::vector<int>& gts, const Pts& seed, Pts& p) {
+    const int m = static_cast<int>(gts.size());
+    if (m == 0 || m > 16) return false;
+    const auto& u = hp.w_->params.uav;
+    const double step_m = u.max_speed_mps * u.flight_time_s, dt = u.flight_time_s;
+    const double z0 = u.z_min_m, z1 = u.z_max_m;
+    // The pool: for each GT and each altitude third, the candidate farthest from the GT in
+    // each of 32 horizontal sectors (the region's edge: the least flight to serve it); for
+    // each two GTs with common candidates, the extremes of that common set in 16 horizontal
+    // directions per third; the seed's points.
+    ++stamp_id;
+    std::vector<int> pool;
+    auto take = [&](int c) {
+      if (c >= 0 && stamp[c] != stamp_id) stamp[c] = stamp_id, pool.push_back(c);
+    };
+    auto third = [&](double z) {
+      return z1 > z0 ? std::min(2, static_cast<int>(3 * (z - z0) / (z1 - z0))) : 0;
+    };
+    // Measured (paper's city, K = 10, 25 starts, los_only flights): 16 / 8 directions 88.4 s,
+    // 32 / 16: 88.2 s, 64 / 16: 88.1 s (the search alone: 88.6 s).
+    constexpr int kSectors = 32, kDirs = 16;
+    constexpr double kPi = 3.14159265358979323846;
+    for (int a = 0; a < m; ++a) {
+      const Vec3 g = hp.w_->city.gt(gts[a]);
+      std::vector<std::pair<double, int>> far(3 * kSectors);
+      std::fill(far.begin(), far.end(), std::pair<double, int>{-1.0, -1});
+      for (int c : hp.by_gt_[gts[a]]) {
+        const Vec3& q = hp.pos_[c];
+        const double dx = q.x - g.x, dy = q.y - g.y, r2 = dx * dx + dy * dy;
+        const int sec = std::min(kSectors - 1, static_cast<int>((std::atan2(dy, dx) + kPi) /
+                                                                (2 * kPi) * kSectors));
+        auto& f = far[third(q.z) * kSectors + sec];
+        if (r2 > f.first) f = {r2, c};
+      }
+      for (const auto& f : far) take(f.second);
+      for (int b = a + 1; b < m; ++b) {
+        const auto& both = serving({gts[a], gts[b]});
+        std::vector<std::pair<double, int>> ext(3 * kDirs);
+        std::fill(ext.begin(), ext.end(), std::pair<double, int>{-kInf, -1});
+        for (int c : both) {
+          const Vec3& q = hp.pos_[c];
+          for (int d = 0; d < kDirs; ++d) {
+            const double t = q.x * std::cos(2 * kPi * d / kDirs) + q.y * std::sin(2 * kPi * d / kDirs);
+            auto& e = ext[third(q.z) * kDirs + d];
+            if (t > e.first) e = {t, c};
+          }
+        }
+        for (const auto& e : ext) take(e.second);
+      }
+    }
+    for (const auto& h : seed) take(h.candidate);
+    const int n = static_cast<int>(pool.size());
+    // Memory: (sets x pool) entries of 8 bytes; refused above 2^25 (256 MiB).
+    if (n > 32767 || (size_t{1} << m) * static_cast<size_t>(n) > (size_t{1} << 25)) return false;
+    // Each pool point's GTs among gts (bit a = gts[a]) and its hover time per subset of them,
+    // computed when first needed.
+    std::vector<std::uint32_t> mask(n, 0);
+    std::vector<std::vector<int>> own(n);  // the local indices of its GTs
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < m; ++a)
+        if (has(pool[i], gts[a])) mask[i] |= 1u << a, own[i].push_back(a);
+    std::vector<std::vector<float>> hov(n);
+    for (int i = 0; i < n; ++i) hov[i].assign(size_t{1} << own[i].size(), -1.0f);
+    std::vector<int> set;
+    auto hover = [&](int i, std::uint32_t sub) {
+      size_t idx = 0;
+      for (size_t b = 0; b < own[i].size(); ++b)
+        if (sub >> own[i][b] & 1) idx |= size_t{1} << b;
+      float& h = hov[i][idx];
+      if (h < 0) {
+        set.clear();
+        for (int a = 0; a < m; ++a)
+          if (sub >> a & 1) set.push_back(gts[a]);
+        h = static_cast<float>(hover_of(pool[i], set));
+      }
+      return static_cast<double>(h);
+    };
+    auto steps = [&](const Vec3& a, const Vec3& b) {
+      return std::max(1.0, std::ceil(dist(a, b) / step_m - 1e-9)) * dt;
+    };
+    // leg[j * n + i]: the flight from pool point i to pool point j (column j contiguous).
+    std::vector<float> leg(static_cast<size_t>(n) * n);
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        leg[static_cast<size_t>(j) * n + i] = static_cast<float>(steps(hp.pos_[pool[i]], hp.pos_[pool[j]]));
+    const std::uint32_t full = (1u << m) - 1;
+    const size_t sets = size_t{1} << m;
+    std::vector<float> cost(sets * n, std::numeric_limits<float>::infinity());
+    std::vector<std::uint16_t> from_set(sets * n, 0);
+    std::vector<std::int16_t> from_pt(sets * n, -1);
+    for (int j = 0; j < n; ++j) {
+      const size_t at = static_cast<size_t>(mask[j]) * n + j;
+      const float c = static_cast<float>(steps(start, hp.pos_[pool[j]]) + hover(j, mask[j]));
+      if (c < cost[at]) cost[at] = c, from_set[at] = 0, from_pt[at] = -1;
+    }
+    std::vector<int> live;
+    // Sets only grow along a plan, so increasing order visits every predecessor first.
+    for (std::uint32_t S = 1; S < full; ++S) {
+      // A point i can end set S only if its GTs lie in S: the reached ones, listed.
+      const float* row = &cost[static_cast<size_t>(S) * n];
+      live.clear();
+      for (int i = 0; i < n; ++i)
+        if (row[i] < std::numeric_limits<float>::infinity()) live.push_back(i);
+      if (live.empty()) continue;
+      for (int j = 0; j < n; ++j) {
+        const std::uint32_t fresh = mask[j] & ~S;
+        if (!fresh) continue;
+        const float* col = &leg[static_cast<size_t>(j) * n];
+        float best = std::numeric_limits<float>::infinity();
+        int arg = -1;
+        for (int i : live)
+          if (const float v = row[i] + col[i]; v < best) best = v, arg = i;
+        if (arg < 0) continue;
+        const std::uint32_t T = S | fresh;
+        const size_t at = static_cast<size_t>(T) * n + j;
+        const float c = best + static_cast<float>(hover(j, fresh));
+        if (c < cost[at]) cost[at] = c, from_set[at] = static_cast<std::uint16_t>(S), from_pt[at] = static_cast<std::int16_t>(arg);
+      }
+    }
+    const float* last = &cost[static_cast<size_t>(full) * n];
+    const int end = static_cast<int>(std::min_element(last, last + n) - last);
+    if (!(last[end] < std::numeric_limits<float>::infinity())) return false;
+    Pts out;
+    std::uint32_t S = full;
+    for (int j = end; j >= 0;) {
+      const size_t at = static_cast<size_t>(S) * n + j;
+      const std::uint32_t prev = from_set[at];
+      std::vector<int> mine;
+      for (int a = 0; a < m; ++a)
+        if ((S & ~prev) >> a & 1) mine.push_back(gts[a]);
+      out.push_back({hp.pos_[pool[j]], mine, hover_of(pool[j], mine), pool[j]});
+      j = from_pt[at];
+      S = prev;
+    }
+    std::reverse(out.begin(), out.end());
+    p = std::move(out);
+    return true;
+  }
 };
+
+HoverPlan HoverPlanner::exact_plan(const LosStart& from, const std::vector<HoverPoint>& seed) const {
+  Search s(*this, from.position);
+  for (size_t k = 0; k < from.served.size() && static_cast<int>(k) < k_; ++k)
+    if (from.served[k]) s.want[k / 64] &= ~(std::uint64_t{1} << (k % 64));
+  std::vector<int> gts;
+  for (int k = 0; k < k_; ++k)
+    if (s.wanted(k) && !by_gt_[k].empty()) gts.push_back(k);
+  HoverPlan out;
+  s.exact(gts, seed, out.points);
+  fill_totals(from.position, out);
+  std::erase_if(out.uncovered, [&](int k) { return !s.wanted(k); });
+  return out;
+}
+
+double HoverPlanner::step_cost_s(const Vec3& start, const std::vector<HoverPoint>& pts) const {
+  const auto& u = w_->params.uav;
+  const double step_m = u.max_speed_mps * u.flight_time_s;
+  double t = 0;
+  Vec3 prev = start;
+  for (const auto& h : pts) {
+    t += std::max(1.0, std::ceil(dist(prev, h.position) / step_m - 1e-9)) * u.flight_time_s + h.hover_s;
+    prev = h.position;
+  }
+  return t;
+}
 
 HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
   return plan(LosStart{start, {}, 0}, ils_iterations);
@@ -740,6 +913,19 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
     s.tour = o_.tour;
     s.improve(full, o_.improve_rounds);
     if (score(full) <= best_score) best = std::move(full);
+  }
+  // The exact search where few GTs are left (HoverOptions::exact_max_gts), the search's points
+  // in its pool; kept if it flies faster.
+  std::vector<int> wanted_gts;
+  for (int k = 0; k < k_; ++k)
+    if (s.wanted(k) && !by_gt_[k].empty()) wanted_gts.push_back(k);
+  if (!wanted_gts.empty() && static_cast<int>(wanted_gts.size()) <= o_.exact_max_gts) {
+    std::vector<HoverPoint> ex;
+    if (s.exact(wanted_gts, best, ex)) {
+      const auto sc = score(ex);
+      out.exact_gain_s = best_score.first - sc.first;
+      if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(ex);
+    }
   }
   if (o_.step_positions && o_.objective == Objective::kTime && !best.empty()) {
     // Whole-step placement (Search::step_positions), kept if it scores no worse.

@@ -58,6 +58,13 @@ struct HoverOptions {
   // After the search, place the points by dynamic programming over whole steps (the flight's
   // real unit), kept when the plan scores no worse.
   bool step_positions = true;
+  // Exact search (dynamic programming over the sets of GTs served and the last point, whole-
+  // step legs, on a pool of candidates: each GT's region edge in 32 directions per altitude
+  // third, the extremes of every two GTs' common region in 16, the search's own points), run
+  // after the iterated local search when at most this many GTs are to be planned for; its
+  // plan replaces the search's when it flies faster. 0 = never (the default here; the ompl
+  // solver sets 12). At most 16 (2^16 sets).
+  int exact_max_gts = 0;
   // What a plan minimises: mission time (flight / v_max + hover), or propulsion energy (flight
   // at the speed of least energy per metre, priced P(V) / V per metre, hover at P(0); the
   // scenario's [energy]). With energy, step_positions is off (it prices whole steps at v_max).
@@ -91,6 +98,9 @@ struct HoverPlan {
   double hover_time_s = 0;         // sum of the points' hover_s
   int rounds = 0;                  // improvement rounds done (of the first local search)
   int ils_accepted = 0;            // perturbations that gave a cheaper plan
+  // How much faster (s, los_only flight) the exact search's plan flew than the search's before
+  // the perturbations; NaN when it did not run (HoverOptions::exact_max_gts).
+  double exact_gain_s = std::numeric_limits<double>::quiet_NaN();
   double cost_s() const { return flight_time_s + hover_time_s; }
   nlohmann::json to_json() const;
 };
@@ -116,6 +126,15 @@ class HoverPlanner {
   // The same for a mission under way: a plan for the GTs not yet served (from.served), scored
   // from that state (a replanning planner's call).
   HoverPlan plan(const LosStart& from, int ils_iterations = -1) const;
+  // The exact search of HoverOptions::exact_max_gts for the GTs not served at `from` (at most
+  // 16; the option's limit is not applied), with seed's points in its pool: the sequence of
+  // pool points of least step_cost_s, each GT given to the first point serving it. Empty points
+  // when no pool sequence serves them all, or the tables would exceed 256 MiB.
+  HoverPlan exact_plan(const LosStart& from, const std::vector<HoverPoint>& seed = {}) const;
+  // The exact search's cost of points from start: sum over legs of max(1, ceil(|leg| / (v_max
+  // delta_ft))) delta_ft + the points' hover_s (what the follower flies when no GT wakes en
+  // route).
+  double step_cost_s(const Vec3& start, const std::vector<HoverPoint>& pts) const;
   // The cover, ordered for this start by the tour builder, not improved.
   HoverPlan ordered_cover(const Vec3& start) const;
 
