@@ -104,7 +104,8 @@ struct OmplOptions {
   int ils_remove_max = 4;
   bool ils_flown = true;
   // Exact search of the hover plan when at most this many GTs are left (plan/hover.hpp), also
-  // in each replan. Measured in README (issue 13): K = 10 90.3 -> 89.9 s.
+  // in each replan; in worlds without buildings in the flight band. Measured in README (issue
+  // 13): paper's city K = 10 90.3 -> 89.9 s.
   int exact_max_gts = 12;
   // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
   std::string objective = "time";
@@ -278,7 +279,7 @@ class Ompl final : public Solver {
              "hover plan: at most this many consecutive points removed per perturbation");
     set_.add("exact_max_gts", &o.exact_max_gts, 0, 16,
              "hover plan: exact search (sets of GTs x last point) when at most this many GTs "
-             "are left; 0 = never");
+             "are left (worlds without buildings in the flight band); 0 = never");
     set_.add("objective", &o.objective, {"time", "energy"},
              "what the plan minimises: mission time, or propulsion energy ([energy]; the route "
              "is flown at the speed of least energy per metre)");
@@ -322,7 +323,9 @@ class Ompl final : public Solver {
     ho.ils_iterations = o_.ils_iterations;
     ho.ils_remove_max = o_.ils_remove_max;
     ho.ils_flown = o_.ils_flown;
-    ho.exact_max_gts = o_.exact_max_gts;
+    // Where buildings reach the flight band the legs bend around them and the exact search's
+    // straight whole-step legs mislead (high-rise K = 10: 118.7 -> 119.6 s): there it is off.
+    ho.exact_max_gts = obs_->boxes().empty() ? o_.exact_max_gts : 0;
     ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;
