@@ -437,6 +437,34 @@ TEST(Hover, PlanWithTheExactSearchNeverFliesSlower) {
     gained += b.mission_time_s < a.mission_time_s - 1e-9;
   }
   RecordProperty("starts_gained", gained);
+  EXPECT_GT(gained, 0) << "the exact search gained at no start: it does nothing on this world";
   o.exact_max_gts = 17;
   EXPECT_NE(o.validate().find("exact_max_gts = 17"), std::string::npos) << o.validate();
+}
+
+// The windows of exact_window_gts (K above exact_max_gts): kept only when the flight is faster,
+// so never slower than the same search without them; the plan still serves every GT.
+TEST(Hover, ExactWindowsNeverFlySlower) {
+  const env::World world(params("paper", 25, 2));
+  const Coverage cov(world, coverage_options());
+  HoverOptions o;
+  o.ils_iterations = 20;
+  o.exact_max_gts = 12;
+  const HoverPlanner off(world, cov, o);
+  o.exact_window_gts = 6;
+  const HoverPlanner on(world, cov, o);
+  int accepted = 0;
+  for (const Vec3 start : {Vec3{0, 0, 100}, Vec3{1000, 1000, 75}}) {
+    const auto a = fly_los_only(world, start, route_of(off.plan(start)));
+    const auto pb = on.plan(start);
+    expect_covers(cov, pb.points, 25, "windowed plan");
+    const auto b = fly_los_only(world, start, route_of(pb));
+    ASSERT_EQ(b.served_count, 25);
+    EXPECT_LE(b.mission_time_s, a.mission_time_s + 1e-9);
+    accepted += pb.windows_accepted;
+  }
+  RecordProperty("windows_accepted", accepted);
+  EXPECT_GT(accepted, 0) << "no window flew faster: the move does nothing on this world";
+  o.exact_window_gts = -1;
+  EXPECT_NE(o.validate().find("exact_window_gts = -1"), std::string::npos) << o.validate();
 }

@@ -107,6 +107,9 @@ struct OmplOptions {
   // in each replan; in worlds without buildings in the flight band. Measured in README (issue
   // 13): paper's city K = 10 90.3 -> 89.9 s.
   int exact_max_gts = 12;
+  // Above it, windows of consecutive hover points serving at most this many GTs re-planned
+  // exactly (K = 25 / 40: 127.0 -> 126.3 s, 161.2 -> 159.6 s).
+  int exact_window_gts = 6;
   // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
   std::string objective = "time";
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
@@ -160,6 +163,7 @@ struct OmplOptions {
           range("ils_iterations", ils_iterations, 0, 1000000),
           range("ils_remove_max", ils_remove_max, 1, 1000),
           range("exact_max_gts", exact_max_gts, 0, 16),
+          range("exact_window_gts", exact_window_gts, 0, 16),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000),
           range("replan_ils", replan_ils, 0, 1000000),
@@ -280,6 +284,9 @@ class Ompl final : public Solver {
     set_.add("exact_max_gts", &o.exact_max_gts, 0, 16,
              "hover plan: exact search (sets of GTs x last point) when at most this many GTs "
              "are left (worlds without buildings in the flight band); 0 = never");
+    set_.add("exact_window_gts", &o.exact_window_gts, 0, 16,
+             "hover plan: above exact_max_gts, re-plan windows of consecutive points serving at "
+             "most this many GTs exactly; 0 = none");
     set_.add("objective", &o.objective, {"time", "energy"},
              "what the plan minimises: mission time, or propulsion energy ([energy]; the route "
              "is flown at the speed of least energy per metre)");
@@ -326,6 +333,7 @@ class Ompl final : public Solver {
     // Where buildings reach the flight band the legs bend around them and the exact search's
     // straight whole-step legs mislead (high-rise K = 10: 118.7 -> 119.6 s): there it is off.
     ho.exact_max_gts = obs_->boxes().empty() ? o_.exact_max_gts : 0;
+    ho.exact_window_gts = obs_->boxes().empty() ? o_.exact_window_gts : 0;
     ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;

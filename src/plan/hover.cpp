@@ -37,6 +37,8 @@ std::string HoverOptions::validate() const {
     return bad("ils_remove_max", ils_remove_max, "in [1, 1000]");
   if (exact_max_gts < 0 || exact_max_gts > 16)
     return bad("exact_max_gts", exact_max_gts, "in [0, 16]");
+  if (exact_window_gts < 0 || exact_window_gts > 16)
+    return bad("exact_window_gts", exact_window_gts, "in [0, 16]");
   return tour.validate();
 }
 
@@ -52,6 +54,7 @@ nlohmann::json HoverPlan::to_json() const {
   j["rounds"] = rounds;
   j["ils_accepted"] = ils_accepted;
   if (!std::isnan(exact_gain_s)) j["exact_gain_s"] = exact_gain_s;
+  j["windows_accepted"] = windows_accepted;
   return j;
 }
 
@@ -686,6 +689,14 @@ struct HoverPlanner::Search {
   // route; the caller scores the plan by its flight). `seed` points join the pool.
   // Returns false (p untouched) when no sequence of pool points serves every GT.
   bool exact(const std::vector<int>& gts, const Pts& seed, Pts& p) {
+    return exact_between(start, nullptr, gts, seed, p);
+  }
+  // The same between a0 and (when given) b0: the leg from the last point to b0 is priced too.
+  bool exact_between(const Vec3& a0, const Vec3* b0, const std::vector<int>& gts, const Pts& seed,
+                     Pts& p) {
+    // Directions of the pool. Measured (paper's city, K = 10, 25 starts, los_only flights):
+    // 16 / 8 directions 88.4 s, 32 / 16: 88.2 s, 64 / 16: 88.1 s (the search alone: 88.6 s).
+    constexpr int kSectors = 32, kDirs = 16;
     const int m = static_cast<int>(gts.size());
     if (m == 0 || m > 16) return false;
     const auto& u = hp.w_->params.uav;
@@ -703,14 +714,13 @@ struct HoverPlanner::Search {
     auto third = [&](double z) {
       return z1 > z0 ? std::min(2, static_cast<int>(3 * (z - z0) / (z1 - z0))) : 0;
     };
-    // Measured (paper's city, K = 10, 25 starts, los_only flights): 16 / 8 directions 88.4 s,
-    // 32 / 16: 88.2 s, 64 / 16: 88.1 s (the search alone: 88.6 s).
-    constexpr int kSectors = 32, kDirs = 16;
     constexpr double kPi = 3.14159265358979323846;
+    std::array<std::pair<double, double>, kDirs> dir;
+    for (int d = 0; d < kDirs; ++d) dir[d] = {std::cos(2 * kPi * d / kDirs), std::sin(2 * kPi * d / kDirs)};
     for (int a = 0; a < m; ++a) {
       const Vec3 g = hp.w_->city.gt(gts[a]);
-      std::vector<std::pair<double, int>> far(3 * kSectors);
-      std::fill(far.begin(), far.end(), std::pair<double, int>{-1.0, -1});
+      std::array<std::pair<double, int>, 3 * kSectors> far;
+      far.fill({-1.0, -1});
       for (int c : hp.by_gt_[gts[a]]) {
         const Vec3& q = hp.pos_[c];
         const double dx = q.x - g.x, dy = q.y - g.y, r2 = dx * dx + dy * dy;
@@ -721,13 +731,15 @@ struct HoverPlanner::Search {
       }
       for (const auto& f : far) take(f.second);
       for (int b = a + 1; b < m; ++b) {
+        const Vec3 h = hp.w_->city.gt(gts[b]);
+        if (std::hypot(g.x - h.x, g.y - h.y) > 2 * hp.cov_->wake_range_m()) continue;  // no common point
         const auto& both = serving({gts[a], gts[b]});
-        std::vector<std::pair<double, int>> ext(3 * kDirs);
-        std::fill(ext.begin(), ext.end(), std::pair<double, int>{-kInf, -1});
+        std::array<std::pair<double, int>, 3 * kDirs> ext;
+        ext.fill({-kInf, -1});
         for (int c : both) {
           const Vec3& q = hp.pos_[c];
           for (int d = 0; d < kDirs; ++d) {
-            const double t = q.x * std::cos(2 * kPi * d / kDirs) + q.y * std::sin(2 * kPi * d / kDirs);
+            const double t = q.x * dir[d].first + q.y * dir[d].second;
             auto& e = ext[third(q.z) * kDirs + d];
             if (t > e.first) e = {t, c};
           }
@@ -777,7 +789,7 @@ struct HoverPlanner::Search {
     std::vector<std::int16_t> from_pt(sets * n, -1);
     for (int j = 0; j < n; ++j) {
       const size_t at = static_cast<size_t>(mask[j]) * n + j;
-      const float c = static_cast<float>(steps(start, hp.pos_[pool[j]]) + hover(j, mask[j]));
+      const float c = static_cast<float>(steps(a0, hp.pos_[pool[j]]) + hover(j, mask[j]));
       if (c < cost[at]) cost[at] = c, from_set[at] = 0, from_pt[at] = -1;
     }
     std::vector<int> live;
@@ -804,7 +816,9 @@ struct HoverPlanner::Search {
         if (c < cost[at]) cost[at] = c, from_set[at] = static_cast<std::uint16_t>(S), from_pt[at] = static_cast<std::int16_t>(arg);
       }
     }
-    const float* last = &cost[static_cast<size_t>(full) * n];
+    float* last = &cost[static_cast<size_t>(full) * n];
+    if (b0)
+      for (int j = 0; j < n; ++j) last[j] += static_cast<float>(steps(hp.pos_[pool[j]], *b0));
     const int end = static_cast<int>(std::min_element(last, last + n) - last);
     if (!(last[end] < std::numeric_limits<float>::infinity())) return false;
     Pts out;
@@ -925,6 +939,34 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
       const auto sc = score(ex);
       out.exact_gain_s = best_score.first - sc.first;
       if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(ex);
+    }
+  }
+  if (o_.exact_window_gts > 0 && static_cast<int>(wanted_gts.size()) > o_.exact_max_gts) {
+    // Windows: consecutive points with at most exact_window_gts GTs, re-planned exactly
+    // between the point before and the point after; kept when the flight is faster.
+    // Measured (paper's city, rician, 25 starts, K = 25 / 40, with replanning): windows of 5
+    // GTs 127.0 / 159.8 s, 6: 126.3 / 159.6, 7: 126.7 / 160.0, 6 twice over: 126.5 / 159.3
+    // (none: 127.0 / 161.2). One pass, windows of 6 in the ompl solver.
+    for (size_t i = 0; i < best.size(); ++i) {
+      size_t j = i;
+      int count = 0;
+      while (j < best.size() && count + static_cast<int>(best[j].gts.size()) <= o_.exact_window_gts)
+        count += static_cast<int>(best[j].gts.size()), ++j;
+      if (j <= i + 1) continue;  // one point: relocate() has placed it
+      std::vector<int> T;
+      std::vector<HoverPoint> seed(best.begin() + i, best.begin() + j);
+      for (const auto& h : seed) T.insert(T.end(), h.gts.begin(), h.gts.end());
+      std::sort(T.begin(), T.end());
+      const Vec3 a = i == 0 ? start : best[i - 1].position;
+      const Vec3* b = j < best.size() ? &best[j].position : nullptr;
+      std::vector<HoverPoint> mid;
+      if (!s.exact_between(a, b, T, seed, mid)) continue;
+      auto cand = best;
+      cand.erase(cand.begin() + i, cand.begin() + j);
+      cand.insert(cand.begin() + i, mid.begin(), mid.end());
+      s.reassign(cand);
+      const auto sc = score(cand);
+      if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(cand), ++out.windows_accepted;
     }
   }
   if (o_.step_positions && o_.objective == Objective::kTime && !best.empty()) {

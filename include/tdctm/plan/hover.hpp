@@ -65,6 +65,9 @@ struct HoverOptions {
   // plan replaces the search's when it flies faster. 0 = never (the default here; the ompl
   // solver sets 12). At most 16 (2^16 sets).
   int exact_max_gts = 0;
+  // Above exact_max_gts: windows of consecutive points serving at most this many GTs, each
+  // re-planned by the exact search between its neighbours (0 = none).
+  int exact_window_gts = 0;
   // What a plan minimises: mission time (flight / v_max + hover), or propulsion energy (flight
   // at the speed of least energy per metre, priced P(V) / V per metre, hover at P(0); the
   // scenario's [energy]). With energy, step_positions is off (it prices whole steps at v_max).
@@ -101,6 +104,7 @@ struct HoverPlan {
   // How much faster (s, los_only flight) the exact search's plan flew than the search's before
   // the perturbations; NaN when it did not run (HoverOptions::exact_max_gts).
   double exact_gain_s = std::numeric_limits<double>::quiet_NaN();
+  int windows_accepted = 0;  // windows of exact_window_gts that flew faster
   double cost_s() const { return flight_time_s + hover_time_s; }
   nlohmann::json to_json() const;
 };
