@@ -1,5 +1,6 @@
 // Planning time per realization of the `ompl` solver's hover planner (the iterated local search
-// of plan/hover.hpp at its defaults, and without it) and of the harness's lower bound, on the
+// of plan/hover.hpp at its defaults, with the exact search and windows the solver adds, and
+// without the search) and of the harness's lower bound, on the
 // paper's city for K = 10, 25, 40 and the first realizations of `compare`. The plan's cost
 // (flight / v_max + hover, s) is reported as a counter, so speed and quality read side by side.
 // BM_OmplMission: the whole `ompl` solver per realization in the rician mode (its plan, the
@@ -27,6 +28,7 @@ struct Setup {
   std::unique_ptr<env::World> w;
   std::unique_ptr<plan::Coverage> cov;
   std::unique_ptr<plan::HoverPlanner> hp;
+  std::unique_ptr<plan::HoverPlanner> hp_exact;  // with ompl's exact search and windows
 };
 
 // The solver's own settings (ompl's defaults: 1 dB margin, 5 m grid, 2 m clearance).
@@ -41,22 +43,34 @@ Setup& setup(int K) {
     co.clearance_m = 2.0;
     s.cov = std::make_unique<plan::Coverage>(*s.w, co);
     s.hp = std::make_unique<plan::HoverPlanner>(*s.w, *s.cov);
+    plan::HoverOptions ho;
+    ho.exact_max_gts = 12;
+    ho.exact_window_gts = 6;
+    s.hp_exact = std::make_unique<plan::HoverPlanner>(*s.w, *s.cov, ho);
   }
   return s;
 }
 
-void BM_HoverPlan(benchmark::State& state, int ils) {
+void BM_HoverPlan(benchmark::State& state, int ils, bool exact) {
   auto& s = setup(static_cast<int>(state.range(0)));
-  double cost = 0;
+  const auto& hp = exact ? *s.hp_exact : *s.hp;
+  double cost = 0, flown = 0;
   for (auto _ : state) {
-    cost = 0;
+    cost = flown = 0;
     for (int r = 0; r < kRealizations; ++r) {
-      const auto plan = s.hp->plan(env::make_realization(s.p, s.w->city, r).start, ils);
+      const Vec3 start = env::make_realization(s.p, s.w->city, r).start;
+      const auto plan = hp.plan(start, ils);
       cost += plan.cost_s() / kRealizations;
       benchmark::DoNotOptimize(plan.points.data());
+      state.PauseTiming();
+      plan::Route route;
+      for (const auto& h : plan.points) route.push_back({h.position, h.gts});
+      flown += plan::fly_los_only(*s.w, start, route).mission_time_s / kRealizations;
+      state.ResumeTiming();
     }
   }
-  state.counters["plan_cost_s"] = cost;
+  state.counters["plan_cost_s"] = cost;  // the straight-line model's cost
+  state.counters["flown_s"] = flown;     // the los_only flight of the plan's route
   state.counters["s_per_realization"] = benchmark::Counter(
       static_cast<double>(state.iterations() * kRealizations),
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
@@ -99,8 +113,9 @@ void BM_OmplMission(benchmark::State& state, bool replan) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_HoverPlan, search, -1)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_HoverPlan, search_exact, -1, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_HoverPlan, search, -1, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OmplMission, replan, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OmplMission, no_replan, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LowerBound)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
