@@ -44,7 +44,7 @@ Setup& setup(int K) {
     s.cov = std::make_unique<plan::Coverage>(*s.w, co);
     s.hp = std::make_unique<plan::HoverPlanner>(*s.w, *s.cov);
     plan::HoverOptions ho;
-    ho.exact_max_gts = 12;
+    ho.exact_max_gts = 10;
     ho.exact_window_gts = 6;
     s.hp_exact = std::make_unique<plan::HoverPlanner>(*s.w, *s.cov, ho);
   }

@@ -105,8 +105,9 @@ struct OmplOptions {
   bool ils_flown = true;
   // Exact search of the hover plan when at most this many GTs are left (plan/hover.hpp), also
   // in each replan; in worlds without buildings in the flight band. Measured in README (issue
-  // 13): paper's city K = 10 90.3 -> 89.9 s.
-  int exact_max_gts = 12;
+  // 13): paper's city K = 10 90.3 -> 89.9 s. 10, not more: its time grows about 4x per GT (K =
+  // 12: about 0.9 s per plan).
+  int exact_max_gts = 10;
   // Above it, windows of consecutive hover points serving at most this many GTs re-planned
   // exactly (K = 25 / 40: 127.0 -> 126.3 s, 161.2 -> 159.6 s).
   int exact_window_gts = 6;

@@ -749,8 +749,11 @@ struct HoverPlanner::Search {
     }
     for (const auto& h : seed) take(h.candidate);
     const int n = static_cast<int>(pool.size());
-    // Memory: (sets x pool) entries of 8 bytes; refused above 2^25 (256 MiB).
-    if (n > 32767 || (size_t{1} << m) * static_cast<size_t>(n) > (size_t{1} << 25)) return false;
+    // Memory: (sets x pool) entries of 8 bytes and (pool x pool) of 4; refused above 2^25 and
+    // 2^24 entries (256 and 64 MiB).
+    if (n > 32767 || (size_t{1} << m) * static_cast<size_t>(n) > (size_t{1} << 25) ||
+        static_cast<size_t>(n) * n > (size_t{1} << 24))
+      return false;
     // Each pool point's GTs among gts (bit a = gts[a]) and its hover time per subset of them,
     // computed when first needed.
     std::vector<std::uint32_t> mask(n, 0);

@@ -63,7 +63,7 @@ struct HoverOptions {
   // third, the extremes of every two GTs' common region in 16, the search's own points), run
   // after the iterated local search when at most this many GTs are to be planned for; its
   // plan replaces the search's when it flies faster. 0 = never (the default here; the ompl
-  // solver sets 12). At most 16 (2^16 sets).
+  // solver sets 10). At most 16 (2^16 sets).
   int exact_max_gts = 0;
   // Above exact_max_gts: windows of consecutive points serving at most this many GTs, each
   // re-planned by the exact search between its neighbours (0 = none).
