@@ -333,8 +333,9 @@ class Ompl final : public Solver {
     ho.ils_flown = o_.ils_flown;
     // Where buildings reach the flight band the legs bend around them and the exact search's
     // straight whole-step legs mislead (high-rise K = 10: 118.7 -> 119.6 s): there it is off.
-    ho.exact_max_gts = obs_->boxes().empty() ? o_.exact_max_gts : 0;
-    ho.exact_window_gts = obs_->boxes().empty() ? o_.exact_window_gts : 0;
+    const bool open_band = obs_->boxes().empty();
+    ho.exact_max_gts = open_band ? o_.exact_max_gts : 0;
+    ho.exact_window_gts = open_band ? o_.exact_window_gts : 0;
     ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;

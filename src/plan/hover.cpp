@@ -209,27 +209,28 @@ double HoverPlanner::hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
   return channel::serve(m, ws, q, gts.data(), r, g, n, 0, 0, w_->file_bits.data(), bw).hover_s;
 }
 
-double HoverPlanner::landing_cost(const Vec3& from, const std::vector<int>& gts,
-                                  const Vec3* next, const Vec3& q) const {
+double HoverPlanner::leg_s(const Vec3& a, const Vec3& b) const {
   const auto& u = w_->params.uav;
   const double step_m = u.max_speed_mps * u.flight_time_s;
-  const double steps = std::max(1.0, std::ceil(dist(from, q) / step_m - 1e-9));
-  return steps * u.flight_time_s + hover_time_s(q, gts) +
-         (next ? dist(q, *next) / u.max_speed_mps : 0.0);
+  return std::max(1.0, std::ceil(dist(a, b) / step_m - 1e-9)) * u.flight_time_s;
+}
+
+double HoverPlanner::landing_cost(const Vec3& from, const std::vector<int>& gts,
+                                  const Vec3* next, const Vec3& q) const {
+  return leg_s(from, q) + hover_time_s(q, gts) +
+         (next ? dist(q, *next) / w_->params.uav.max_speed_mps : 0.0);
 }
 
 int HoverPlanner::landing(const Vec3& from, const std::vector<int>& gts, const Vec3* next,
                           const std::function<bool(const Vec3&)>& reachable,
                           double* cost) const {
   const auto& u = w_->params.uav;
-  const double step_m = u.max_speed_mps * u.flight_time_s;
   channel::ServiceWorkspace ws(k_, w_->params.channel.antennas);
   std::vector<std::pair<double, int>> by_flight;
   double f_min = kInf;
   const auto cands = candidates_serving(gts);
   auto flight = [&](int c) {
-    const double steps = std::max(1.0, std::ceil(dist(from, pos_[c]) / step_m - 1e-9));
-    return steps * u.flight_time_s + (next ? dist(pos_[c], *next) / u.max_speed_mps : 0.0);
+    return leg_s(from, pos_[c]) + (next ? dist(pos_[c], *next) / u.max_speed_mps : 0.0);
   };
   for (int c : cands) f_min = std::min(f_min, flight(c));
   // As in the plan's search: no candidate's hover exceeds |gts| h_edge.
@@ -646,9 +647,6 @@ struct HoverPlanner::Search {
     if (n == 0) return;
     const auto& u = hp.w_->params.uav;
     const double step_m = u.max_speed_mps * u.flight_time_s, reach = 2 * step_m;
-    auto steps = [&](const Vec3& a, const Vec3& b) {
-      return std::max(1.0, std::ceil(dist(a, b) / step_m - 1e-9));
-    };
     std::vector<std::vector<int>> opt(n);
     std::vector<std::vector<double>> hov(n), cost(n);
     std::vector<std::vector<int>> from(n);
@@ -662,12 +660,12 @@ struct HoverPlanner::Search {
       from[i].assign(opt[i].size(), -1);
     }
     for (size_t j = 0; j < opt[0].size(); ++j)
-      cost[0][j] = steps(start, hp.pos_[opt[0][j]]) * u.flight_time_s + hov[0][j];
+      cost[0][j] = hp.leg_s(start, hp.pos_[opt[0][j]]) + hov[0][j];
     for (int i = 1; i < n; ++i)
       for (size_t j = 0; j < opt[i].size(); ++j) {
         const Vec3& q = hp.pos_[opt[i][j]];
         for (size_t l = 0; l < opt[i - 1].size(); ++l) {
-          const double c = cost[i - 1][l] + steps(hp.pos_[opt[i - 1][l]], q) * u.flight_time_s;
+          const double c = cost[i - 1][l] + hp.leg_s(hp.pos_[opt[i - 1][l]], q);
           if (c < cost[i][j]) cost[i][j] = c, from[i][j] = static_cast<int>(l);
         }
         cost[i][j] += hov[i][j];
@@ -700,7 +698,6 @@ struct HoverPlanner::Search {
     const int m = static_cast<int>(gts.size());
     if (m == 0 || m > 16) return false;
     const auto& u = hp.w_->params.uav;
-    const double step_m = u.max_speed_mps * u.flight_time_s, dt = u.flight_time_s;
     const double z0 = u.z_min_m, z1 = u.z_max_m;
     // The pool: for each GT and each altitude third, the candidate farthest from the GT in
     // each of 32 horizontal sectors (the region's edge: the least flight to serve it); for
@@ -777,14 +774,11 @@ struct HoverPlanner::Search {
       }
       return static_cast<double>(h);
     };
-    auto steps = [&](const Vec3& a, const Vec3& b) {
-      return std::max(1.0, std::ceil(dist(a, b) / step_m - 1e-9)) * dt;
-    };
     // leg[j * n + i]: the flight from pool point i to pool point j (column j contiguous).
     std::vector<float> leg(static_cast<size_t>(n) * n);
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i)
-        leg[static_cast<size_t>(j) * n + i] = static_cast<float>(steps(hp.pos_[pool[i]], hp.pos_[pool[j]]));
+        leg[static_cast<size_t>(j) * n + i] = static_cast<float>(hp.leg_s(hp.pos_[pool[i]], hp.pos_[pool[j]]));
     const std::uint32_t full = (1u << m) - 1;
     const size_t sets = size_t{1} << m;
     std::vector<float> cost(sets * n, std::numeric_limits<float>::infinity());
@@ -792,7 +786,7 @@ struct HoverPlanner::Search {
     std::vector<std::int16_t> from_pt(sets * n, -1);
     for (int j = 0; j < n; ++j) {
       const size_t at = static_cast<size_t>(mask[j]) * n + j;
-      const float c = static_cast<float>(steps(a0, hp.pos_[pool[j]]) + hover(j, mask[j]));
+      const float c = static_cast<float>(hp.leg_s(a0, hp.pos_[pool[j]]) + hover(j, mask[j]));
       if (c < cost[at]) cost[at] = c, from_set[at] = 0, from_pt[at] = -1;
     }
     std::vector<int> live;
@@ -821,7 +815,7 @@ struct HoverPlanner::Search {
     }
     float* last = &cost[static_cast<size_t>(full) * n];
     if (b0)
-      for (int j = 0; j < n; ++j) last[j] += static_cast<float>(steps(hp.pos_[pool[j]], *b0));
+      for (int j = 0; j < n; ++j) last[j] += static_cast<float>(hp.leg_s(hp.pos_[pool[j]], *b0));
     const int end = static_cast<int>(std::min_element(last, last + n) - last);
     if (!(last[end] < std::numeric_limits<float>::infinity())) return false;
     Pts out;
@@ -857,12 +851,10 @@ HoverPlan HoverPlanner::exact_plan(const LosStart& from, const std::vector<Hover
 }
 
 double HoverPlanner::step_cost_s(const Vec3& start, const std::vector<HoverPoint>& pts) const {
-  const auto& u = w_->params.uav;
-  const double step_m = u.max_speed_mps * u.flight_time_s;
   double t = 0;
   Vec3 prev = start;
   for (const auto& h : pts) {
-    t += std::max(1.0, std::ceil(dist(prev, h.position) / step_m - 1e-9)) * u.flight_time_s + h.hover_s;
+    t += leg_s(prev, h.position) + h.hover_s;
     prev = h.position;
   }
   return t;

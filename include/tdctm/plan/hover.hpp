@@ -101,8 +101,8 @@ struct HoverPlan {
   double hover_time_s = 0;         // sum of the points' hover_s
   int rounds = 0;                  // improvement rounds done (of the first local search)
   int ils_accepted = 0;            // perturbations that gave a cheaper plan
-  // How much faster (s, los_only flight) the exact search's plan flew than the search's before
-  // the perturbations; NaN when it did not run (HoverOptions::exact_max_gts).
+  // How much faster (s, los_only flight) the exact search's plan flew than the search's (after
+  // its perturbations); NaN when it did not run (HoverOptions::exact_max_gts).
   double exact_gain_s = std::numeric_limits<double>::quiet_NaN();
   int windows_accepted = 0;  // windows of exact_window_gts that flew faster
   double cost_s() const { return flight_time_s + hover_time_s; }
@@ -133,7 +133,8 @@ class HoverPlanner {
   // The exact search of HoverOptions::exact_max_gts for the GTs not served at `from` (at most
   // 16; the option's limit is not applied), with seed's points in its pool: the sequence of
   // pool points of least step_cost_s, each GT given to the first point serving it. Empty points
-  // when no pool sequence serves them all, or the tables would exceed 256 MiB.
+  // when no pool sequence serves them all, or its tables would pass 256 MiB (sets x pool) or
+  // 64 MiB (pool x pool).
   HoverPlan exact_plan(const LosStart& from, const std::vector<HoverPoint>& seed = {}) const;
   // The exact search's cost of points from start: sum over legs of max(1, ceil(|leg| / (v_max
   // delta_ft))) delta_ft + the points' hover_s (what the follower flies when no GT wakes en
@@ -163,6 +164,9 @@ class HoverPlanner {
   const std::uint64_t* bits(int c) const { return &bits_[static_cast<size_t>(c) * words_]; }
   double hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
                        const std::vector<int>& gts) const;
+  // The whole-step price of a leg: max(1, ceil(|a b| / (v_max delta_ft))) delta_ft (the
+  // follower's flight when no GT wakes en route; the unit of step_positions and the exact search).
+  double leg_s(const Vec3& a, const Vec3& b) const;
   void order(const Vec3& start, std::vector<HoverPoint>& pts, const TourOptions& tour) const;
   struct Search;
   void fill_totals(const Vec3& start, HoverPlan& p) const;
