@@ -468,3 +468,41 @@ TEST(Hover, ExactWindowsNeverFlySlower) {
   o.exact_window_gts = -1;
   EXPECT_NE(o.validate().find("exact_window_gts = -1"), std::string::npos) << o.validate();
 }
+
+TEST(Hover, AlternativesAreTheBestDistinctPlansScoredWithTheReturnedOneFirst) {
+  // HoverOptions::alternatives keeps the best distinct plans the search scored, best first:
+  // the returned plan is the first, every one covers every GT, their los_only flights do not
+  // decrease along the list, and the plan itself is the same as without the option.
+  const auto p = params("paper", 25, 1);
+  const env::World w(p);
+  const Coverage cov(w, coverage_options());
+  HoverOptions o;
+  o.ils_iterations = 60;
+  const HoverPlanner plain(w, cov, o);
+  o.alternatives = 6;
+  const HoverPlanner with(w, cov, o);
+  o.alternatives = -1;
+  EXPECT_NE(o.validate().find("alternatives = -1"), std::string::npos) << o.validate();
+  for (int r = 0; r < 2; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    const auto a = plain.plan(real.start), b = with.plan(real.start);
+    EXPECT_TRUE(a.alternatives.empty());
+    EXPECT_EQ(a.cost_s(), b.cost_s()) << r;
+    ASSERT_GE(b.alternatives.size(), 2u) << r;
+    ASSERT_LE(b.alternatives.size(), 6u) << r;
+    HoverPlan first;
+    first.points = b.alternatives[0];
+    EXPECT_EQ(fly_los_only(w, real.start, route_of(first)).mission_time_s,
+              fly_los_only(w, real.start, route_of(b)).mission_time_s);
+    double prev = -1;
+    for (size_t i = 0; i < b.alternatives.size(); ++i) {
+      HoverPlan h;
+      h.points = b.alternatives[i];
+      expect_covers(cov, h.points, p.gts.count, "alternative " + std::to_string(i));
+      const auto f = fly_los_only(w, real.start, route_of(h));
+      EXPECT_EQ(f.served_count, p.gts.count) << i;
+      EXPECT_GE(f.mission_time_s, prev - 1e-9) << i;
+      prev = f.mission_time_s;
+    }
+  }
+}

@@ -252,6 +252,55 @@ TEST(OmplSolver, ReplanningChangesNothingInLosOnlyAndGainsWithFading) {
   }
 }
 
+TEST(OmplSolver, FadingChoiceAmongAlternativesOnlyWithFadingAndNeverFails) {
+  // `alternatives`: with rician fading the route flown is the one of least mean time over
+  // sampled fading flights among the hover plan's best plans (recorded in the run's info); in
+  // the los_only mode the option is off (identical runs); with fading every run succeeds, and
+  // the choice does not make the 10 realizations slower on average than the los_only best.
+  for (const auto fading : {scenario::Fading::kLosOnly, scenario::Fading::kRician}) {
+    auto p = scenario::load_scenario("");
+    p.gts.count = 10;
+    p.channel.fading = fading;
+    const env::World w(p);
+    auto with = registry().create({"ompl", {{"alternatives", "8"}}});
+    auto without = registry().create({"ompl", {{"alternatives", "0"}}});
+    with->prepare(w, Budget());
+    without->prepare(w, Budget());
+    env::Env e(w.params, w.city, w.model);
+    double t_with = 0, t_without = 0;
+    int differ = 0, picked_other = 0;
+    const int n = 10;
+    for (int r = 0; r < n; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto ep = with->episode(w, real);
+      const auto a = env::rollout(e, real, ep.policy).metrics;
+      const auto b = env::rollout(e, real, without->episode(w, real).policy).metrics;
+      EXPECT_TRUE(a.success) << r;
+      EXPECT_EQ(a.violations, 0) << r;
+      t_with += a.mission_time_s / n, t_without += b.mission_time_s / n;
+      differ += a.mission_time_s != b.mission_time_s;
+      const auto& c = ep.info["fading_choice"];
+      if (fading == scenario::Fading::kLosOnly) {
+        EXPECT_TRUE(c.is_null());
+      } else {
+        ASSERT_TRUE(c.is_object());
+        EXPECT_GE(c["alternatives"].get<int>(), 2) << r;
+        EXPECT_GE(c["picked"].get<int>(), 0) << r;  // the first alternative, or another
+        picked_other += c["picked"].get<int>() > 0;
+      }
+    }
+    if (fading == scenario::Fading::kLosOnly) {
+      EXPECT_EQ(differ, 0);
+    } else {
+      std::printf("rician K = 10, %d realizations: %.1f s with the choice, %.1f s without; "
+                  "another plan than the los_only best at %d starts\n",
+                  n, t_with, t_without, picked_other);
+      EXPECT_GT(picked_other, 0);
+      EXPECT_LT(t_with, t_without + 1.0);
+    }
+  }
+}
+
 TEST(OmplRefined, NeverSlowerThanOmplAndFasterThanAcoInLosOnly) {
   auto p = scenario::load_scenario("");
   p.channel.fading = scenario::Fading::kLosOnly;

@@ -111,6 +111,12 @@ struct OmplOptions {
   // Above it, windows of consecutive hover points serving at most this many GTs re-planned
   // exactly (K = 25 / 40: 127.0 -> 126.3 s, 161.2 -> 159.6 s).
   int exact_window_gts = 6;
+  // The hover plan's best distinct plans by los_only flight (plan/hover.hpp) among which the
+  // route of least mean time over replan_samples fading flights is flown, at the start and at
+  // each replan (rician fading, worlds without buildings in the flight band); 0 or 1 = the
+  // los_only best alone. Measured in README (issue 13, session 12): 8 is faster at each of the
+  // 7 K of Fig. 3(a) (K = 40: 159.9 -> 158.7 s), neutral in dense-urban; 32 no better.
+  int alternatives = 8;
   // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
   std::string objective = "time";
   // Goal states the planners can sample (the region's nodes nearest the leg: BIT* and
@@ -165,6 +171,7 @@ struct OmplOptions {
           range("ils_remove_max", ils_remove_max, 1, 1000),
           range("exact_max_gts", exact_max_gts, 0, 16),
           range("exact_window_gts", exact_window_gts, 0, 16),
+          range("alternatives", alternatives, 0, 1000),
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000),
           range("replan_ils", replan_ils, 0, 1000000),
@@ -288,6 +295,9 @@ class Ompl final : public Solver {
     set_.add("exact_window_gts", &o.exact_window_gts, 0, 16,
              "hover plan: above exact_max_gts, re-plan windows of consecutive points serving at "
              "most this many GTs exactly; 0 = none");
+    set_.add("alternatives", &o.alternatives, 0, 1000,
+             "hover plan: fly the best of this many plans (by los_only flight) that is fastest "
+             "over replan_samples fading flights, at the start and at each replan");
     set_.add("objective", &o.objective, {"time", "energy"},
              "what the plan minimises: mission time, or propulsion energy ([energy]; the route "
              "is flown at the speed of least energy per metre)");
@@ -336,6 +346,10 @@ class Ompl final : public Solver {
     const bool open_band = obs_->boxes().empty();
     ho.exact_max_gts = open_band ? o_.exact_max_gts : 0;
     ho.exact_window_gts = open_band ? o_.exact_window_gts : 0;
+    // Only where the route is replanned (and so chosen by fading flights).
+    fading_choice_ = open_band && o_.replan && o_.replan_samples > 0 && o_.alternatives > 1 &&
+                     w.params.channel.fading == scenario::Fading::kRician;
+    ho.alternatives = fading_choice_ ? o_.alternatives : 0;
     ho.objective = o_.objective == "energy" ? plan::Objective::kEnergy : plan::Objective::kTime;
     hover_ = std::make_unique<plan::HoverPlanner>(w, *cov_, ho);
     los_model_ = &w.los_model;
@@ -400,6 +414,17 @@ class Ompl final : public Solver {
     }
     const plan::LosStart from0{r.start, {}, 0};
     Planned best = plan_route(w, from0, hp_plain);
+    nlohmann::json chosen = nullptr;
+    if (fading_choice_) {
+      const std::uint64_t seed = util::hash_draw(0x5e1ec7, std::bit_cast<std::uint64_t>(r.start.x),
+                                                 std::bit_cast<std::uint64_t>(r.start.y),
+                                                 std::bit_cast<std::uint64_t>(r.start.z));
+      const auto c = choose(w, from0, hp_plain, std::nullopt, seed);
+      chosen = {{"alternatives", hp_plain.alternatives.size()},
+                {"picked", c.index},
+                {energy ? "mean_energy_j" : "mean_time_s", c.mean}};
+      if (c.planned) best = std::move(*c.planned);
+    }
     // The search's plan is cheaper by its own measure (straight-line flight), but where legs
     // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
     // 209.6 s against 203.2 s without the search): the route of the plan without the search is
@@ -454,6 +479,7 @@ class Ompl final : public Solver {
     ep.info = {{"hover_plan", plan_info},
                {"refine", refined_info},
                {"search_check", searched},
+               {"fading_choice", chosen},
                {"hover_plan_s", hover_plan_s},
                {"legs", jl},
                {"ompl_legs", ompl_legs},
@@ -566,6 +592,50 @@ class Ompl final : public Solver {
     int replanned = 0;
     plan::LosFlight sim;
   };
+  // The route being flown (its los_only flight), when a replan chooses.
+  struct Current {
+    const plan::Route* route;
+    const plan::LosFlight* sim;
+  };
+  struct Choice {
+    std::optional<Planned> planned;  // empty: the current route (or hp's own best) stays
+    int index = -1;                  // of hp.alternatives; -1 = the current route / hp's best
+    double mean = 0;                 // its mean time (or energy) over the fading flights
+  };
+  // Among hp's alternatives (and the current route, if any), the route whose replan_samples
+  // fading flights from `from` (common seeds drawn from `seed`, never a realization's draws)
+  // have the least mean mission time (or energy); routes serving fewer GTs in their los_only
+  // flight than the best of them are not considered. Ties go to the current route, then to the
+  // earlier alternative (hp's own best is the first).
+  Choice choose(const env::World& w, const plan::LosStart& from, const plan::HoverPlan& hp,
+                std::optional<Current> current, std::uint64_t seed) const {
+    const double cruise = hover_->cruise_mps();
+    const bool energy = o_.objective == "energy";
+    auto mean = [&](const plan::Route& route) {
+      const auto m = plan::mean_flight(w, from, route, o_.replan_samples, seed, cruise);
+      return energy ? m.energy_j : m.time_s;
+    };
+    std::vector<Planned> cands;
+    for (const auto& pts : hp.alternatives) {
+      plan::HoverPlan h = hp;
+      h.points = pts;
+      h.alternatives.clear();
+      cands.push_back(plan_route(w, from, h));
+    }
+    int most = current ? current->sim->served_count : 0;
+    for (const auto& c : cands) most = std::max(most, c.sim.served_count);
+    Choice out;
+    double best = std::numeric_limits<double>::infinity();
+    if (current && current->sim->served_count == most) best = mean(*current->route);
+    for (size_t i = 0; i < cands.size(); ++i) {
+      if (cands[i].sim.served_count < most) continue;
+      const double t = mean(cands[i].route);
+      if (t < best - 1e-9) best = t, out.index = static_cast<int>(i), out.planned = std::move(cands[i]);
+    }
+    out.mean = best;
+    return out;
+  }
+
   // The route of a hover plan from a mission's state (the start, or a state under way): legs,
   // fallback waypoints, and its los_only flight.
   Planned plan_route(const env::World& w, const plan::LosStart& from,
@@ -701,7 +771,26 @@ class Ompl final : public Solver {
         for (int k = 0; k < e.gt_count(); ++k) from.served[k] = e.served(k);
         plan::Route rest(r.begin() + static_cast<std::ptrdiff_t>(st->next), r.end());
         auto old = plan::fly_los_only(w, from, rest, -1, cruise);
-        Planned fresh = plan_route(w, from, hover_->plan(from, o_.replan_ils));
+        const auto fresh_plan = hover_->plan(from, o_.replan_ils);
+        if (fading_choice_) {
+          // The route being flown and the new plan's alternatives, by fading flights.
+          const std::uint64_t seed = util::hash_draw(
+              static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
+              std::bit_cast<std::uint64_t>(q.y));
+          auto c = choose(w, from, fresh_plan, Current{&rest, &old}, seed);
+          if (c.planned) {
+            rest = std::move(c.planned->route);
+            old = std::move(c.planned->sim);
+          }
+          st->route = std::move(rest);
+          st->next = 0;
+          st->predicted = std::move(old.served_by_step);
+          st->base = e.step_index();
+          st->follow =
+              plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(), cruise);
+          return st->follow(e);
+        }
+        Planned fresh = plan_route(w, from, fresh_plan);
         bool better = fresh.sim.served_count > old.served_count ||
                       (fresh.sim.served_count == old.served_count &&
                        (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
@@ -894,6 +983,7 @@ class Ompl final : public Solver {
   std::unique_ptr<plan::Obstacles> obs_, raw_;
   std::unique_ptr<plan::HoverPlanner> hover_;
   const channel::ChannelModel* los_model_ = nullptr;
+  bool fading_choice_ = false;  // OmplOptions::alternatives applies (set by prepare)
 };
 
 }  // namespace

@@ -39,6 +39,8 @@ std::string HoverOptions::validate() const {
     return bad("exact_max_gts", exact_max_gts, "in [0, 16]");
   if (exact_window_gts < 0 || exact_window_gts > 16)
     return bad("exact_window_gts", exact_window_gts, "in [0, 16]");
+  if (alternatives < 0 || alternatives > 1000)
+    return bad("alternatives", alternatives, "in [0, 1000]");
   return tour.validate();
 }
 
@@ -873,17 +875,35 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
   std::vector<HoverPoint> best = cover_;
   HoverPlan out;
   out.rounds = s.improve(best, o_.improve_rounds);
+  // The best distinct plans scored (HoverOptions::alternatives), best first; two plans of the
+  // same score and model cost count as one.
+  std::vector<std::pair<std::pair<double, double>, std::vector<HoverPoint>>> alts;
+  auto remember = [&](const std::pair<double, double>& sc, const std::vector<HoverPoint>& p) {
+    if (o_.alternatives <= 0 || p.empty()) return;
+    if (static_cast<int>(alts.size()) == o_.alternatives && !(sc < alts.back().first)) return;
+    for (const auto& a : alts)
+      if (std::abs(a.first.first - sc.first) < 1e-9 && std::abs(a.first.second - sc.second) < 1e-9)
+        return;
+    const auto at = std::upper_bound(alts.begin(), alts.end(), sc,
+                                     [](const auto& v, const auto& e) { return v < e.first; });
+    alts.insert(at, {sc, p});
+    if (static_cast<int>(alts.size()) > o_.alternatives) alts.pop_back();
+  };
   // A plan's score: its model cost (flight / v_max + hover), or with ils_flown the los_only
   // flight of its route through the shared follower (whole steps, GTs woken en route, skipped
   // waypoints), GTs left unserved first; ties to the model cost.
   auto score = [&](const std::vector<HoverPoint>& p) -> std::pair<double, double> {
     const double model = s.total(p);
-    if (!o_.ils_flown) return {model, model};
-    Route route;
-    for (const auto& h : p) route.push_back({h.position, h.gts});
-    const auto f = fly_los_only(*w_, from, route, -1, cruise_);
-    const double flown = o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
-    return {1e9 * (k_ - f.served_count) + flown, model};
+    std::pair<double, double> sc{model, model};
+    if (o_.ils_flown) {
+      Route route;
+      for (const auto& h : p) route.push_back({h.position, h.gts});
+      const auto f = fly_los_only(*w_, from, route, -1, cruise_);
+      const double flown = o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
+      sc = {1e9 * (k_ - f.served_count) + flown, model};
+    }
+    remember(sc, p);
+    return sc;
   };
   auto best_score = score(best);
   // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
@@ -969,6 +989,10 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
     auto placed = best;
     s.step_positions(placed);
     if (score(placed) <= score(best)) best = std::move(placed);
+  }
+  if (o_.alternatives > 0) {
+    remember(score(best), best);
+    for (auto& a : alts) out.alternatives.push_back(std::move(a.second));
   }
   out.points = std::move(best);
   fill_totals(start, out);

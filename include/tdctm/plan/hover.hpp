@@ -68,6 +68,10 @@ struct HoverOptions {
   // Above exact_max_gts: windows of consecutive points serving at most this many GTs, each
   // re-planned by the exact search between its neighbours (0 = none).
   int exact_window_gts = 0;
+  // Keep this many of the best distinct plans the search scored (its own score: the los_only
+  // flight, ties to the model cost), the returned plan among them, in HoverPlan::alternatives:
+  // for a caller that chooses among them by another measure (the ompl solver: fading flights).
+  int alternatives = 0;
   // What a plan minimises: mission time (flight / v_max + hover), or propulsion energy (flight
   // at the speed of least energy per metre, priced P(V) / V per metre, hover at P(0); the
   // scenario's [energy]). With energy, step_positions is off (it prices whole steps at v_max).
@@ -105,6 +109,9 @@ struct HoverPlan {
   // its perturbations); NaN when it did not run (HoverOptions::exact_max_gts).
   double exact_gain_s = std::numeric_limits<double>::quiet_NaN();
   int windows_accepted = 0;  // windows of exact_window_gts that flew faster
+  // HoverOptions::alternatives: the best distinct plans scored, best first (each GT given to the
+  // first point serving it, hover_s filled), the returned points among them.
+  std::vector<std::vector<HoverPoint>> alternatives;
   double cost_s() const { return flight_time_s + hover_time_s; }
   nlohmann::json to_json() const;
 };
