@@ -426,3 +426,53 @@ TEST(Learner, RotateTurnsTheStateAndTheActionTowardTheNearestGt) {
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("rotate = true needs state=nearest and action=cartesian"), std::string::npos);
 }
+
+TEST(Learner, PathListsTheGtsInTheOrderOfAShortOpenPathAndTurnsTowardItsFirst) {
+  // The UAV at (500, 500, 100); GTs at x = 440 (60 m west, the nearest), 570 (70 m east), 100
+  // and 50 (far west), all at y = 500. Nearest first lists 0, 1, 2, 3 (a path of 60 + 130 + 470
+  // + 50 = 710 m, what nearest neighbour flies); the 2-opt path goes east first: 1, 0, 2, 3
+  // (70 + 130 + 340 + 50 = 590 m).
+  const auto p = los_only(4);
+  const World w(p, city::City(1000.0, {}, {{440, 500}, {570, 500}, {100, 500}, {50, 500}}));
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, 100}, 1});
+  auto o = nearest(3);
+  o.action = ddpg::ActionKind::kCartesian;
+  o.rotate = true;
+  o.path = true;
+  const ddpg::Learner l(w.p, o);
+  ASSERT_EQ(l.state_dim(4), 4 * 3 + 5 + 2);  // the same size as without path
+  std::array<int, 8> order{};
+  ASSERT_EQ(l.path_order(e, order.data(), 8), 4);
+  EXPECT_EQ(order[0], 1);
+  EXPECT_EQ(order[1], 0);
+  EXPECT_EQ(order[2], 2);
+  EXPECT_EQ(order[3], 3);
+  ASSERT_EQ(l.path_order(e, order.data(), 2), 2);  // only the first m
+  // The frame turns toward the path's first GT (east: alpha = 0), not the nearest (west).
+  EXPECT_NEAR(l.frame_angle(e), 0.0, 1e-12);
+  std::vector<float> s(l.state_dim(4), -9.0f);
+  l.observe(e, s.data());
+  const std::vector<std::vector<float>> want = {
+      {0.07f, 0, 0.07f, 1}, {-0.06f, 0, 0.06f, 1}, {-0.4f, 0, 0.4f, 1}};
+  for (int i = 0; i < 3; ++i)
+    for (int f = 0; f < 4; ++f) EXPECT_NEAR(s[4 * i + f], want[i][f], 1e-6) << i << " " << f;
+  EXPECT_NEAR(s[17], 1.0, 1e-6);  // cos alpha
+  EXPECT_NEAR(s[18], 0.0, 1e-6);  // sin alpha
+  auto plain = o;
+  plain.path = false;
+  EXPECT_NEAR(ddpg::Learner(w.p, plain).frame_angle(e), std::numbers::pi, 1e-12);
+  // Served GTs leave the path: with GT 1 served it starts at GT 0.
+  std::vector<unsigned char> served = {0, 1, 0, 0};
+  e.reset({0, {500, 500, 100}, 1}, served, 0);
+  ASSERT_EQ(l.path_order(e, order.data(), 8), 3);
+  EXPECT_EQ(order[0], 0);
+  EXPECT_EQ(order[1], 2);
+  EXPECT_EQ(order[2], 3);
+  // Only with the nearest state.
+  o.state = ddpg::StateKind::kGts;
+  o.rotate = false;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path = true needs state=nearest"), std::string::npos) << err;
+}

@@ -94,6 +94,10 @@ class Ddpg final : public Solver {
     set_.add("rotate", &t.learner.rotate,
              "state=nearest, action=cartesian: GT vectors and the action's horizontal part in a "
              "frame turned toward the nearest unserved GT (README, issue 17)");
+    set_.add("path", &t.learner.path,
+             "state=nearest: list the unserved GTs in the order of a short open path from the "
+             "UAV (nearest neighbour + 2-opt, every step) instead of nearest first; with rotate "
+             "the frame turns toward the path's first GT (README, issue 17)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -411,6 +415,7 @@ class Ddpg final : public Solver {
            o_.train.learner.los == def.o_.train.learner.los &&
            o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
+           o_.train.learner.path == def.o_.train.learner.path &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&
@@ -463,8 +468,8 @@ class Ddpg final : public Solver {
   }
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
-  static constexpr const char* kOwnFields[] = {"nearest", "stall", "los", "rotate", "stay_inside",
-                                               "vertical_scale"};
+  static constexpr const char* kOwnFields[] = {"nearest", "stall", "los", "rotate", "path",
+                                               "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
     for (const char* k : kOwnFields) {
@@ -483,6 +488,7 @@ class Ddpg final : public Solver {
     l.stall = h.value("stall", d["stall"].get<int>());
     l.los = h.value("los", d["los"].get<bool>());
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
+    l.path = h.value("path", d["path"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
     l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
     return l;

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 namespace tdctm::ddpg {
 
@@ -38,6 +39,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("stay_inside = true needs action=cartesian");
   if (rotate && (state != StateKind::kNearest || action != ActionKind::kCartesian))
     return fail("rotate = true needs state=nearest and action=cartesian");
+  if (path && state != StateKind::kNearest)
+    return fail(std::string("path = true needs state=nearest (state is ") + to_string(state) + ")");
   if (los && state != StateKind::kNearest)
     return fail(std::string("los = true needs state=nearest (state is ") + to_string(state) + ")");
   if (!(std::isfinite(shaping) && shaping >= 0))
@@ -90,7 +93,15 @@ void Learner::observe(const env::Env& e, float* out) const {
   // small: O(K M) with no allocation; ties keep the lower index first).
   std::array<std::pair<double, int>, LearnerOptions::kMaxNearest> best;
   int found = 0;
-  for (int k = 0; k < e.gt_count(); ++k) {
+  if (o_.path) {
+    std::array<int, LearnerOptions::kMaxNearest> order;
+    found = path_order(e, order.data(), m);
+    for (int i = 0; i < found; ++i) {
+      const Vec3 g = e.city().gt(order[i]);
+      best[i] = {(g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y), order[i]};
+    }
+  }
+  for (int k = 0; k < e.gt_count() && !o_.path; ++k) {
     if (e.served(k)) continue;
     const Vec3 g = e.city().gt(k);
     const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
@@ -102,7 +113,8 @@ void Learner::observe(const env::Env& e, float* out) const {
     }
     best[i] = {d2, k};
   }
-  // rotate: the frame of the nearest (best[0]); the same choice as frame_angle().
+  // rotate: the frame of the first listed (the nearest, or the path's first); the same choice
+  // as frame_angle().
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
     const Vec3 g = e.city().gt(best[0].second);
@@ -130,6 +142,12 @@ void Learner::observe(const env::Env& e, float* out) const {
 double Learner::frame_angle(const env::Env& e) const {
   if (!o_.rotate) return 0.0;
   const Vec3 q = e.position();
+  if (o_.path) {
+    int first = -1;
+    if (path_order(e, &first, 1) == 0) return 0.0;
+    const Vec3 g = e.city().gt(first);
+    return std::atan2(g.y - q.y, g.x - q.x);
+  }
   double best = std::numeric_limits<double>::infinity(), alpha = 0;
   for (int k = 0; k < e.gt_count(); ++k) {
     if (e.served(k)) continue;
@@ -138,6 +156,59 @@ double Learner::frame_angle(const env::Env& e) const {
     if (d2 < best) best = d2, alpha = std::atan2(g.y - q.y, g.x - q.x);
   }
   return alpha;
+}
+
+int Learner::path_order(const env::Env& e, int* out, int m) const {
+  // Node 0 is the UAV, node i >= 1 the GT idx[i - 1]; d the horizontal distance matrix.
+  thread_local std::vector<int> idx, seq;
+  thread_local std::vector<double> d;
+  thread_local std::vector<char> used;
+  idx.clear();
+  for (int k = 0; k < e.gt_count(); ++k)
+    if (!e.served(k)) idx.push_back(k);
+  const int n = static_cast<int>(idx.size());
+  if (n == 0 || m <= 0) return 0;
+  const Vec3 q = e.position();
+  auto at = [&](int i) { return i == 0 ? q : e.city().gt(idx[i - 1]); };
+  const int w = n + 1;
+  d.resize(static_cast<size_t>(w) * w);
+  for (int i = 0; i < w; ++i)
+    for (int j = i; j < w; ++j) {
+      const Vec3 a = at(i), b = at(j);
+      d[static_cast<size_t>(i) * w + j] = d[static_cast<size_t>(j) * w + i] =
+          std::hypot(a.x - b.x, a.y - b.y);
+    }
+  auto D = [&](int i, int j) { return d[static_cast<size_t>(i) * w + j]; };
+  // Nearest neighbour from the UAV.
+  seq.assign(1, 0);
+  used.assign(w, 0);
+  used[0] = 1;
+  for (int s = 1; s < w; ++s) {
+    int pick = -1;
+    for (int j = 1; j < w; ++j)
+      if (!used[j] && (pick < 0 || D(seq.back(), j) < D(seq.back(), pick))) pick = j;
+    used[pick] = 1;
+    seq.push_back(pick);
+  }
+  // 2-opt on the open path (node 0 fixed first): reversing seq[i..j] replaces the edges
+  // (i-1, i) and (j, j+1) (no second edge when j is last) by (i-1, j) and (i, j+1).
+  for (int pass = 0; pass < 100; ++pass) {
+    bool improved = false;
+    for (int i = 1; i < n; ++i)
+      for (int j = i + 1; j <= n; ++j) {
+        const int a = seq[i - 1], b = seq[i], c = seq[j];
+        double delta = D(a, c) - D(a, b);
+        if (j < n) delta += D(b, seq[j + 1]) - D(c, seq[j + 1]);
+        if (delta < -1e-9) {
+          std::reverse(seq.begin() + i, seq.begin() + j + 1);
+          improved = true;
+        }
+      }
+    if (!improved) break;
+  }
+  const int count = std::min(m, n);
+  for (int i = 0; i < count; ++i) out[i] = idx[seq[i + 1] - 1];
+  return count;
 }
 
 void Learner::write_own(const env::Env& e, float* o, double alpha) const {

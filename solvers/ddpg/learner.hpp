@@ -82,6 +82,15 @@ struct LearnerOptions {
   // layout, and what a policy learns over random layouts is how to depart from it. The
   // environment and the cost of a step are unchanged. false = off.
   bool rotate = false;
+  // state=nearest: list the unserved GTs in the order of a short open path from the UAV over
+  // them (horizontal distances: nearest neighbour from the UAV, then 2-opt reversals until none
+  // shortens it; Learner::path_order) instead of nearest first; with rotate the frame turns
+  // toward the path's first GT. The per-world actor's edge over the nearest-first frame is
+  // knowing its layout's good order; this hands any layout a good order, recomputed from the
+  // state at every step (so the state stays a function of the UAV's position and the GTs
+  // served: nothing is remembered). The GT positions are the known world every planner reads.
+  // false = off.
+  bool path = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -129,8 +138,14 @@ class Learner {
   // The same for the UAV's state in e (with rotate, in the nearest-GT frame of e).
   void output_of(const env::Env& e, const env::Action& a, float* u) const;
   // With rotate: the angle alpha of the nearest unserved GT's horizontal vector from the UAV
-  // (ties: lower index; 0 when every GT is served). 0 without rotate.
+  // (ties: lower index; with path, the path's first GT; 0 when every GT is served). 0 without
+  // rotate.
   double frame_angle(const env::Env& e) const;
+  // The unserved GTs of e in the order of the open path of LearnerOptions::path from the UAV:
+  // nearest neighbour (ties: lower index), then 2-opt (first improving reversal, scanning
+  // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
+  // out and returns their count. Deterministic; per-thread buffers (no allocation once grown).
+  int path_order(const env::Env& e, int* out, int m) const;
   // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
   // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.
   // Serving a GT raises Phi by 1 - (d' - d) / (sqrt(2) D) >= 0 even when the next nearest GT

@@ -159,7 +159,8 @@ const nlohmann::json& identity_defaults() {
                                    {"keep_best", false}, {"stall", 0},
                                    {"los", false},
                                    {"stay_inside", false},
-                                   {"rotate", false}};
+                                   {"rotate", false},
+                                   {"path", false}};
   return d;
 }
 
@@ -169,7 +170,8 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "action", "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "action",
+                        "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -341,6 +343,7 @@ nlohmann::json Trainer::identity() const {
   put_if("los", l.los);
   put_if("stay_inside", l.stay_inside);
   put_if("rotate", l.rotate);
+  put_if("path", l.path);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
