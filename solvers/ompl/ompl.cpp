@@ -772,41 +772,33 @@ class Ompl final : public Solver {
         plan::Route rest(r.begin() + static_cast<std::ptrdiff_t>(st->next), r.end());
         auto old = plan::fly_los_only(w, from, rest, -1, cruise);
         const auto fresh_plan = hover_->plan(from, o_.replan_ils);
+        // Common seeds for the fading flights of every route compared, drawn from the state
+        // (not the realization).
+        const std::uint64_t seed = util::hash_draw(
+            static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
+            std::bit_cast<std::uint64_t>(q.y));
         if (fading_choice_) {
           // The route being flown and the new plan's alternatives, by fading flights.
-          const std::uint64_t seed = util::hash_draw(
-              static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
-              std::bit_cast<std::uint64_t>(q.y));
           auto c = choose(w, from, fresh_plan, Current{&rest, &old}, seed);
           if (c.planned) {
             rest = std::move(c.planned->route);
             old = std::move(c.planned->sim);
           }
-          st->route = std::move(rest);
-          st->next = 0;
-          st->predicted = std::move(old.served_by_step);
-          st->base = e.step_index();
-          st->follow =
-              plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(), cruise);
-          return st->follow(e);
-        }
-        Planned fresh = plan_route(w, from, fresh_plan);
-        bool better = fresh.sim.served_count > old.served_count ||
-                      (fresh.sim.served_count == old.served_count &&
-                       (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
-                               : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
-        if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
-          // Common seeds for both routes, drawn from the state (not the realization).
-          const std::uint64_t seed = util::hash_draw(
-              static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
-              std::bit_cast<std::uint64_t>(q.y));
-          const auto a = plan::mean_flight(w, from, fresh.route, o_.replan_samples, seed, cruise);
-          const auto b = plan::mean_flight(w, from, rest, o_.replan_samples, seed, cruise);
-          better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
-        }
-        if (better) {
-          rest = std::move(fresh.route);
-          old = std::move(fresh.sim);
+        } else {
+          Planned fresh = plan_route(w, from, fresh_plan);
+          bool better = fresh.sim.served_count > old.served_count ||
+                        (fresh.sim.served_count == old.served_count &&
+                         (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
+                                 : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
+          if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
+            const auto a = plan::mean_flight(w, from, fresh.route, o_.replan_samples, seed, cruise);
+            const auto b = plan::mean_flight(w, from, rest, o_.replan_samples, seed, cruise);
+            better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
+          }
+          if (better) {
+            rest = std::move(fresh.route);
+            old = std::move(fresh.sim);
+          }
         }
         st->route = std::move(rest);
         st->next = 0;
