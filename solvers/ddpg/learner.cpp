@@ -89,8 +89,9 @@ void Learner::observe(const env::Env& e, float* out) const {
     return;
   }
   const int m = o_.nearest;
-  // The M nearest unserved GTs by squared horizontal distance, kept sorted by insertion (M is
-  // small: O(K M) with no allocation; ties keep the lower index first).
+  // With path, the first M GTs of path_order; else the M nearest unserved GTs by squared
+  // horizontal distance, kept sorted by insertion (M is small: O(K M) with no allocation; ties
+  // keep the lower index first).
   std::array<std::pair<double, int>, LearnerOptions::kMaxNearest> best;
   int found = 0;
   if (o_.path) {
@@ -100,18 +101,19 @@ void Learner::observe(const env::Env& e, float* out) const {
       const Vec3 g = e.city().gt(order[i]);
       best[i] = {(g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y), order[i]};
     }
-  }
-  for (int k = 0; k < e.gt_count() && !o_.path; ++k) {
-    if (e.served(k)) continue;
-    const Vec3 g = e.city().gt(k);
-    const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
-    if (found == m && d2 >= best[m - 1].first) continue;
-    int i = found < m ? found++ : m - 1;
-    while (i > 0 && best[i - 1].first > d2) {
-      best[i] = best[i - 1];
-      --i;
+  } else {
+    for (int k = 0; k < e.gt_count(); ++k) {
+      if (e.served(k)) continue;
+      const Vec3 g = e.city().gt(k);
+      const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
+      if (found == m && d2 >= best[m - 1].first) continue;
+      int i = found < m ? found++ : m - 1;
+      while (i > 0 && best[i - 1].first > d2) {
+        best[i] = best[i - 1];
+        --i;
+      }
+      best[i] = {d2, k};
     }
-    best[i] = {d2, k};
   }
   // rotate: the frame of the first listed (the nearest, or the path's first); the same choice
   // as frame_angle().
@@ -163,12 +165,28 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
   thread_local std::vector<int> idx, seq;
   thread_local std::vector<double> d;
   thread_local std::vector<char> used;
+  // The path is a pure function of the UAV's (x, y) and the unserved GTs' indices and (x, y):
+  // `key` holds them for the last path computed on this thread, `order` its GTs in order. A
+  // step asks twice for the same state (observe, then the action's frame_angle), so the second
+  // call costs this O(K) comparison instead of the O(K^2) passes below.
+  thread_local std::vector<double> key, last_key;
+  thread_local std::vector<int> order;
+  const Vec3 q = e.position();
   idx.clear();
+  key.assign({q.x, q.y});
   for (int k = 0; k < e.gt_count(); ++k)
-    if (!e.served(k)) idx.push_back(k);
+    if (!e.served(k)) {
+      idx.push_back(k);
+      const Vec3 g = e.city().gt(k);
+      key.insert(key.end(), {static_cast<double>(k), g.x, g.y});
+    }
   const int n = static_cast<int>(idx.size());
   if (n == 0 || m <= 0) return 0;
-  const Vec3 q = e.position();
+  const int count = std::min(m, n);
+  if (key == last_key) {
+    std::copy_n(order.begin(), count, out);
+    return count;
+  }
   auto at = [&](int i) { return i == 0 ? q : e.city().gt(idx[i - 1]); };
   const int w = n + 1;
   d.resize(static_cast<size_t>(w) * w);
@@ -206,8 +224,10 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
       }
     if (!improved) break;
   }
-  const int count = std::min(m, n);
-  for (int i = 0; i < count; ++i) out[i] = idx[seq[i + 1] - 1];
+  order.resize(n);
+  for (int i = 0; i < n; ++i) order[i] = idx[seq[i + 1] - 1];
+  last_key.swap(key);
+  std::copy_n(order.begin(), count, out);
   return count;
 }
 
