@@ -51,8 +51,10 @@ lines += [f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
           "- Trained on: a fresh world per episode, the paper's or the urban city generator, K drawn "
           "in [10, 40], city and GT seeds drawn with bit 62 set (so never seed 1 or 101); "
           "the default profile's state, action, reward and shaping, with `path=true` (the "
-          "unserved GTs listed in the order of a short open path from the UAV), `rotate=true` "
-          "(the GTs and the action in the frame turned toward the path's first GT), `stay_inside=true` "
+          "unserved GTs listed in the order of a short open path from the UAV), `approach=true` (each "
+          "listed GT's approach point, the nearest spot in its wake range that sees it on the city "
+          "map), `rotate=true` (the GTs and the action in the frame turned toward the path's first "
+          "GT's approach point), `stay_inside=true` "
           "(a move leaving the flight box is cut back to its face) and `keep_best=true` (the "
           "actor deployed is the one that did best on the trainer's 25 held-out worlds), "
           "training seed 1",

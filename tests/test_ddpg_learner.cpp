@@ -476,3 +476,103 @@ TEST(Learner, PathListsTheGtsInTheOrderOfAShortOpenPathAndTurnsTowardItsFirst) {
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("path = true needs state=nearest"), std::string::npos) << err;
 }
+
+TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {
+  // One GT at (500, 500) and the UAV 200 m west of it at z = 100 (out of its wake range: the
+  // LoS range with the 1 dB margin is about 187 m in 3D, about 150 m horizontally at z = 100
+  // after the 0.95 factor).
+  const auto p = los_only(1);
+  auto o = nearest(1);
+  o.action = ddpg::ActionKind::kCartesian;
+  o.approach = true;
+  const double range =
+      channel::ChannelModel(p, city::City(1000.0, {}, {{500, 500}})).los_range_m() *
+      std::pow(10.0, -ddpg::kApproachMarginDb / 20.0);
+  const double r100 = 0.95 * std::sqrt(range * range - 100.0 * 100.0);
+  ASSERT_GT(r100, 100.0);
+  ASSERT_LT(r100, 200.0);
+  {
+    // No building: the point of the disk toward the UAV, at its altitude.
+    const World w(p, city::City(1000.0, {}, {{500, 500}}));
+    env::Env e(w.p, w.city, w.model);
+    e.reset({0, {300, 500, 100}, 1});
+    const ddpg::Learner l(w.p, o);
+    const Vec3 a = l.approach_point(e, 0);
+    EXPECT_NEAR(a.x, 500 - r100, 1e-9);
+    EXPECT_NEAR(a.y, 500, 1e-9);
+    EXPECT_NEAR(a.z, 100, 1e-9);
+    // In range and in sight: the UAV's own position.
+    e.reset({0, {400, 500, 100}, 1});
+    const Vec3 b = l.approach_point(e, 0);
+    EXPECT_EQ(b.x, 400);
+    EXPECT_EQ(b.y, 500);
+    EXPECT_EQ(b.z, 100);
+  }
+  // A wall 10 m west of the GT, 10 m wide (y in [495, 505]), 50 m tall: the straight way in
+  // from the west is shadowed, and so is the point 150 m west of the GT.
+  const World w(p, city::City(1000.0, {{470, 495, 490, 505, 50}}, {{500, 500}}));
+  env::Env e(w.p, w.city, w.model);
+  const Vec3 q{300, 520, 100};
+  e.reset({0, q, 1});
+  const ddpg::Learner l(w.p, o);
+  const Vec3 g = w.city.gt(0);
+  const double dq = std::hypot(q.x - g.x, q.y - g.y);
+  const Vec3 straight{g.x + r100 * (q.x - g.x) / dq, g.y + r100 * (q.y - g.y) / dq, 100};
+  ASSERT_FALSE(w.city.los(straight, g));
+  ASSERT_FALSE(w.city.los(q, g));
+  const Vec3 a = l.approach_point(e, 0);
+  EXPECT_TRUE(w.city.los(a, g)) << a.x << " " << a.y << " " << a.z;
+  EXPECT_NEAR(a.z, 100, 1e-9);  // at the UAV's altitude: z_max would be farther
+  EXPECT_LE(std::hypot(a.x - g.x, a.y - g.y), r100 + 1e-9);
+  const double da = std::hypot(a.x - q.x, a.y - q.y);
+  // Nearer than the point above the GT (which always sees it), and north of the wall (the
+  // UAV is 20 m north of the GT's row).
+  EXPECT_LT(da, dq);
+  EXPECT_GT(a.y, 505);
+  // Every candidate of the documented set (at z = 100 and z_max: above the GT, 16 points at
+  // r / 2, 32 at r, the point at r toward q) nearer to q than a is shadowed.
+  const double da3 = std::hypot(da, a.z - q.z);
+  int nearer = 0;
+  for (const double z : {100.0, p.uav.z_max_m}) {
+    const double r = 0.95 * std::sqrt(range * range - z * z);
+    std::vector<Vec3> c = {{g.x, g.y, z},
+                           {g.x + r * (q.x - g.x) / dq, g.y + r * (q.y - g.y) / dq, z}};
+    for (int j = 0; j < 16; ++j)
+      c.push_back({g.x + r / 2 * std::cos(j * std::numbers::pi / 8),
+                   g.y + r / 2 * std::sin(j * std::numbers::pi / 8), z});
+    for (int j = 0; j < 32; ++j)
+      c.push_back({g.x + r * std::cos(j * std::numbers::pi / 16),
+                   g.y + r * std::sin(j * std::numbers::pi / 16), z});
+    for (const Vec3& v : c)
+      if (std::hypot(v.x - q.x, v.y - q.y, v.z - q.z) < da3 - 1e-9) {
+        ++nearer;
+        EXPECT_FALSE(w.city.los(v, g)) << v.x << " " << v.y << " " << v.z;
+      }
+  }
+  EXPECT_GT(nearer, 3);  // the wall did push the approach point out
+  // The state: the GT's vector, then (with approach) the vector to a; with rotate the frame
+  // turns toward a, not toward the GT.
+  std::vector<float> s(l.state_dim(1), -9.0f);
+  ASSERT_EQ(l.state_dim(1), 4 + 3 + 5);
+  l.observe(e, s.data());
+  EXPECT_NEAR(s[0], (g.x - q.x) / 1000, 1e-6);
+  EXPECT_NEAR(s[4], (a.x - q.x) / 1000, 1e-6);
+  EXPECT_NEAR(s[5], (a.y - q.y) / 1000, 1e-6);
+  EXPECT_NEAR(s[6], 0.0, 1e-6);
+  auto turned = o;
+  turned.rotate = true;
+  const ddpg::Learner lr(w.p, turned);
+  EXPECT_NEAR(lr.frame_angle(e), std::atan2(a.y - q.y, a.x - q.x), 1e-12);
+  EXPECT_GT(std::abs(lr.frame_angle(e) - std::atan2(g.y - q.y, g.x - q.x)), 0.05);
+  lr.observe(e, s.data());
+  EXPECT_NEAR(s[4], da / 1000, 1e-6);  // a lies along the turned frame's +x
+  EXPECT_NEAR(s[5], 0.0, 1e-6);
+  // Once at the approach point (a metre or less away), the frame turns toward the GT again.
+  e.reset({0, a, 1});
+  EXPECT_NEAR(lr.frame_angle(e), std::atan2(g.y - a.y, g.x - a.x), 1e-12);
+  // Only with the nearest state.
+  o.state = ddpg::StateKind::kGts;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("approach = true needs state=nearest"), std::string::npos) << err;
+}

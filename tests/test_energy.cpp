@@ -93,13 +93,16 @@ TEST(Energy, ScenarioKeysAreReadCheckedAndHashed) {
 TEST(Energy, TheEnergyObjectiveTradesTimeForEnergy) {
   // ompl:objective=energy flies at the speed of least energy per metre and prices hover at
   // P(0): over the same realizations it uses no more energy than the time objective, and the
-  // time objective is no slower (los_only, so both are deterministic).
+  // time objective is no slower (los_only, so both are deterministic). At K = 25: at K = 10
+  // the time objective's landing points (ompl's default since session 14) save steps enough
+  // that its energy is no higher than the energy objective's (16.09 against 16.24 kJ over
+  // these 6 realizations; README, issue 16).
   harness::CompareConfig cfg;
   auto p = scenario::load_scenario("");
-  p.gts.count = 10;
+  p.gts.count = 25;
   p.channel.fading = scenario::Fading::kLosOnly;
   cfg.scenarios = {p};
-  cfg.scenario_labels = {"K=10"};
+  cfg.scenario_labels = {"K=25"};
   cfg.solvers = harness::parse_solver_list("ompl,ompl:objective=energy");
   cfg.realizations = 6;
   cfg.jobs = 2;

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <memory>
+#include <vector>
 
 #include "tdctm/harness/solver.hpp"
 #include "tdctm/scenario/load.hpp"
@@ -299,6 +301,39 @@ TEST(OmplSolver, FadingChoiceAmongAlternativesOnlyWithFadingAndNeverFails) {
       EXPECT_LT(t_with, t_without + 1.0);
     }
   }
+}
+
+TEST(OmplSolver, LandingFlownKeepsTheFasterOfTheRoutesWithAndWithoutLandingPoints) {
+  // landing=flown builds each plan's route with and without landing points and keeps the one
+  // whose los_only flight is faster; in the los_only mode the flight is that prediction (no
+  // replan, no fading choice), so every run takes the lesser of landing=false and
+  // landing=true's times, and the two differ somewhere (the option does something).
+  auto p = scenario::load_scenario("");
+  p.gts.count = 10;
+  p.channel.fading = scenario::Fading::kLosOnly;
+  const env::World w(p);
+  std::vector<std::unique_ptr<Solver>> s;
+  for (const char* v : {"false", "true", "flown"}) {
+    s.push_back(registry().create({"ompl", {{"landing", v}}}));
+    s.back()->prepare(w, Budget());
+  }
+  EXPECT_THROW(registry().create({"ompl", {{"landing", "sometimes"}}}), OptionError);
+  env::Env e(w.params, w.city, w.model);
+  int differ = 0, landed_faster = 0;
+  for (int r = 0; r < 8; ++r) {
+    const auto real = env::make_realization(p, w.city, r);
+    double t[3];
+    for (int i = 0; i < 3; ++i) {
+      const auto m = env::rollout(e, real, s[i]->episode(w, real).policy).metrics;
+      ASSERT_TRUE(m.success) << r << " " << i;
+      t[i] = m.mission_time_s;
+    }
+    EXPECT_DOUBLE_EQ(t[2], std::min(t[0], t[1])) << r;
+    differ += t[0] != t[1];
+    landed_faster += t[1] < t[0];
+  }
+  EXPECT_GT(differ, 0);
+  EXPECT_GT(landed_faster, 0);
 }
 
 TEST(OmplRefined, NeverSlowerThanOmplAndFasterThanAcoInLosOnly) {

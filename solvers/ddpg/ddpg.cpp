@@ -98,6 +98,10 @@ class Ddpg final : public Solver {
              "state=nearest: list the unserved GTs in the order of a short open path from the "
              "UAV (nearest neighbour + 2-opt, every step) instead of nearest first; with rotate "
              "the frame turns toward the path's first GT (README, issue 17)");
+    set_.add("approach", &t.learner.approach,
+             "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
+             "that sees it on the city map) in the state; with rotate the frame turns toward the "
+             "first one's (README, issue 17)");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -416,6 +420,7 @@ class Ddpg final : public Solver {
            o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.learner.path == def.o_.train.learner.path &&
+           o_.train.learner.approach == def.o_.train.learner.approach &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&
@@ -468,7 +473,8 @@ class Ddpg final : public Solver {
   }
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
-  static constexpr const char* kOwnFields[] = {"nearest", "stall", "los", "rotate", "path",
+  static constexpr const char* kOwnFields[] = {"nearest", "stall",       "los",
+                                               "rotate",  "path",        "approach",
                                                "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
@@ -489,6 +495,7 @@ class Ddpg final : public Solver {
     l.los = h.value("los", d["los"].get<bool>());
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.path = h.value("path", d["path"].get<bool>());
+    l.approach = h.value("approach", d["approach"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
     l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
     return l;

@@ -41,6 +41,9 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("rotate = true needs state=nearest and action=cartesian");
   if (path && state != StateKind::kNearest)
     return fail(std::string("path = true needs state=nearest (state is ") + to_string(state) + ")");
+  if (approach && state != StateKind::kNearest)
+    return fail(std::string("approach = true needs state=nearest (state is ") + to_string(state) +
+                ")");
   if (los && state != StateKind::kNearest)
     return fail(std::string("los = true needs state=nearest (state is ") + to_string(state) + ")");
   if (!(std::isfinite(shaping) && shaping >= 0))
@@ -119,8 +122,7 @@ void Learner::observe(const env::Env& e, float* out) const {
   // as frame_angle().
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
-    const Vec3 g = e.city().gt(best[0].second);
-    alpha = std::atan2(g.y - q.y, g.x - q.x);
+    alpha = heading_to(e, best[0].second);
     ca = std::cos(alpha), sa = std::sin(alpha);
   }
   const int nf = nearest_features();
@@ -136,9 +138,29 @@ void Learner::observe(const env::Env& e, float* out) const {
     o[1] = static_cast<float>(-sa * dx + ca * dy);
     o[2] = static_cast<float>(std::sqrt(best[i].first) / D);
     o[3] = 1.0f;
-    if (o_.los) o[4] = e.city().los(q, g) ? 1.0f : 0.0f;
+    int f = kNearestFeatures;
+    if (o_.los) o[f++] = e.city().los(q, g) ? 1.0f : 0.0f;
+    if (o_.approach) {
+      const Vec3 a = approach_point(e, best[i].second);
+      const double ax = (a.x - q.x) / D, ay = (a.y - q.y) / D;
+      o[f++] = static_cast<float>(ca * ax + sa * ay);
+      o[f++] = static_cast<float>(-sa * ax + ca * ay);
+      o[f++] = static_cast<float>((a.z - q.z) / (p_->uav.z_max_m - p_->uav.z_min_m));
+    }
   }
   write_own(e, o, alpha);
+}
+
+double Learner::heading_to(const env::Env& e, int k) const {
+  const Vec3 q = e.position();
+  Vec3 t = e.city().gt(k);
+  if (o_.approach) {
+    const Vec3 a = approach_point(e, k);
+    // Toward the approach point while it is a metre or more away horizontally; at it (or
+    // straight below or above it), toward the GT.
+    if (std::hypot(a.x - q.x, a.y - q.y) >= 1.0) t = a;
+  }
+  return std::atan2(t.y - q.y, t.x - q.x);
 }
 
 double Learner::frame_angle(const env::Env& e) const {
@@ -147,17 +169,60 @@ double Learner::frame_angle(const env::Env& e) const {
   if (o_.path) {
     int first = -1;
     if (path_order(e, &first, 1) == 0) return 0.0;
-    const Vec3 g = e.city().gt(first);
-    return std::atan2(g.y - q.y, g.x - q.x);
+    return heading_to(e, first);
   }
-  double best = std::numeric_limits<double>::infinity(), alpha = 0;
+  double best = std::numeric_limits<double>::infinity();
+  int nearest = -1;
   for (int k = 0; k < e.gt_count(); ++k) {
     if (e.served(k)) continue;
     const Vec3 g = e.city().gt(k);
     const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
-    if (d2 < best) best = d2, alpha = std::atan2(g.y - q.y, g.x - q.x);
+    if (d2 < best) best = d2, nearest = k;
   }
-  return alpha;
+  return nearest < 0 ? 0.0 : heading_to(e, nearest);
+}
+
+Vec3 Learner::approach_point(const env::Env& e, int k) const {
+  const Vec3 q = e.position(), g = e.city().gt(k);
+  const auto& u = p_->uav;
+  const double D = p_->city.area_m;
+  const double range = e.model().los_range_m() * std::pow(10.0, -kApproachMarginDb / 20.0);
+  auto radius = [&](double z) {
+    const double h2 = (z - g.z) * (z - g.z);
+    return h2 < range * range ? 0.95 * std::sqrt(range * range - h2) : -1.0;
+  };
+  const double dq = std::hypot(q.x - g.x, q.y - g.y);
+  const double rq = radius(q.z);
+  if (rq >= 0 && dq <= rq && e.city().los(q, g)) return q;
+  // At most 2 altitudes x (1 + 16 + 32 + 1) candidates, with their squared distance to q.
+  std::array<std::pair<double, Vec3>, 100> c;
+  int n = 0;
+  auto add = [&](double x, double y, double z) {
+    if (x < 0 || x > D || y < 0 || y > D) return;
+    const double d2 = (x - q.x) * (x - q.x) + (y - q.y) * (y - q.y) + (z - q.z) * (z - q.z);
+    c[n++] = {d2, Vec3{x, y, z}};
+  };
+  const double zs[2] = {q.z, u.z_max_m};
+  for (int a = 0; a < (q.z < u.z_max_m ? 2 : 1); ++a) {
+    const double z = zs[a], r = radius(z);
+    if (r < 0) continue;
+    add(g.x, g.y, z);
+    for (int j = 0; j < 16; ++j) {
+      const double t = j * std::numbers::pi / 8;
+      add(g.x + 0.5 * r * std::cos(t), g.y + 0.5 * r * std::sin(t), z);
+    }
+    for (int j = 0; j < 32; ++j) {
+      const double t = j * std::numbers::pi / 16;
+      add(g.x + r * std::cos(t), g.y + r * std::sin(t), z);
+    }
+    if (dq > 0) add(g.x + r * (q.x - g.x) / dq, g.y + r * (q.y - g.y) / dq, z);
+  }
+  // Nearest first (stable: ties keep the order listed).
+  std::stable_sort(c.begin(), c.begin() + n,
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (int i = 0; i < n; ++i)
+    if (e.city().los(c[i].second, g)) return c[i].second;
+  return {g.x, g.y, u.z_max_m};
 }
 
 int Learner::path_order(const env::Env& e, int* out, int m) const {

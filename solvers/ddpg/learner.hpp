@@ -91,6 +91,18 @@ struct LearnerOptions {
   // served: nothing is remembered). The GT positions are the known world every planner reads.
   // false = off.
   bool path = false;
+  // state=nearest: three more features per listed GT, the vector from the UAV to its approach
+  // point (Learner::approach_point: the nearest of a few positions at the UAV's altitude or at
+  // z_max, within the GT's line-of-sight wake range with kApproachMarginDb to spare, from which
+  // the known city map gives line of sight to the GT; the UAV's own position when it is one),
+  // as dx/D, dy/D (turned with rotate) and dz/(z_max - z_min); with rotate the frame turns
+  // toward the first listed GT's approach point (toward the GT itself once the UAV is there).
+  // In the paper's city a GT is seen from few places, and a policy trained over many layouts
+  // cannot learn each GT's visible spots (the per-world actor does, by repetition): the los
+  // flag says only whether the spot the UAV is at sees the GT, this says where to go. A
+  // geometric query of the known map and the channel's mean path loss (no fading, no
+  // realization), like the planners' service regions. false = off.
+  bool approach = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -102,19 +114,25 @@ const char* to_string(RewardKind r);
 const char* to_string(PotentialKind p);
 
 // Features per listed GT in the kNearest state: dx/D, dy/D, horizontal distance/D, present
-// (and, with los, the line-of-sight flag).
+// (and, with los, the line-of-sight flag; with approach, the vector to its approach point).
 inline constexpr int kNearestFeatures = 4;
+// Margin over rho_th (dB) of LearnerOptions::approach's positions: the planners' default
+// (plan::CoverageOptions::margin_db), where a GT wakes under Rician fading about 4 times in 5.
+inline constexpr double kApproachMarginDb = 1.0;
 
 class Learner {
  public:
   // Throws std::invalid_argument if !o.is_valid().
   Learner(const scenario::Params& p, const LearnerOptions& o);
 
-  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest; 5M + 5 with los),
-  // 3K + 5 (kGts), plus 1 with stall > 0, plus 2 with rotate.
+  // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest; one more per GT
+  // with los, three more with approach), 3K + 5 (kGts), plus 1 with stall > 0, plus 2 with
+  // rotate.
   int state_dim(int k) const;
   // Floats per listed GT of the kNearest state.
-  int nearest_features() const { return kNearestFeatures + (o_.los ? 1 : 0); }
+  int nearest_features() const {
+    return kNearestFeatures + (o_.los ? 1 : 0) + (o_.approach ? 3 : 0);
+  }
   // Writes the state of e into out (state_dim(K) floats). Allocates nothing; const, so one
   // Learner serves every thread.
   //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
@@ -141,6 +159,15 @@ class Learner {
   // (ties: lower index; with path, the path's first GT; 0 when every GT is served). 0 without
   // rotate.
   double frame_angle(const env::Env& e) const;
+  // The approach point of GT k from the UAV's position q in e: with R the line-of-sight range
+  // at which GT k's broadcast SNR in the los_only mode is rho_th with kApproachMarginDb to
+  // spare, and r(z) = 0.95 sqrt(R^2 - (z - z_k)^2) its horizontal radius at altitude z, q itself
+  // when q is within r(q.z) of the GT and sees it; else, of the candidates at z = q.z and at
+  // z = z_max (the point above the GT, 16 points at r / 2 and 32 at r around it, and the point
+  // at r toward q) inside the area, the nearest to q (3D distance; ties: the order listed)
+  // that sees the GT on the city map; (x_k, y_k, z_max) when none does. Deterministic, no
+  // allocation; about one line-of-sight query when the nearest candidate sees the GT.
+  Vec3 approach_point(const env::Env& e, int k) const;
   // The unserved GTs of e in the order of the open path of LearnerOptions::path from the UAV:
   // nearest neighbour (ties: lower index), then 2-opt (first improving reversal, scanning
   // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
@@ -180,6 +207,9 @@ class Learner {
   // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall),
   // then cos alpha, sin alpha with rotate.
   void write_own(const env::Env& e, float* o, double alpha) const;
+  // The frame angle of GT k from the UAV: toward it, or with approach toward its approach
+  // point while that is a metre or more away horizontally.
+  double heading_to(const env::Env& e, int k) const;
   const scenario::Params* p_;
   LearnerOptions o_;
 };

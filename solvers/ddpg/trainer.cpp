@@ -160,7 +160,8 @@ const nlohmann::json& identity_defaults() {
                                    {"los", false},
                                    {"stay_inside", false},
                                    {"rotate", false},
-                                   {"path", false}};
+                                   {"path", false},
+                                   {"approach", false}};
   return d;
 }
 
@@ -170,7 +171,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "action",
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "action",
                         "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
@@ -344,6 +345,7 @@ nlohmann::json Trainer::identity() const {
   put_if("stay_inside", l.stay_inside);
   put_if("rotate", l.rotate);
   put_if("path", l.path);
+  put_if("approach", l.approach);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);

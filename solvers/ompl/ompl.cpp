@@ -130,8 +130,10 @@ struct OmplOptions {
   // Skip OMPL when a straight segment reaches the goal region clear of buildings.
   bool straight = true;
   // Choose each straight leg's landing point priced in whole steps from the UAV's position
-  // (HoverPlanner::landing): measured in README.
-  bool landing = false;
+  // (HoverPlanner::landing): "true" always, "false" never, "flown" (the default) when the
+  // route so built flies faster in los_only than the one without (both are built; at a replan
+  // with the fading choice, see choose()); measured in README.
+  std::string landing = "flown";
   // Move the hover points continuously before the legs are planned (solvers/refine):
   // none | ipopt | nlopt | nlopt_cobyla | ceres. The solvers ompl+ipopt, ompl+nlopt and
   // ompl+ceres are this solver with refine set.
@@ -310,8 +312,9 @@ class Ompl final : public Solver {
              "visible goal nodes tried before OMPL (nearest first)");
     set_.add("simplify", &o.simplify, "PathSimplifier on OMPL's paths");
     set_.add("straight", &o.straight, "skip OMPL when a straight segment reaches the goal");
-    set_.add("landing", &o.landing,
-             "land each straight leg where whole steps + hover + the way on are least");
+    set_.add("landing", &o.landing, {"false", "true", "flown"},
+             "land each straight leg where whole steps + hover + the way on are least: always, "
+             "or (flown) when that route's los_only flight is faster");
     set_.add("replan", &o.replan,
              "replan from the UAV's state when the GTs served differ from the prediction "
              "(worlds without buildings in the flight band)");
@@ -421,7 +424,7 @@ class Ompl final : public Solver {
                                                  std::bit_cast<std::uint64_t>(r.start.z));
       const auto c = choose(w, from0, hp_plain, std::nullopt, seed);
       chosen = {{"alternatives", hp_plain.alternatives.size()},
-                {"picked", c.index},
+                {"picked", c.index}, {"landed", c.landed},
                 {energy ? "mean_energy_j" : "mean_time_s", c.mean}};
       if (c.planned) best = std::move(*c.planned);
     }
@@ -601,6 +604,7 @@ class Ompl final : public Solver {
     std::optional<Planned> planned;  // empty: the current route (or hp's own best) stays
     int index = -1;                  // of hp.alternatives; -1 = the current route / hp's best
     double mean = 0;                 // its mean time (or energy) over the fading flights
+    bool landed = false;             // landing=flown: the pick's route with landing points
   };
   // Among hp's alternatives (and the current route, if any), the route whose replan_samples
   // fading flights from `from` (common seeds drawn from `seed`, never a realization's draws)
@@ -615,13 +619,21 @@ class Ompl final : public Solver {
       const auto m = plan::mean_flight(w, from, route, o_.replan_samples, seed, cruise);
       return energy ? m.energy_j : m.time_s;
     };
-    std::vector<Planned> cands;
-    for (const auto& pts : hp.alternatives) {
+    // With landing=flown, at a replan (current given) the alternatives' routes are built
+    // without landing points and only the pick's with them too, kept if its fading flights are
+    // faster: building both for every alternative at every replan cost up to 0.7 s more per
+    // realization at K = 40 (README, issue 13). At the start each route is the faster of both.
+    const bool land_pick = o_.landing == "flown" && !energy && current.has_value();
+    auto alternative = [&](size_t i) {
       plan::HoverPlan h = hp;
-      h.points = pts;
+      h.points = hp.alternatives[i];
       h.alternatives.clear();
-      cands.push_back(plan_route(w, from, h));
-    }
+      return h;
+    };
+    std::vector<Planned> cands;
+    for (size_t i = 0; i < hp.alternatives.size(); ++i)
+      cands.push_back(land_pick ? plan_route(w, from, alternative(i), false)
+                                : plan_route(w, from, alternative(i)));
     int most = current ? current->sim->served_count : 0;
     for (const auto& c : cands) most = std::max(most, c.sim.served_count);
     Choice out;
@@ -632,6 +644,16 @@ class Ompl final : public Solver {
       const double t = mean(cands[i].route);
       if (t < best - 1e-9) best = t, out.index = static_cast<int>(i), out.planned = std::move(cands[i]);
     }
+    if (land_pick && out.planned) {
+      Planned landed = plan_route(w, from, alternative(static_cast<size_t>(out.index)), true);
+      if (landed.sim.served_count == most) {
+        if (const double t = mean(landed.route); t < best - 1e-9) {
+          best = t;
+          out.planned = std::move(landed);
+          out.landed = true;
+        }
+      }
+    }
     out.mean = best;
     return out;
   }
@@ -640,6 +662,18 @@ class Ompl final : public Solver {
   // fallback waypoints, and its los_only flight.
   Planned plan_route(const env::World& w, const plan::LosStart& from,
                      const plan::HoverPlan& hp) const {
+    const bool energy = o_.objective == "energy";
+    // Landing points are priced in time only (the energy route keeps its points).
+    if (o_.landing != "flown" || energy) return plan_route(w, from, hp, o_.landing == "true");
+    Planned plain = plan_route(w, from, hp, false), landed = plan_route(w, from, hp, true);
+    const bool keep = landed.sim.served_count > plain.sim.served_count ||
+                      (landed.sim.served_count == plain.sim.served_count &&
+                       landed.sim.mission_time_s < plain.sim.mission_time_s - 1e-9);
+    return keep ? std::move(landed) : std::move(plain);
+  }
+  // The same with landing points (OmplOptions::landing) on or off.
+  Planned plan_route(const env::World& w, const plan::LosStart& from, const plan::HoverPlan& hp,
+                     bool landing) const {
     const bool energy = o_.objective == "energy";
     const double cruise = hover_->cruise_mps();
     plan::Route route;
@@ -669,7 +703,7 @@ class Ompl final : public Solver {
       std::vector<int> gts = unserved(h);
       if (gts.empty()) continue;
       Vec3 target = h.position;
-      if (o_.landing && !energy && obs_->segment_free(pos, target)) {
+      if (landing && !energy && obs_->segment_free(pos, target)) {
         // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
         const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
         double cost = 0;

@@ -595,9 +595,18 @@ struct HoverPlanner::Search {
     };
     std::vector<Option> opts;
     std::vector<int> gts;
+    // e[s] = |anchor s, q| for the n + 1 anchors (the start, then the points): inserting q at
+    // slot s < n adds e[s] + e[s + 1] - |anchor s, point s|, at the end e[n]. The same sums as
+    // three distances per slot, with n + 1 square roots per candidate instead of 3n + 1 (the
+    // replans' searches spend most of their time here).
+    std::vector<double> e, base;
     while (any()) {
       ++stamp_id;
       opts.clear();
+      const int n = static_cast<int>(p.size());
+      base.resize(static_cast<size_t>(n));
+      for (int s = 0; s < n; ++s) base[s] = dist(at(p, s - 1), p[s].position);
+      e.resize(static_cast<size_t>(n) + 1);
       for (int k = 0; k < hp.k_; ++k) {
         if (!(left[k / 64] >> (k % 64) & 1)) continue;
         for (int c : hp.by_gt_coarse_[k]) {
@@ -608,11 +617,9 @@ struct HoverPlanner::Search {
           const Vec3& q = hp.pos_[c];
           double best = kInf;
           int slot = 0;
-          for (int s = 0; s <= static_cast<int>(p.size()); ++s) {
-            const Vec3 a = at(p, s - 1);
-            const double d = s < static_cast<int>(p.size())
-                                 ? dist(a, q) + dist(q, p[s].position) - dist(a, p[s].position)
-                                 : dist(a, q);
+          for (int s = 0; s <= n; ++s) e[s] = dist(at(p, s - 1), q);
+          for (int s = 0; s <= n; ++s) {
+            const double d = s < n ? e[s] + e[s + 1] - base[s] : e[s];
             if (d < best) best = d, slot = s;
           }
           opts.push_back({best * per_m / fresh, c, slot, fresh, best});
