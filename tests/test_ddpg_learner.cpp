@@ -576,3 +576,44 @@ TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("approach = true needs state=nearest"), std::string::npos) << err;
 }
+
+TEST(Learner, LookaheadPutsTheApproachPointOnTheWayToTheNextListedGt) {
+  // GT 0 at (500, 500), GT 1 at (500, 900), the UAV at (300, 500, 100), no building: the path
+  // lists 0 then 1. Without lookahead GT 0's approach point is its disk's point toward the UAV;
+  // with it, the candidate with the least way UAV -> point -> GT 1, which is shorter that way
+  // and lies north of the row; GT 1 (the last listed) keeps its nearest point.
+  const auto p = los_only(2);
+  const World w(p, city::City(1000.0, {}, {{500, 500}, {500, 900}}));
+  env::Env e(w.p, w.city, w.model);
+  const Vec3 q{300, 500, 100};
+  e.reset({0, q, 1});
+  auto o = nearest(2);
+  o.action = ddpg::ActionKind::kCartesian;
+  o.approach = o.path = o.rotate = true;
+  const ddpg::Learner plain(w.p, o);
+  o.lookahead = true;
+  const ddpg::Learner look(w.p, o);
+  const Vec3 g1 = w.city.gt(1);
+  const Vec3 a = plain.approach_point(e, 0), b = look.approach_point(e, 0, &g1);
+  auto way = [&](const Vec3& c) {
+    return std::hypot(c.x - q.x, c.y - q.y, c.z - q.z) + std::hypot(g1.x - c.x, g1.y - c.y);
+  };
+  EXPECT_LT(way(b), way(a) - 10);
+  EXPECT_GT(b.y, 500 + 10);
+  EXPECT_TRUE(w.city.los(b, w.city.gt(0)));
+  // The frame turns toward b; GT 1's own approach point is the same with or without it.
+  EXPECT_NEAR(look.frame_angle(e), std::atan2(b.y - q.y, b.x - q.x), 1e-12);
+  EXPECT_NEAR(plain.frame_angle(e), std::atan2(a.y - q.y, a.x - q.x), 1e-12);
+  std::vector<float> s1(look.state_dim(2)), s0(plain.state_dim(2));
+  look.observe(e, s1.data());
+  plain.observe(e, s0.data());
+  const int nf = look.nearest_features();
+  // GT 1's approach vector (in each one's own frame) has the same length.
+  EXPECT_NEAR(std::hypot(s1[nf + 4], s1[nf + 5]), std::hypot(s0[nf + 4], s0[nf + 5]), 1e-6);
+  // Only with approach and path.
+  o.path = false;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("lookahead = true needs approach = true and path = true"), std::string::npos)
+      << err;
+}

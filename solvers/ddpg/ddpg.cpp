@@ -102,6 +102,9 @@ class Ddpg final : public Solver {
              "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
              "that sees it on the city map) in the state; with rotate the frame turns toward the "
              "first one's (README, issue 17)");
+    set_.add("lookahead", &t.learner.lookahead,
+             "approach and path: each listed GT's approach point on the way to the next listed "
+             "one (least way through it) instead of the nearest");
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -421,6 +424,7 @@ class Ddpg final : public Solver {
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.learner.path == def.o_.train.learner.path &&
            o_.train.learner.approach == def.o_.train.learner.approach &&
+           o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
            o_.train.general.k_min == def.o_.train.general.k_min &&
            o_.train.general.k_max == def.o_.train.general.k_max &&
@@ -474,7 +478,7 @@ class Ddpg final : public Solver {
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
   static constexpr const char* kOwnFields[] = {"nearest", "stall",       "los",
-                                               "rotate",  "path",        "approach",
+                                               "rotate",  "path",        "approach", "lookahead",
                                                "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
@@ -496,6 +500,7 @@ class Ddpg final : public Solver {
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.path = h.value("path", d["path"].get<bool>());
     l.approach = h.value("approach", d["approach"].get<bool>());
+    l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
     l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
     return l;

@@ -41,6 +41,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("rotate = true needs state=nearest and action=cartesian");
   if (path && state != StateKind::kNearest)
     return fail(std::string("path = true needs state=nearest (state is ") + to_string(state) + ")");
+  if (lookahead && !(approach && path))
+    return fail("lookahead = true needs approach = true and path = true");
   if (approach && state != StateKind::kNearest)
     return fail(std::string("approach = true needs state=nearest (state is ") + to_string(state) +
                 ")");
@@ -120,9 +122,15 @@ void Learner::observe(const env::Env& e, float* out) const {
   }
   // rotate: the frame of the first listed (the nearest, or the path's first); the same choice
   // as frame_angle().
+  // lookahead: each listed GT's approach point on the way to the next listed (path order).
+  std::array<Vec3, LearnerOptions::kMaxNearest> listed;
+  for (int i = 0; i < found; ++i) listed[i] = e.city().gt(best[i].second);
+  auto next_of = [&](int i) -> const Vec3* {
+    return o_.lookahead && i + 1 < found ? &listed[i + 1] : nullptr;
+  };
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
-    alpha = heading_to(e, best[0].second);
+    alpha = heading_to(e, best[0].second, next_of(0));
     ca = std::cos(alpha), sa = std::sin(alpha);
   }
   const int nf = nearest_features();
@@ -141,7 +149,7 @@ void Learner::observe(const env::Env& e, float* out) const {
     int f = kNearestFeatures;
     if (o_.los) o[f++] = e.city().los(q, g) ? 1.0f : 0.0f;
     if (o_.approach) {
-      const Vec3 a = approach_point(e, best[i].second);
+      const Vec3 a = approach_point(e, best[i].second, next_of(i));
       const double ax = (a.x - q.x) / D, ay = (a.y - q.y) / D;
       o[f++] = static_cast<float>(ca * ax + sa * ay);
       o[f++] = static_cast<float>(-sa * ax + ca * ay);
@@ -151,11 +159,11 @@ void Learner::observe(const env::Env& e, float* out) const {
   write_own(e, o, alpha);
 }
 
-double Learner::heading_to(const env::Env& e, int k) const {
+double Learner::heading_to(const env::Env& e, int k, const Vec3* next) const {
   const Vec3 q = e.position();
   Vec3 t = e.city().gt(k);
   if (o_.approach) {
-    const Vec3 a = approach_point(e, k);
+    const Vec3 a = approach_point(e, k, next);
     // Toward the approach point while it is a metre or more away horizontally; at it (or
     // straight below or above it), toward the GT.
     if (std::hypot(a.x - q.x, a.y - q.y) >= 1.0) t = a;
@@ -167,9 +175,11 @@ double Learner::frame_angle(const env::Env& e) const {
   if (!o_.rotate) return 0.0;
   const Vec3 q = e.position();
   if (o_.path) {
-    int first = -1;
-    if (path_order(e, &first, 1) == 0) return 0.0;
-    return heading_to(e, first);
+    int two[2] = {-1, -1};
+    const int n = path_order(e, two, o_.lookahead ? 2 : 1);
+    if (n == 0) return 0.0;
+    const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
+    return heading_to(e, two[0], n > 1 ? &next : nullptr);
   }
   double best = std::numeric_limits<double>::infinity();
   int nearest = -1;
@@ -182,7 +192,7 @@ double Learner::frame_angle(const env::Env& e) const {
   return nearest < 0 ? 0.0 : heading_to(e, nearest);
 }
 
-Vec3 Learner::approach_point(const env::Env& e, int k) const {
+Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
   const Vec3 q = e.position(), g = e.city().gt(k);
   const auto& u = p_->uav;
   const double D = p_->city.area_m;
@@ -194,13 +204,14 @@ Vec3 Learner::approach_point(const env::Env& e, int k) const {
   const double dq = std::hypot(q.x - g.x, q.y - g.y);
   const double rq = radius(q.z);
   if (rq >= 0 && dq <= rq && e.city().los(q, g)) return q;
-  // At most 2 altitudes x (1 + 16 + 32 + 1) candidates, with their squared distance to q.
+  // At most 2 altitudes x (1 + 16 + 32 + 1) candidates, with their score: the squared
+  // distance to q, or with next the way q -> c -> next (3D, then horizontal).
   std::array<std::pair<double, Vec3>, 100> c;
   int n = 0;
   auto add = [&](double x, double y, double z) {
     if (x < 0 || x > D || y < 0 || y > D) return;
     const double d2 = (x - q.x) * (x - q.x) + (y - q.y) * (y - q.y) + (z - q.z) * (z - q.z);
-    c[n++] = {d2, Vec3{x, y, z}};
+    c[n++] = {next ? std::sqrt(d2) + std::hypot(next->x - x, next->y - y) : d2, Vec3{x, y, z}};
   };
   const double zs[2] = {q.z, u.z_max_m};
   for (int a = 0; a < (q.z < u.z_max_m ? 2 : 1); ++a) {
@@ -217,7 +228,7 @@ Vec3 Learner::approach_point(const env::Env& e, int k) const {
     }
     if (dq > 0) add(g.x + r * (q.x - g.x) / dq, g.y + r * (q.y - g.y) / dq, z);
   }
-  // Nearest first (stable: ties keep the order listed).
+  // Least score first (stable: ties keep the order listed).
   std::stable_sort(c.begin(), c.begin() + n,
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   for (int i = 0; i < n; ++i)

@@ -103,6 +103,11 @@ struct LearnerOptions {
   // geometric query of the known map and the channel's mean path loss (no fading, no
   // realization), like the planners' service regions. false = off.
   bool approach = false;
+  // approach and path: each listed GT's approach point is the candidate (of the same set, that
+  // sees the GT) with the least way from the UAV through it to the next listed GT (3D to it,
+  // horizontal on), not the nearest: the spot of its region on the way on, as ompl's landing
+  // points are. The last listed keeps the nearest. false = off.
+  bool lookahead = false;
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
@@ -167,7 +172,9 @@ class Learner {
   // at r toward q) inside the area, the nearest to q (3D distance; ties: the order listed)
   // that sees the GT on the city map; (x_k, y_k, z_max) when none does. Deterministic, no
   // allocation; about one line-of-sight query when the nearest candidate sees the GT.
-  Vec3 approach_point(const env::Env& e, int k) const;
+  // With next (LearnerOptions::lookahead), the candidate that sees the GT with the least
+  // |q c| + horizontal |c next| instead of the nearest (q itself still when it qualifies).
+  Vec3 approach_point(const env::Env& e, int k, const Vec3* next = nullptr) const;
   // The unserved GTs of e in the order of the open path of LearnerOptions::path from the UAV:
   // nearest neighbour (ties: lower index), then 2-opt (first improving reversal, scanning
   // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
@@ -209,7 +216,7 @@ class Learner {
   void write_own(const env::Env& e, float* o, double alpha) const;
   // The frame angle of GT k from the UAV: toward it, or with approach toward its approach
   // point while that is a metre or more away horizontally.
-  double heading_to(const env::Env& e, int k) const;
+  double heading_to(const env::Env& e, int k, const Vec3* next = nullptr) const;
   const scenario::Params* p_;
   LearnerOptions o_;
 };

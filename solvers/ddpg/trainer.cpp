@@ -161,7 +161,8 @@ const nlohmann::json& identity_defaults() {
                                    {"stay_inside", false},
                                    {"rotate", false},
                                    {"path", false},
-                                   {"approach", false}};
+                                   {"approach", false},
+                                   {"lookahead", false}};
   return d;
 }
 
@@ -171,7 +172,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "action",
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "lookahead", "action",
                         "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
@@ -346,6 +347,7 @@ nlohmann::json Trainer::identity() const {
   put_if("rotate", l.rotate);
   put_if("path", l.path);
   put_if("approach", l.approach);
+  put_if("lookahead", l.lookahead);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
