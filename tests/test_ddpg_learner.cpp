@@ -564,6 +564,7 @@ TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {
   const ddpg::Learner lr(w.p, turned);
   EXPECT_NEAR(lr.frame_angle(e), std::atan2(a.y - q.y, a.x - q.x), 1e-12);
   EXPECT_GT(std::abs(lr.frame_angle(e) - std::atan2(g.y - q.y, g.x - q.x)), 0.05);
+  s.assign(lr.state_dim(1), -9.0f);  // two more: cos and sin of the turn
   lr.observe(e, s.data());
   EXPECT_NEAR(s[4], da / 1000, 1e-6);  // a lies along the turned frame's +x
   EXPECT_NEAR(s[5], 0.0, 1e-6);
