@@ -176,7 +176,8 @@ double Learner::frame_angle(const env::Env& e) const {
   const Vec3 q = e.position();
   if (o_.path) {
     int two[2] = {-1, -1};
-    const int n = path_order(e, two, o_.lookahead ? 2 : 1);
+    // As observe(): the next listed GT exists only when the state lists two or more.
+    const int n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1);
     if (n == 0) return 0.0;
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
     return heading_to(e, two[0], n > 1 ? &next : nullptr);
