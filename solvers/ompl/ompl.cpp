@@ -416,18 +416,21 @@ class Ompl final : public Solver {
                  {"repaired", res.repaired},     {"kept_near_buildings", kept}};
     }
     const plan::LosStart from0{r.start, {}, 0};
-    Planned best = plan_route(w, from0, hp_plain);
+    // With the fading choice, hp_plain's own route is among its alternatives' (the first), so
+    // it is built here only when no choice is made.
+    std::optional<Planned> picked;
     nlohmann::json chosen = nullptr;
     if (fading_choice_) {
       const std::uint64_t seed = util::hash_draw(0x5e1ec7, std::bit_cast<std::uint64_t>(r.start.x),
                                                  std::bit_cast<std::uint64_t>(r.start.y),
                                                  std::bit_cast<std::uint64_t>(r.start.z));
-      const auto c = choose(w, from0, hp_plain, std::nullopt, seed);
+      auto c = choose(w, from0, hp_plain, std::nullopt, seed);
       chosen = {{"alternatives", hp_plain.alternatives.size()},
                 {"picked", c.index}, {"landed", c.landed},
                 {energy ? "mean_energy_j" : "mean_time_s", c.mean}};
-      if (c.planned) best = std::move(*c.planned);
+      if (c.planned) picked = std::move(*c.planned);
     }
+    Planned best = picked ? std::move(*picked) : plan_route(w, from0, hp_plain);
     // The search's plan is cheaper by its own measure (straight-line flight), but where legs
     // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
     // 209.6 s against 203.2 s without the search): the route of the plan without the search is
