@@ -128,9 +128,13 @@ void Learner::observe(const env::Env& e, float* out) const {
   auto next_of = [&](int i) -> const Vec3* {
     return o_.lookahead && i + 1 < found ? &listed[i + 1] : nullptr;
   };
+  // With approach, each listed GT's approach point, computed once (the frame uses the first).
+  std::array<Vec3, LearnerOptions::kMaxNearest> ap;
+  if (o_.approach)
+    for (int i = 0; i < found; ++i) ap[i] = approach_point(e, best[i].second, next_of(i));
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
-    alpha = heading_to(e, best[0].second, next_of(0));
+    alpha = heading_to(q, listed[0], o_.approach ? &ap[0] : nullptr);
     ca = std::cos(alpha), sa = std::sin(alpha);
   }
   const int nf = nearest_features();
@@ -149,7 +153,7 @@ void Learner::observe(const env::Env& e, float* out) const {
     int f = kNearestFeatures;
     if (o_.los) o[f++] = e.city().los(q, g) ? 1.0f : 0.0f;
     if (o_.approach) {
-      const Vec3 a = approach_point(e, best[i].second, next_of(i));
+      const Vec3& a = ap[i];
       const double ax = (a.x - q.x) / D, ay = (a.y - q.y) / D;
       o[f++] = static_cast<float>(ca * ax + sa * ay);
       o[f++] = static_cast<float>(-sa * ax + ca * ay);
@@ -159,16 +163,18 @@ void Learner::observe(const env::Env& e, float* out) const {
   write_own(e, o, alpha);
 }
 
-double Learner::heading_to(const env::Env& e, int k, const Vec3* next) const {
-  const Vec3 q = e.position();
-  Vec3 t = e.city().gt(k);
-  if (o_.approach) {
-    const Vec3 a = approach_point(e, k, next);
-    // Toward the approach point while it is a metre or more away horizontally; at it (or
-    // straight below or above it), toward the GT.
-    if (std::hypot(a.x - q.x, a.y - q.y) >= 1.0) t = a;
-  }
+double Learner::heading_to(const Vec3& q, const Vec3& g, const Vec3* approach) {
+  // Toward the approach point while it is a metre or more away horizontally; at it (or
+  // straight below or above it), toward the GT.
+  const Vec3 t = approach && std::hypot(approach->x - q.x, approach->y - q.y) >= 1.0 ? *approach : g;
   return std::atan2(t.y - q.y, t.x - q.x);
+}
+
+double Learner::frame_toward(const env::Env& e, int k, const Vec3* next) const {
+  const Vec3 q = e.position(), g = e.city().gt(k);
+  if (!o_.approach) return heading_to(q, g, nullptr);
+  const Vec3 a = approach_point(e, k, next);
+  return heading_to(q, g, &a);
 }
 
 double Learner::frame_angle(const env::Env& e) const {
@@ -180,7 +186,7 @@ double Learner::frame_angle(const env::Env& e) const {
     const int n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1);
     if (n == 0) return 0.0;
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
-    return heading_to(e, two[0], n > 1 ? &next : nullptr);
+    return frame_toward(e, two[0], n > 1 ? &next : nullptr);
   }
   double best = std::numeric_limits<double>::infinity();
   int nearest = -1;
@@ -190,7 +196,7 @@ double Learner::frame_angle(const env::Env& e) const {
     const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
     if (d2 < best) best = d2, nearest = k;
   }
-  return nearest < 0 ? 0.0 : heading_to(e, nearest);
+  return nearest < 0 ? 0.0 : frame_toward(e, nearest);
 }
 
 Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {

@@ -214,9 +214,12 @@ class Learner {
   // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall),
   // then cos alpha, sin alpha with rotate.
   void write_own(const env::Env& e, float* o, double alpha) const;
-  // The frame angle of GT k from the UAV: toward it, or with approach toward its approach
-  // point while that is a metre or more away horizontally.
-  double heading_to(const env::Env& e, int k, const Vec3* next = nullptr) const;
+  // The frame angle from q: toward the GT at g, or toward `approach` (when given) while that
+  // is a metre or more away horizontally.
+  static double heading_to(const Vec3& q, const Vec3& g, const Vec3* approach);
+  // The same for GT k from the UAV in e, with its approach point (on the way to next) when
+  // LearnerOptions::approach is on.
+  double frame_toward(const env::Env& e, int k, const Vec3* next = nullptr) const;
   const scenario::Params* p_;
   LearnerOptions o_;
 };
