@@ -241,7 +241,8 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
 }
 
-// A shipped general actor trained with rotate = true and stay_inside = true is found for an
+// A shipped general actor trained with rotate = true, path = true (path_exact = 4) and
+// stay_inside = true is found for an
 // unseen world by the plain solver (whose own options are off) and flown with its own state and
 // action map: every action of the solver's policy is that map of the actor's output for that
 // state (two floats longer than the plain one), and it differs from the plain map.
@@ -251,6 +252,8 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   auto o = general_training(4);
   o.learner.stay_inside = true;
   o.learner.rotate = true;
+  o.learner.path = true;
+  o.learner.path_exact = 4;
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), dir, false);
   const auto models = dir + "/models";
@@ -263,12 +266,15 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
       {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
   const auto sum = s->prepare(unseen, harness::Budget());
   EXPECT_EQ(sum.iterations, 0);
-  EXPECT_NE(sum.message.find("flown with its own rotate=true, stay_inside=true"), std::string::npos)
+  EXPECT_NE(sum.message.find("flown with its own rotate=true, path=true, path_exact=4, stay_inside=true"),
+            std::string::npos)
       << sum.message;
   const ddpg::Learner inside(unseen.params, o.learner);
   auto plain_options = o.learner;
   plain_options.stay_inside = false;
   plain_options.rotate = false;
+  plain_options.path = false;
+  plain_options.path_exact = 0;
   const ddpg::Learner plain(unseen.params, plain_options);
   const auto actor = t.policy_actor();
   ASSERT_EQ(actor.in_dim(), inside.state_dim(unseen.params.gts.count));

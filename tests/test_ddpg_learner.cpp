@@ -2,9 +2,12 @@
 // its sorting, masks and padding, the Cartesian action map, and the shaping potential.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <random>
 #include <vector>
 
 #include "ddpg/learner.hpp"
@@ -475,6 +478,77 @@ TEST(Learner, PathListsTheGtsInTheOrderOfAShortOpenPathAndTurnsTowardItsFirst) {
   std::string err;
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("path = true needs state=nearest"), std::string::npos) << err;
+}
+
+TEST(Learner, PathExactIsTheShortestOpenPathAndKeepsItsFirstGtWhileTheUavFliesToIt) {
+  // Random layouts of 7 GTs in the 1 km area: with path_exact >= 7 the path is as short as the
+  // best of all 5 040 orders (enumerated), never longer than nearest neighbour + 2-opt, and
+  // shorter in some layouts; with path_exact = 6 (< 7 unserved) it is the 2-opt path.
+  const int n = 7;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0, 1000);
+  auto length = [](const Vec3& q, const std::vector<Vec3>& g, const int* ord) {
+    double len = 0;
+    Vec3 at = q;
+    for (int i = 0; i < static_cast<int>(g.size()); ++i) {
+      len += std::hypot(g[ord[i]].x - at.x, g[ord[i]].y - at.y);
+      at = g[ord[i]];
+    }
+    return len;
+  };
+  int shorter = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    std::vector<Vec2> gts;
+    std::vector<Vec3> g;
+    for (int k = 0; k < n; ++k) {
+      gts.push_back({u(rng), u(rng)});
+    }
+    const World w(los_only(n), city::City(1000.0, {}, gts));
+    for (int k = 0; k < n; ++k) g.push_back(w.city.gt(k));
+    env::Env e(w.p, w.city, w.model);
+    const Vec3 q{u(rng), u(rng), 100};
+    e.reset({0, q, 1});
+    auto o = nearest(3);
+    o.path = true;
+    o.path_exact = n;
+    const ddpg::Learner exact(w.p, o);
+    o.path_exact = 0;
+    const ddpg::Learner two_opt(w.p, o);
+    o.path_exact = n - 1;
+    const ddpg::Learner below(w.p, o);
+    std::array<int, n> a{}, b{}, c{}, perm{};
+    ASSERT_EQ(exact.path_order(e, a.data(), n), n);
+    ASSERT_EQ(two_opt.path_order(e, b.data(), n), n);
+    ASSERT_EQ(below.path_order(e, c.data(), n), n);
+    EXPECT_EQ(b, c) << trial;
+    for (int k = 0; k < n; ++k) perm[k] = k;
+    double best = std::numeric_limits<double>::infinity();
+    do best = std::min(best, length(q, g, perm.data()));
+    while (std::next_permutation(perm.begin(), perm.end()));
+    const double la = length(q, g, a.data()), lb = length(q, g, b.data());
+    EXPECT_NEAR(la, best, 1e-9) << trial;
+    EXPECT_LE(la, lb + 1e-9) << trial;
+    if (la < lb - 1e-6) ++shorter;
+    // Flown 50 m toward the path's first GT (or onto it), the UAV still has it first.
+    const Vec3 f = g[a[0]];
+    const double d = std::hypot(f.x - q.x, f.y - q.y), t = std::min(1.0, 50.0 / d);
+    e.reset({0, {q.x + t * (f.x - q.x), q.y + t * (f.y - q.y), 100}, 1});
+    std::array<int, n> a2{};
+    ASSERT_EQ(exact.path_order(e, a2.data(), n), n);
+    EXPECT_EQ(a2[0], a[0]) << trial;
+  }
+  EXPECT_GT(shorter, 0);
+  // Out of range, or without path: refused by name.
+  auto o = nearest(3);
+  o.path = true;
+  o.path_exact = ddpg::LearnerOptions::kMaxPathExact + 1;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path_exact = 15, allowed: [0, 14]"), std::string::npos) << err;
+  o.path_exact = 5;
+  o.path = false;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path_exact > 0 needs path = true"), std::string::npos) << err;
 }
 
 TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {

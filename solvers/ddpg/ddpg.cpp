@@ -98,6 +98,9 @@ class Ddpg final : public Solver {
              "state=nearest: list the unserved GTs in the order of a short open path from the "
              "UAV (nearest neighbour + 2-opt, every step) instead of nearest first; with rotate "
              "the frame turns toward the path's first GT (README, issue 17)");
+    set_.add("path_exact", &t.learner.path_exact, 0, ddpg::LearnerOptions::kMaxPathExact,
+             "path: the shortest open path (exact, Held-Karp) while at most this many GTs are "
+             "unserved, instead of nearest neighbour + 2-opt (0 = off; README, issue 17)");
     set_.add("approach", &t.learner.approach,
              "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
              "that sees it on the city map) in the state; with rotate the frame turns toward the "
@@ -423,6 +426,7 @@ class Ddpg final : public Solver {
            o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.learner.path == def.o_.train.learner.path &&
+           o_.train.learner.path_exact == def.o_.train.learner.path_exact &&
            o_.train.learner.approach == def.o_.train.learner.approach &&
            o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
@@ -478,7 +482,7 @@ class Ddpg final : public Solver {
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
   static constexpr const char* kOwnFields[] = {"nearest", "stall",       "los",
-                                               "rotate",  "path",        "approach", "lookahead",
+                                               "rotate",  "path",        "path_exact", "approach", "lookahead",
                                                "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
@@ -499,6 +503,7 @@ class Ddpg final : public Solver {
     l.los = h.value("los", d["los"].get<bool>());
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.path = h.value("path", d["path"].get<bool>());
+    l.path_exact = h.value("path_exact", d["path_exact"].get<int>());
     l.approach = h.value("approach", d["approach"].get<bool>());
     l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());

@@ -41,6 +41,10 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("rotate = true needs state=nearest and action=cartesian");
   if (path && state != StateKind::kNearest)
     return fail(std::string("path = true needs state=nearest (state is ") + to_string(state) + ")");
+  if (path_exact < 0 || path_exact > kMaxPathExact)
+    return fail("path_exact = " + std::to_string(path_exact) + ", allowed: [0, " +
+                std::to_string(kMaxPathExact) + "] (0 = off)");
+  if (path_exact > 0 && !path) return fail("path_exact > 0 needs path = true");
   if (lookahead && !(approach && path))
     return fail("lookahead = true needs approach = true and path = true");
   if (approach && state != StateKind::kNearest)
@@ -243,6 +247,67 @@ Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
   return {g.x, g.y, u.z_max_m};
 }
 
+namespace {
+
+// The shortest open path from node 0 over nodes 1..n of the distance D (Held-Karp), as
+// seq = 0, then the n nodes in order. h[S][j] (j in S, S a set of nodes 1..n as bits 0..n-1) is
+// the shortest path that starts at j and visits all of S; it does not depend on node 0 (the
+// UAV), so it is kept per thread for the last few GT sets (`set_key`: their indices and
+// positions, key[2..]) and rebuilt only when the unserved set changes. Ties: the lower node,
+// i.e. the lower GT index (idx is ascending).
+template <class Dist>
+void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<double>& key) {
+  struct Table {
+    std::vector<double> set_key, h;
+    std::vector<signed char> next;
+  };
+  // Several envs may share a thread (training's envs); a few tables avoid rebuilding one
+  // each step when they alternate. Replaced round-robin.
+  constexpr int kTables = 8;
+  thread_local std::array<Table, kTables> tables;
+  thread_local int replace = 0;
+  const size_t full = (size_t{1} << n) - 1;
+  Table* t = nullptr;
+  for (auto& c : tables)
+    if (c.set_key.size() + 2 == key.size() && std::equal(c.set_key.begin(), c.set_key.end(), key.begin() + 2))
+      t = &c;
+  if (!t) {
+    t = &tables[replace];
+    replace = (replace + 1) % kTables;
+    t->set_key.assign(key.begin() + 2, key.end());
+    t->h.assign((full + 1) * n, 0.0);
+    t->next.assign((full + 1) * n, -1);
+    for (size_t S = 1; S <= full; ++S)
+      for (int j = 0; j < n; ++j) {
+        if (!(S >> j & 1)) continue;
+        const size_t rest = S & ~(size_t{1} << j);
+        if (rest == 0) continue;  // h = 0, no next
+        double best = std::numeric_limits<double>::infinity();
+        int pick = -1;
+        for (int k = 0; k < n; ++k) {
+          if (!(rest >> k & 1)) continue;
+          const double v = D(j + 1, k + 1) + t->h[rest * n + k];
+          if (v < best) best = v, pick = k;
+        }
+        t->h[S * n + j] = best;
+        t->next[S * n + j] = static_cast<signed char>(pick);
+      }
+  }
+  int first = 0;
+  for (int j = 1; j < n; ++j)
+    if (D(0, j + 1) + t->h[full * n + j] < D(0, first + 1) + t->h[full * n + first]) first = j;
+  seq.assign(1, 0);
+  size_t S = full;
+  for (int j = first; j >= 0;) {
+    seq.push_back(j + 1);
+    const int k = t->next[S * n + j];
+    S &= ~(size_t{1} << j);
+    j = k;
+  }
+}
+
+}  // namespace
+
 int Learner::path_order(const env::Env& e, int* out, int m) const {
   // Node 0 is the UAV, node i >= 1 the GT idx[i - 1]; d the horizontal distance matrix.
   thread_local std::vector<int> idx, seq;
@@ -254,6 +319,7 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
   // call costs this O(K) comparison instead of the O(K^2) passes below.
   thread_local std::vector<double> key, last_key;
   thread_local std::vector<int> order;
+  thread_local int last_exact = -1;  // the path_exact of the last path (learners share a thread)
   const Vec3 q = e.position();
   idx.clear();
   key.assign({q.x, q.y});
@@ -266,7 +332,7 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
   const int n = static_cast<int>(idx.size());
   if (n == 0 || m <= 0) return 0;
   const int count = std::min(m, n);
-  if (key == last_key) {
+  if (key == last_key && last_exact == o_.path_exact) {
     std::copy_n(order.begin(), count, out);
     return count;
   }
@@ -280,36 +346,41 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
           std::hypot(a.x - b.x, a.y - b.y);
     }
   auto D = [&](int i, int j) { return d[static_cast<size_t>(i) * w + j]; };
-  // Nearest neighbour from the UAV.
-  seq.assign(1, 0);
-  used.assign(w, 0);
-  used[0] = 1;
-  for (int s = 1; s < w; ++s) {
-    int pick = -1;
-    for (int j = 1; j < w; ++j)
-      if (!used[j] && (pick < 0 || D(seq.back(), j) < D(seq.back(), pick))) pick = j;
-    used[pick] = 1;
-    seq.push_back(pick);
-  }
-  // 2-opt on the open path (node 0 fixed first): reversing seq[i..j] replaces the edges
-  // (i-1, i) and (j, j+1) (no second edge when j is last) by (i-1, j) and (i, j+1).
-  for (int pass = 0; pass < 100; ++pass) {
-    bool improved = false;
-    for (int i = 1; i < n; ++i)
-      for (int j = i + 1; j <= n; ++j) {
-        const int a = seq[i - 1], b = seq[i], c = seq[j];
-        double delta = D(a, c) - D(a, b);
-        if (j < n) delta += D(b, seq[j + 1]) - D(c, seq[j + 1]);
-        if (delta < -1e-9) {
-          std::reverse(seq.begin() + i, seq.begin() + j + 1);
-          improved = true;
+  if (n > 1 && n <= o_.path_exact) {
+    exact_path(n, D, seq, key);
+  } else {
+    // Nearest neighbour from the UAV.
+    seq.assign(1, 0);
+    used.assign(w, 0);
+    used[0] = 1;
+    for (int s = 1; s < w; ++s) {
+      int pick = -1;
+      for (int j = 1; j < w; ++j)
+        if (!used[j] && (pick < 0 || D(seq.back(), j) < D(seq.back(), pick))) pick = j;
+      used[pick] = 1;
+      seq.push_back(pick);
+    }
+    // 2-opt on the open path (node 0 fixed first): reversing seq[i..j] replaces the edges
+    // (i-1, i) and (j, j+1) (no second edge when j is last) by (i-1, j) and (i, j+1).
+    for (int pass = 0; pass < 100; ++pass) {
+      bool improved = false;
+      for (int i = 1; i < n; ++i)
+        for (int j = i + 1; j <= n; ++j) {
+          const int a = seq[i - 1], b = seq[i], c = seq[j];
+          double delta = D(a, c) - D(a, b);
+          if (j < n) delta += D(b, seq[j + 1]) - D(c, seq[j + 1]);
+          if (delta < -1e-9) {
+            std::reverse(seq.begin() + i, seq.begin() + j + 1);
+            improved = true;
+          }
         }
-      }
-    if (!improved) break;
+      if (!improved) break;
+    }
   }
   order.resize(n);
   for (int i = 0; i < n; ++i) order[i] = idx[seq[i + 1] - 1];
   last_key.swap(key);
+  last_exact = o_.path_exact;
   std::copy_n(order.begin(), count, out);
   return count;
 }

@@ -91,6 +91,16 @@ struct LearnerOptions {
   // served: nothing is remembered). The GT positions are the known world every planner reads.
   // false = off.
   bool path = false;
+  // path: while at most this many GTs are unserved, the open path is the shortest one
+  // (Held-Karp over the unserved GTs, exact; Learner::path_order) instead of nearest neighbour +
+  // 2-opt. The shortest path's first GT stays first while the UAV flies toward it (every other
+  // path from the new position is shorter by at most the step, its own by the whole step), so
+  // the list no longer flips between 2-opt's local optima as the UAV moves (measured: issue
+  // 17's actor at the paper's K = 10 turned back after three steps toward the optimal path's
+  // first GT). The table depends only on the unserved GTs, not on the UAV, so it is rebuilt
+  // only when a GT is served (2^n n^2 operations). 0 = off; at most kMaxPathExact.
+  int path_exact = 0;
+  static constexpr int kMaxPathExact = 14;
   // state=nearest: three more features per listed GT, the vector from the UAV to its approach
   // point (Learner::approach_point: the nearest of a few positions at the UAV's altitude or at
   // z_max, within the GT's line-of-sight wake range with kApproachMarginDb to spare, from which
@@ -179,6 +189,8 @@ class Learner {
   // nearest neighbour (ties: lower index), then 2-opt (first improving reversal, scanning
   // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
   // out and returns their count. Deterministic; per-thread buffers (no allocation once grown).
+  // With path_exact >= the unserved count (> 1): the shortest open path from the UAV over them
+  // instead (horizontal distances; ties: the lower GT index first at each place).
   int path_order(const env::Env& e, int* out, int m) const;
   // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
   // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.

@@ -161,6 +161,7 @@ const nlohmann::json& identity_defaults() {
                                    {"stay_inside", false},
                                    {"rotate", false},
                                    {"path", false},
+                                   {"path_exact", 0},
                                    {"approach", false},
                                    {"lookahead", false}};
   return d;
@@ -172,7 +173,8 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "lookahead", "action",
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "path_exact", "approach",
+                        "lookahead", "action",
                         "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
@@ -346,6 +348,7 @@ nlohmann::json Trainer::identity() const {
   put_if("stay_inside", l.stay_inside);
   put_if("rotate", l.rotate);
   put_if("path", l.path);
+  put_if("path_exact", l.path_exact);
   put_if("approach", l.approach);
   put_if("lookahead", l.lookahead);
   put_if("action", to_string(l.action));
