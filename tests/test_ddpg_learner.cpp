@@ -551,6 +551,40 @@ TEST(Learner, PathExactIsTheShortestOpenPathAndKeepsItsFirstGtWhileTheUavFliesTo
   EXPECT_NE(err.find("path_exact > 0 needs path = true"), std::string::npos) << err;
 }
 
+TEST(Learner, PathSpotsPricesTheLegsBetweenTheSpotsThatServeTheGts) {
+  // The UAV at (500, 500, z_max); GT 0 100 m east behind a wall (x in [570, 590], the whole
+  // area's depth, 300 m tall: GT 0 is seen only from x > 590), GT 1 120 m west in the open.
+  // Between GT positions the path starts at GT 0 (100 < 120 m, the leg between them shared);
+  // between spots at GT 1, whose spots surround the UAV, where GT 0's nearest is past the wall.
+  auto p = los_only(2);
+  const World w(p, city::City(1000.0, {{570, 0, 590, 1000, 300}}, {{600, 500}, {380, 500}}));
+  env::Env e(w.p, w.city, w.model);
+  e.reset({0, {500, 500, w.p.uav.z_max_m}, 1});
+  auto o = nearest(2);
+  o.path = true;
+  const ddpg::Learner centres(w.p, o);
+  o.path_spots = true;
+  const ddpg::Learner spots(w.p, o);
+  o.path_exact = 2;
+  const ddpg::Learner spots_exact(w.p, o);
+  std::array<int, 2> order{};
+  // Alternated on one thread: neither learner's memo answers for the other.
+  for (int round = 0; round < 2; ++round) {
+    ASSERT_EQ(centres.path_order(e, order.data(), 2), 2);
+    EXPECT_EQ(order[0], 0) << round;
+    ASSERT_EQ(spots.path_order(e, order.data(), 2), 2);
+    EXPECT_EQ(order[0], 1) << round;
+    ASSERT_EQ(spots_exact.path_order(e, order.data(), 2), 2);
+    EXPECT_EQ(order[0], 1) << round;
+  }
+  // Only with path.
+  o.path = false;
+  o.path_exact = 0;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path_spots = true needs path = true"), std::string::npos) << err;
+}
+
 TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {
   // One GT at (500, 500) and the UAV 200 m west of it at z = 100 (out of its wake range: the
   // LoS range with the 1 dB margin is about 187 m in 3D, about 150 m horizontally at z = 100

@@ -101,6 +101,10 @@ class Ddpg final : public Solver {
     set_.add("path_exact", &t.learner.path_exact, 0, ddpg::LearnerOptions::kMaxPathExact,
              "path: the shortest open path (exact, Held-Karp) while at most this many GTs are "
              "unserved, instead of nearest neighbour + 2-opt (0 = off; README, issue 17)");
+    set_.add("path_spots", &t.learner.path_spots,
+             "path: the path's legs priced between the spots that serve the GTs (fixed per "
+             "world, in their wake ranges, seeing them on the city map) instead of between the "
+             "GTs (README, issue 17)");
     set_.add("approach", &t.learner.approach,
              "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
              "that sees it on the city map) in the state; with rotate the frame turns toward the "
@@ -427,6 +431,7 @@ class Ddpg final : public Solver {
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.learner.path == def.o_.train.learner.path &&
            o_.train.learner.path_exact == def.o_.train.learner.path_exact &&
+           o_.train.learner.path_spots == def.o_.train.learner.path_spots &&
            o_.train.learner.approach == def.o_.train.learner.approach &&
            o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
@@ -482,7 +487,7 @@ class Ddpg final : public Solver {
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
   static constexpr const char* kOwnFields[] = {"nearest", "stall",       "los",
-                                               "rotate",  "path",        "path_exact", "approach", "lookahead",
+                                               "rotate",  "path",        "path_exact", "path_spots", "approach", "lookahead",
                                                "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
@@ -504,6 +509,7 @@ class Ddpg final : public Solver {
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.path = h.value("path", d["path"].get<bool>());
     l.path_exact = h.value("path_exact", d["path_exact"].get<int>());
+    l.path_spots = h.value("path_spots", d["path_spots"].get<bool>());
     l.approach = h.value("approach", d["approach"].get<bool>());
     l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());

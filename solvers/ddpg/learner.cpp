@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -45,6 +46,7 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("path_exact = " + std::to_string(path_exact) + ", allowed: [0, " +
                 std::to_string(kMaxPathExact) + "] (0 = off)");
   if (path_exact > 0 && !path) return fail("path_exact > 0 needs path = true");
+  if (path_spots && !path) return fail("path_spots = true needs path = true");
   if (lookahead && !(approach && path))
     return fail("lookahead = true needs approach = true and path = true");
   if (approach && state != StateKind::kNearest)
@@ -269,12 +271,12 @@ void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<d
   const size_t full = (size_t{1} << n) - 1;
   Table* t = nullptr;
   for (auto& c : tables)
-    if (c.set_key.size() + 2 == key.size() && std::equal(c.set_key.begin(), c.set_key.end(), key.begin() + 2))
+    if (c.set_key.size() + 3 == key.size() && std::equal(c.set_key.begin(), c.set_key.end(), key.begin() + 3))
       t = &c;
   if (!t) {
     t = &tables[replace];
     replace = (replace + 1) % kTables;
-    t->set_key.assign(key.begin() + 2, key.end());
+    t->set_key.assign(key.begin() + 3, key.end());  // the metric's flag and the unserved GTs
     t->h.assign((full + 1) * n, 0.0);
     t->next.assign((full + 1) * n, -1);
     for (size_t S = 1; S <= full; ++S)
@@ -306,6 +308,96 @@ void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<d
   }
 }
 
+// LearnerOptions::path_spots: the spots from which GT k can be served, fixed per world (not
+// per UAV position, so that the legs between two GTs do not change as the UAV moves): at z_max
+// and at mid-altitude, the point above the GT, 8 points at r / 2 and 16 at r (r the horizontal
+// radius of its line-of-sight wake range at that altitude with kApproachMarginDb to spare,
+// x 0.95, as approach_point), inside the area, that see the GT on the city map; (x_k, y_k,
+// z_max) when none does. A leg's price is the least 3D distance between a spot of one and a
+// spot of the other (from the UAV: to a spot of the GT). Kept per thread for the last few
+// worlds (keyed by the city's address, K and every GT's position) and priced lazily per pair.
+class SpotTable {
+ public:
+  static SpotTable& of(const env::Env& e, const scenario::Params& p) {
+    constexpr int kTables = 4;
+    thread_local std::array<SpotTable, kTables> tables;
+    thread_local int replace = 0;
+    thread_local std::vector<double> key;
+    // The city by its address and a fingerprint of its buildings (an address may be reused
+    // by the next world), then every GT.
+    double fingerprint = 0;
+    for (const auto& b : e.city().buildings()) fingerprint += b.x0 + 3 * b.y0 + 5 * b.x1 + 7 * b.y1 + 11 * b.h;
+    key.assign({static_cast<double>(reinterpret_cast<std::uintptr_t>(&e.city())),
+                static_cast<double>(e.city().buildings().size()), fingerprint,
+                static_cast<double>(e.gt_count())});
+    for (int k = 0; k < e.gt_count(); ++k) key.insert(key.end(), {e.city().gt(k).x, e.city().gt(k).y});
+    for (auto& t : tables)
+      if (t.key_ == key) return t;
+    SpotTable& t = tables[replace];
+    replace = (replace + 1) % kTables;
+    t.build(e, p, key);
+    return t;
+  }
+  // Least 3D distance from q to a spot of GT k.
+  double from(const Vec3& q, int k) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Vec3& s : spots_[k]) best = std::min(best, dist(q, s));
+    return best;
+  }
+  // Unique per build on this thread (>= 1): names the world the table was built for.
+  std::uint64_t serial() const { return serial_; }
+  double between(int i, int j) {
+    double& v = pair_[static_cast<size_t>(i) * k_ + j];
+    if (std::isnan(v)) {
+      v = std::numeric_limits<double>::infinity();
+      for (const Vec3& a : spots_[i])
+        for (const Vec3& b : spots_[j]) v = std::min(v, dist(a, b));
+      pair_[static_cast<size_t>(j) * k_ + i] = v;
+    }
+    return v;
+  }
+
+ private:
+  static double dist(const Vec3& a, const Vec3& b) {
+    return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+  }
+  void build(const env::Env& e, const scenario::Params& p, const std::vector<double>& key) {
+    thread_local std::uint64_t builds = 0;
+    serial_ = ++builds;
+    key_ = key;
+    k_ = e.gt_count();
+    pair_.assign(static_cast<size_t>(k_) * k_, std::numeric_limits<double>::quiet_NaN());
+    spots_.assign(k_, {});
+    const double D = p.city.area_m, range = e.model().los_range_m() * std::pow(10.0, -kApproachMarginDb / 20.0);
+    const double zs[2] = {p.uav.z_max_m, 0.5 * (p.uav.z_min_m + p.uav.z_max_m)};
+    for (int k = 0; k < k_; ++k) {
+      const Vec3 g = e.city().gt(k);
+      auto& out = spots_[k];
+      auto add = [&](double x, double y, double z) {
+        if (x < 0 || x > D || y < 0 || y > D) return;
+        const Vec3 c{x, y, z};
+        if (e.city().los(c, g)) out.push_back(c);
+      };
+      for (const double z : zs) {
+        const double h2 = (z - g.z) * (z - g.z);
+        if (h2 >= range * range) continue;
+        const double r = 0.95 * std::sqrt(range * range - h2);
+        add(g.x, g.y, z);
+        for (int j = 0; j < 8; ++j)
+          add(g.x + 0.5 * r * std::cos(j * std::numbers::pi / 4), g.y + 0.5 * r * std::sin(j * std::numbers::pi / 4), z);
+        for (int j = 0; j < 16; ++j)
+          add(g.x + r * std::cos(j * std::numbers::pi / 8), g.y + r * std::sin(j * std::numbers::pi / 8), z);
+      }
+      if (out.empty()) out.push_back({g.x, g.y, p.uav.z_max_m});
+    }
+  }
+  std::vector<double> key_;
+  std::uint64_t serial_ = 0;
+  int k_ = 0;
+  std::vector<std::vector<Vec3>> spots_;
+  std::vector<double> pair_;
+};
+
 }  // namespace
 
 int Learner::path_order(const env::Env& e, int* out, int m) const {
@@ -322,7 +414,10 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
   thread_local int last_exact = -1;  // the path_exact of the last path (learners share a thread)
   const Vec3 q = e.position();
   idx.clear();
-  key.assign({q.x, q.y});
+  SpotTable* spots = o_.path_spots ? &SpotTable::of(e, *p_) : nullptr;
+  // Then the leg metric (0 for GT positions, else the spot table's serial, which names its
+  // world): tables of the exact path are kept per unserved set and metric.
+  key.assign({q.x, q.y, q.z, spots ? static_cast<double>(spots->serial()) : 0.0});
   for (int k = 0; k < e.gt_count(); ++k)
     if (!e.served(k)) {
       idx.push_back(k);
@@ -343,7 +438,10 @@ int Learner::path_order(const env::Env& e, int* out, int m) const {
     for (int j = i; j < w; ++j) {
       const Vec3 a = at(i), b = at(j);
       d[static_cast<size_t>(i) * w + j] = d[static_cast<size_t>(j) * w + i] =
-          std::hypot(a.x - b.x, a.y - b.y);
+          !spots      ? std::hypot(a.x - b.x, a.y - b.y)
+          : i == j    ? 0.0
+          : i == 0    ? spots->from(q, idx[j - 1])
+                      : spots->between(idx[i - 1], idx[j - 1]);
     }
   auto D = [&](int i, int j) { return d[static_cast<size_t>(i) * w + j]; };
   if (n > 1 && n <= o_.path_exact) {

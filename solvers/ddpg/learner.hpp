@@ -100,6 +100,14 @@ struct LearnerOptions {
   // first GT). The table depends only on the unserved GTs, not on the UAV, so it is rebuilt
   // only when a GT is served (2^n n^2 operations). 0 = off; at most kMaxPathExact.
   int path_exact = 0;
+  // path: the path's legs priced between the spots that serve the GTs instead of between the
+  // GTs: the least 3D distance from a spot of one to a spot of the other (from the UAV, to a
+  // spot of the GT), the spots fixed per world (at z_max and mid-altitude, the point above
+  // the GT and 24 around it in its wake range, that see it on the city map). Where one GT is
+  // served from near another's spot, the order over GT positions misleads (measured: issue
+  // 17's actor at the paper's K = 10 went 9, 4, 7, 8 where the per-world actor and ompl go 9,
+  // 7, 4, 8: GT 7 is served from beside GT 9). false = off.
+  bool path_spots = false;
   static constexpr int kMaxPathExact = 14;
   // state=nearest: three more features per listed GT, the vector from the UAV to its approach
   // point (Learner::approach_point: the nearest of a few positions at the UAV's altitude or at

@@ -162,6 +162,7 @@ const nlohmann::json& identity_defaults() {
                                    {"rotate", false},
                                    {"path", false},
                                    {"path_exact", 0},
+                                   {"path_spots", false},
                                    {"approach", false},
                                    {"lookahead", false}};
   return d;
@@ -173,8 +174,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "path_exact", "approach",
-                        "lookahead", "action",
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "lookahead", "action",
                         "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
@@ -349,6 +349,7 @@ nlohmann::json Trainer::identity() const {
   put_if("rotate", l.rotate);
   put_if("path", l.path);
   put_if("path_exact", l.path_exact);
+  put_if("path_spots", l.path_spots);
   put_if("approach", l.approach);
   put_if("lookahead", l.lookahead);
   put_if("action", to_string(l.action));
