@@ -42,6 +42,7 @@ ORDER = ["ddpg general", "ddpg per-world", "ompl", "aco", "greedy"]
 meta_train = json.load(open(os.path.join(train_dir, "meta.json")))
 train = read_csv(os.path.join(train_dir, "train.csv"))
 evals = read_csv(os.path.join(train_dir, "eval.csv"))
+solver_names = {r["solver"] for g, _ in GROUPS for r in read_csv(os.path.join(out, g, "summary.csv"))}
 lines = ["# One policy for unseen worlds (issue 17)", "",
          "Written by `scripts/general` (through `scripts/general_report.py`); do not edit by hand.", ""]
 lines += [f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
@@ -57,7 +58,9 @@ lines += [f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
           "GT's approach point), `stay_inside=true` "
           "(a move leaving the flight box is cut back to its face) and `keep_best=true` (the "
           "actor deployed is the one that did best on the trainer's 25 held-out worlds), "
-          "training seed 1",
+          "training seed 1" + ("; flown with `path_exact=14` (the open path exact, by Held-Karp, "
+          "while at most 14 GTs are unserved; the actor was trained with nearest neighbour + 2-opt "
+          "paths: README, issue 17)" if any("path_exact=" in f for f in solver_names) else ""),
           "- Per-world actors: the default profile, 8 000 episodes, seed 1, on exactly the world of "
           "the row (the paper's worlds: issue 12's shipped actors; the fresh worlds: trained by "
           "`scripts/general` into `results/train/perworld-*`)",
