@@ -486,9 +486,9 @@ class Ddpg final : public Solver {
   }
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
-  static constexpr const char* kOwnFields[] = {"nearest", "stall",       "los",
-                                               "rotate",  "path",        "path_exact", "path_spots", "approach", "lookahead",
-                                               "stay_inside", "vertical_scale"};
+  static constexpr const char* kOwnFields[] = {"nearest",  "stall",       "los",        "rotate",
+                                               "path",     "path_exact",  "path_spots", "approach",
+                                               "lookahead", "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
     for (const char* k : kOwnFields) {

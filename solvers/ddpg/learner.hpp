@@ -198,7 +198,8 @@ class Learner {
   // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
   // out and returns their count. Deterministic; per-thread buffers (no allocation once grown).
   // With path_exact >= the unserved count (> 1): the shortest open path from the UAV over them
-  // instead (horizontal distances; ties: the lower GT index first at each place).
+  // instead (ties: the lower GT index first at each place). Legs are horizontal distances
+  // between the UAV and the GTs, or with path_spots the distances between their spots.
   int path_order(const env::Env& e, int* out, int m) const;
   // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
   // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.
