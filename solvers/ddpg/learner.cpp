@@ -252,31 +252,52 @@ Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
 namespace {
 
 // The shortest open path from node 0 over nodes 1..n of the distance D (Held-Karp), as
-// seq = 0, then the n nodes in order. h[S][j] (j in S, S a set of nodes 1..n as bits 0..n-1) is
-// the shortest path that starts at j and visits all of S; it does not depend on node 0 (the
-// UAV), so it is kept per thread for the last few GT sets (`set_key`: their indices and
-// positions, key[2..]) and rebuilt only when the unserved set changes. Ties: the lower node,
-// i.e. the lower GT index (idx is ascending).
+// seq = 0, then the n nodes in order. h[S][j] (j in S, S a set of a table's GTs as bits) is the
+// shortest path that starts at j and visits all of S; it does not depend on node 0 (the UAV),
+// and a table built for a set U0 holds it for every subset of U0. So tables are kept per thread
+// (`set_key`: the metric, then the GTs' indices and positions, key[3..]) and one is built only
+// when no kept table's set holds every unserved GT: once per mission from the step at which
+// path_exact GTs are left (a GT served only shrinks the set). Ties: the lower GT index (node
+// order and a table's order are both ascending GT indices, so a subset's answer does not depend
+// on the table it is read from).
 template <class Dist>
 void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<double>& key) {
   struct Table {
     std::vector<double> set_key, h;
     std::vector<signed char> next;
+    int n = 0;
   };
   // Several envs may share a thread (training's envs); a few tables avoid rebuilding one
   // each step when they alternate. Replaced round-robin.
   constexpr int kTables = 8;
   thread_local std::array<Table, kTables> tables;
   thread_local int replace = 0;
-  const size_t full = (size_t{1} << n) - 1;
+  // pos[j]: the place in the table of node j + 1's GT.
+  std::array<int, LearnerOptions::kMaxPathExact> pos{};
+  auto holds = [&](const Table& c) {
+    if (c.set_key.empty() || c.set_key[0] != key[3]) return false;
+    int at = 0;  // the table's GT being compared (triples from set_key[1])
+    for (int j = 0; j < n; ++j) {
+      const double* mine = &key[4 + 3 * static_cast<size_t>(j)];
+      while (at < c.n && c.set_key[1 + 3 * static_cast<size_t>(at)] < mine[0]) ++at;
+      if (at == c.n || !std::equal(mine, mine + 3, &c.set_key[1 + 3 * static_cast<size_t>(at)]))
+        return false;
+      pos[j] = at++;
+    }
+    return true;
+  };
   Table* t = nullptr;
   for (auto& c : tables)
-    if (c.set_key.size() + 3 == key.size() && std::equal(c.set_key.begin(), c.set_key.end(), key.begin() + 3))
+    if (holds(c)) {
       t = &c;
+      break;
+    }
   if (!t) {
     t = &tables[replace];
     replace = (replace + 1) % kTables;
-    t->set_key.assign(key.begin() + 3, key.end());  // the metric's flag and the unserved GTs
+    t->set_key.assign(key.begin() + 3, key.end());
+    t->n = n;
+    const size_t full = (size_t{1} << n) - 1;
     t->h.assign((full + 1) * n, 0.0);
     t->next.assign((full + 1) * n, -1);
     for (size_t S = 1; S <= full; ++S)
@@ -294,17 +315,22 @@ void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<d
         t->h[S * n + j] = best;
         t->next[S * n + j] = static_cast<signed char>(pick);
       }
+    for (int j = 0; j < n; ++j) pos[j] = j;
   }
+  const int w = t->n;
+  std::array<int, LearnerOptions::kMaxPathExact> node{};  // the node of each table place in U
+  size_t S = 0;
+  for (int j = 0; j < n; ++j) S |= size_t{1} << pos[j], node[pos[j]] = j + 1;
+  auto via = [&](int j) { return D(0, j + 1) + t->h[S * w + pos[j]]; };
   int first = 0;
   for (int j = 1; j < n; ++j)
-    if (D(0, j + 1) + t->h[full * n + j] < D(0, first + 1) + t->h[full * n + first]) first = j;
+    if (via(j) < via(first)) first = j;
   seq.assign(1, 0);
-  size_t S = full;
-  for (int j = first; j >= 0;) {
-    seq.push_back(j + 1);
-    const int k = t->next[S * n + j];
-    S &= ~(size_t{1} << j);
-    j = k;
+  for (int at = pos[first]; at >= 0;) {
+    seq.push_back(node[at]);
+    const int k = t->next[S * w + at];
+    S &= ~(size_t{1} << at);
+    at = k;
   }
 }
 
