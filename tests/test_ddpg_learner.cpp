@@ -483,7 +483,8 @@ TEST(Learner, PathListsTheGtsInTheOrderOfAShortOpenPathAndTurnsTowardItsFirst) {
 TEST(Learner, PathExactIsTheShortestOpenPathAndKeepsItsFirstGtWhileTheUavFliesToIt) {
   // Random layouts of 7 GTs in the 1 km area: with path_exact >= 7 the path is as short as the
   // best of all 5 040 orders (enumerated), never longer than nearest neighbour + 2-opt, and
-  // shorter in some layouts; with path_exact = 6 (< 7 unserved) it is the 2-opt path.
+  // shorter in some layouts; with path_exact = 6 (< 7 unserved) it is the 2-opt path; with a
+  // GT served it is the shortest over the 6 left.
   const int n = 7;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1000);
@@ -536,6 +537,28 @@ TEST(Learner, PathExactIsTheShortestOpenPathAndKeepsItsFirstGtWhileTheUavFliesTo
     std::array<int, n> a2{};
     ASSERT_EQ(exact.path_order(e, a2.data(), n), n);
     EXPECT_EQ(a2[0], a[0]) << trial;
+    // With one GT served (read from the table of all 7, which holds every subset), the path is
+    // the best of the 720 orders of the 6 left.
+    std::vector<unsigned char> served(n, 0);
+    const int gone = trial % n;
+    served[gone] = 1;
+    e.reset({0, q, 1}, served, 0);
+    std::array<int, n> a3{};
+    ASSERT_EQ(exact.path_order(e, a3.data(), n), n - 1);
+    std::vector<Vec3> left;
+    std::vector<int> rest;
+    for (int k = 0; k < n; ++k)
+      if (k != gone) rest.push_back(k);
+    for (int k : rest) left.push_back(g[k]);
+    std::vector<int> p6(n - 1);
+    for (int k = 0; k < n - 1; ++k) p6[k] = k;
+    double best6 = std::numeric_limits<double>::infinity();
+    do best6 = std::min(best6, length(q, left, p6.data()));
+    while (std::next_permutation(p6.begin(), p6.end()));
+    std::vector<int> mine(n - 1);
+    for (int k = 0; k < n - 1; ++k)
+      mine[k] = static_cast<int>(std::find(rest.begin(), rest.end(), a3[k]) - rest.begin());
+    EXPECT_NEAR(length(q, left, mine.data()), best6, 1e-9) << trial;
   }
   EXPECT_GT(shorter, 0);
   // Out of range, or without path: refused by name.
