@@ -205,15 +205,24 @@ double Learner::frame_angle(const env::Env& e) const {
   return nearest < 0 ? 0.0 : frame_toward(e, nearest);
 }
 
+namespace {
+
+// The horizontal radius at altitude z of GT g's line-of-sight wake range with kApproachMarginDb
+// to spare, x 0.95 (the candidates of approach_point and of path_spots); -1 where z is out of
+// that range.
+double approach_radius(const env::Env& e, const Vec3& g, double z) {
+  const double range = e.model().los_range_m() * std::pow(10.0, -kApproachMarginDb / 20.0);
+  const double h2 = (z - g.z) * (z - g.z);
+  return h2 < range * range ? 0.95 * std::sqrt(range * range - h2) : -1.0;
+}
+
+}  // namespace
+
 Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
   const Vec3 q = e.position(), g = e.city().gt(k);
   const auto& u = p_->uav;
   const double D = p_->city.area_m;
-  const double range = e.model().los_range_m() * std::pow(10.0, -kApproachMarginDb / 20.0);
-  auto radius = [&](double z) {
-    const double h2 = (z - g.z) * (z - g.z);
-    return h2 < range * range ? 0.95 * std::sqrt(range * range - h2) : -1.0;
-  };
+  auto radius = [&](double z) { return approach_radius(e, g, z); };
   const double dq = std::hypot(q.x - g.x, q.y - g.y);
   const double rq = radius(q.z);
   if (rq >= 0 && dq <= rq && e.city().los(q, g)) return q;
@@ -394,7 +403,7 @@ class SpotTable {
     k_ = e.gt_count();
     pair_.assign(static_cast<size_t>(k_) * k_, std::numeric_limits<double>::quiet_NaN());
     spots_.assign(k_, {});
-    const double D = p.city.area_m, range = e.model().los_range_m() * std::pow(10.0, -kApproachMarginDb / 20.0);
+    const double D = p.city.area_m;
     const double zs[2] = {p.uav.z_max_m, 0.5 * (p.uav.z_min_m + p.uav.z_max_m)};
     for (int k = 0; k < k_; ++k) {
       const Vec3 g = e.city().gt(k);
@@ -405,9 +414,8 @@ class SpotTable {
         if (e.city().los(c, g)) out.push_back(c);
       };
       for (const double z : zs) {
-        const double h2 = (z - g.z) * (z - g.z);
-        if (h2 >= range * range) continue;
-        const double r = 0.95 * std::sqrt(range * range - h2);
+        const double r = approach_radius(e, g, z);
+        if (r < 0) continue;
         add(g.x, g.y, z);
         for (int j = 0; j < 8; ++j)
           add(g.x + 0.5 * r * std::cos(j * std::numbers::pi / 4), g.y + 0.5 * r * std::sin(j * std::numbers::pi / 4), z);

@@ -97,8 +97,9 @@ struct LearnerOptions {
   // path from the new position is shorter by at most the step, its own by the whole step), so
   // the list no longer flips between 2-opt's local optima as the UAV moves (measured: issue
   // 17's actor at the paper's K = 10 turned back after three steps toward the optimal path's
-  // first GT). The table depends only on the unserved GTs, not on the UAV, so it is rebuilt
-  // only when a GT is served (2^n n^2 operations). 0 = off; at most kMaxPathExact.
+  // first GT). The table (2^n n^2 operations) depends only on the unserved GTs, not on the
+  // UAV, and holds every subset of its set, so it is built once per mission, when path_exact
+  // GTs are left. 0 = off; at most kMaxPathExact.
   int path_exact = 0;
   // path: the path's legs priced between the spots that serve the GTs instead of between the
   // GTs: the least 3D distance from a spot of one to a spot of the other (from the UAV, to a
