@@ -60,7 +60,11 @@ lines += [f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
           "actor deployed is the one that did best on the trainer's 25 held-out worlds), "
           "training seed 1" + ("; flown with `path_exact=14` (the open path exact, by Held-Karp, "
           "while at most 14 GTs are unserved; the actor was trained with nearest neighbour + 2-opt "
-          "paths: README, issue 17)" if any("path_exact=" in f for f in solver_names) else ""),
+          "paths: README, issue 17)" if any("path_exact=" in f for f in solver_names) else "") +
+          ("; and with `path_cover=10` (while at most 10 GTs are unserved, the GTs listed in the "
+           "order of the shortest tour over spots that serve them, one spot serving every GT in "
+           "its range, and each listed GT's approach point the spot that serves it: README, "
+           "issue 17, P8)" if any("path_cover=" in f for f in solver_names) else ""),
           "- Per-world actors: the default profile, 8 000 episodes, seed 1, on exactly the world of "
           "the row (the paper's worlds: issue 12's shipped actors; the fresh worlds: trained by "
           "`scripts/general` into `results/train/perworld-*`)",

@@ -241,7 +241,7 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
 }
 
-// A shipped general actor trained with rotate = true, path = true (path_exact = 4) and
+// A shipped general actor trained with rotate = true, path = true (path_exact = 4, path_cover = 3) and
 // stay_inside = true is found for an
 // unseen world by the plain solver (whose own options are off) and flown with its own state and
 // action map: every action of the solver's policy is that map of the actor's output for that
@@ -254,6 +254,7 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   o.learner.rotate = true;
   o.learner.path = true;
   o.learner.path_exact = 4;
+  o.learner.path_cover = 3;
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), dir, false);
   const auto models = dir + "/models";
@@ -266,7 +267,7 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
       {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
   const auto sum = s->prepare(unseen, harness::Budget());
   EXPECT_EQ(sum.iterations, 0);
-  EXPECT_NE(sum.message.find("flown with its own rotate=true, path=true, path_exact=4, stay_inside=true"),
+  EXPECT_NE(sum.message.find("flown with its own rotate=true, path=true, path_exact=4, path_cover=3, stay_inside=true"),
             std::string::npos)
       << sum.message;
   const ddpg::Learner inside(unseen.params, o.learner);
@@ -275,6 +276,7 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   plain_options.rotate = false;
   plain_options.path = false;
   plain_options.path_exact = 0;
+  plain_options.path_cover = 0;
   const ddpg::Learner plain(unseen.params, plain_options);
   const auto actor = t.policy_actor();
   ASSERT_EQ(actor.in_dim(), inside.state_dim(unseen.params.gts.count));

@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -606,6 +608,143 @@ TEST(Learner, PathSpotsPricesTheLegsBetweenTheSpotsThatServeTheGts) {
   std::string err;
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("path_spots = true needs path = true"), std::string::npos) << err;
+}
+
+TEST(Learner, PathCoverIsTheShortestTourOverSpotsThatServeEveryGt) {
+  // Random layouts of 3 GTs (no buildings): the spot tour's length (UAV -> the distinct spots
+  // of the listed GTs, in order) equals the least over every sequence of spots of the pool
+  // (each GT's spots, Learner::spots) in which each spot serves a GT not served before, every
+  // listed GT is served by its spot, and with a GT served (read from the same table) the tour
+  // is the least over the GTs left.
+  const int n = 3;
+  const auto p = los_only(n);
+  const double range = channel::ChannelModel(p, city::City(1000.0, {}, {{500, 500}})).los_range_m() *
+                       std::pow(10.0, -ddpg::kApproachMarginDb / 20.0);
+  auto serves = [&](const Vec3& s, const Vec3& g) {
+    return std::hypot(s.x - g.x, s.y - g.y) <= 0.95 * std::sqrt(range * range - s.z * s.z) + 1e-6;
+  };
+  auto dist = [](const Vec3& a, const Vec3& b) {
+    return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
+  };
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 1000);
+  int joint = 0;  // tours in which one spot serves two GTs
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<Vec2> gts;
+    for (int k = 0; k < n; ++k) gts.push_back({u(rng), u(rng)});
+    if (trial % 3 == 0) gts[1] = {gts[0].x + 40, gts[0].y};  // a pair one spot can serve
+    const World w(p, city::City(1000.0, {}, gts));
+    env::Env e(w.p, w.city, w.model);
+    const Vec3 q{u(rng), u(rng), 100};
+    e.reset({0, q, 1});
+    auto o = nearest(n);
+    o.path = true;
+    o.path_cover = n;
+    const ddpg::Learner l(w.p, o);
+    std::vector<Vec3> pool;
+    std::vector<unsigned> cov;
+    for (int k = 0; k < n; ++k)
+      for (const Vec3& s : l.spots(e, k)) {
+        unsigned c = 0;
+        for (int j = 0; j < n; ++j)
+          if (serves(s, w.city.gt(j))) c |= 1u << j;
+        pool.push_back(s);
+        cov.push_back(c);
+      }
+    // The least tour from `from` serving every GT not in S (depth at most n).
+    std::function<double(const Vec3&, unsigned)> least = [&](const Vec3& from, unsigned S) {
+      if (S == (1u << n) - 1) return 0.0;
+      double best = std::numeric_limits<double>::infinity();
+      for (size_t i = 0; i < pool.size(); ++i)
+        if (cov[i] & ~S) best = std::min(best, dist(from, pool[i]) + least(pool[i], S | cov[i]));
+      return best;
+    };
+    auto tour = [&](unsigned served) {
+      std::array<int, n> order{};
+      std::array<Vec3, n> at{};
+      bool covered = false;
+      const int c = l.path_order(e, order.data(), n, at.data(), &covered);
+      EXPECT_TRUE(covered) << trial;
+      EXPECT_EQ(c, n - std::popcount(served)) << trial;
+      double len = 0;
+      Vec3 from = q;
+      for (int i = 0; i < c; ++i) {
+        EXPECT_FALSE(served >> order[i] & 1u) << trial;
+        EXPECT_TRUE(serves(at[i], w.city.gt(order[i]))) << trial << " GT " << order[i];
+        if (i > 0 && at[i].x == at[i - 1].x && at[i].y == at[i - 1].y && at[i].z == at[i - 1].z) {
+          ++joint;
+          EXPECT_LT(order[i - 1], order[i]) << trial;  // one spot: lower index first
+          continue;
+        }
+        len += dist(from, at[i]);
+        from = at[i];
+      }
+      return len;
+    };
+    EXPECT_NEAR(tour(0), least(q, 0), 1e-2) << trial;
+    std::vector<unsigned char> served(n, 0);
+    served[trial % n] = 1;
+    e.reset({0, q, 1}, served, 0);
+    EXPECT_NEAR(tour(1u << (trial % n)), least(q, 1u << (trial % n)), 1e-2) << trial;
+  }
+  EXPECT_GT(joint, 0);
+  // Out of range, or without path: refused by name.
+  auto o = nearest(3);
+  o.path = true;
+  o.path_cover = ddpg::LearnerOptions::kMaxPathCover + 1;
+  std::string err;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path_cover = 13, allowed: [0, 12]"), std::string::npos) << err;
+  o.path_cover = 5;
+  o.path = false;
+  EXPECT_FALSE(o.is_valid(&err));
+  EXPECT_NE(err.find("path_cover > 0 needs path = true"), std::string::npos) << err;
+}
+
+TEST(Learner, PathCoverGivesEachListedGtItsSpotAsApproachPointAndFrame) {
+  // GTs 0 and 1 40 m apart, GT 2 far: with approach, the state's approach vectors of the first
+  // two listed GTs point at the one spot the tour serves both from, and the frame turns toward
+  // it; once the UAV is at that spot, the approach point is the UAV's own position.
+  const auto p = los_only(3);
+  const World w(p, city::City(1000.0, {}, {{300, 300}, {340, 300}, {900, 900}}));
+  env::Env e(w.p, w.city, w.model);
+  const Vec3 q{50, 50, 100};
+  e.reset({0, q, 1});
+  auto o = nearest(3);
+  o.action = ddpg::ActionKind::kCartesian;
+  o.path = true;
+  o.approach = true;
+  o.rotate = true;
+  o.path_cover = 3;
+  const ddpg::Learner l(w.p, o);
+  std::array<int, 3> order{};
+  std::array<Vec3, 3> at{};
+  bool covered = false;
+  ASSERT_EQ(l.path_order(e, order.data(), 3, at.data(), &covered), 3);
+  ASSERT_TRUE(covered);
+  EXPECT_EQ(order[0], 0);
+  EXPECT_EQ(order[1], 1);
+  EXPECT_EQ(order[2], 2);
+  EXPECT_EQ(at[0].x, at[1].x);
+  EXPECT_EQ(at[0].y, at[1].y);
+  EXPECT_EQ(at[0].z, at[1].z);
+  const double alpha = l.frame_angle(e);
+  EXPECT_NEAR(alpha, std::atan2(at[0].y - q.y, at[0].x - q.x), 1e-12);
+  std::vector<float> s(l.state_dim(3));
+  l.observe(e, s.data());
+  // Slot layout with approach: dx, dy, d, present, then the approach vector (turned by -alpha),
+  // dz; the first slot's approach vector lies along the frame's x axis.
+  const int nf = static_cast<int>(s.size() - 5 - 2) / 3;
+  const double D = w.p.city.area_m, ca = std::cos(alpha), sa = std::sin(alpha);
+  for (int i = 0; i < 2; ++i) {
+    const double ax = (at[0].x - q.x) / D, ay = (at[0].y - q.y) / D;
+    EXPECT_NEAR(s[static_cast<size_t>(i * nf + 4)], ca * ax + sa * ay, 1e-6) << i;
+    EXPECT_NEAR(s[static_cast<size_t>(i * nf + 5)], -sa * ax + ca * ay, 1e-6) << i;
+  }
+  e.reset({0, at[0], 1});
+  l.observe(e, s.data());
+  EXPECT_NEAR(s[4], 0.0, 1e-6);
+  EXPECT_NEAR(s[5], 0.0, 1e-6);
 }
 
 TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {

@@ -105,6 +105,10 @@ class Ddpg final : public Solver {
              "path: the path's legs priced between the spots that serve the GTs (fixed per "
              "world, in their wake ranges, seeing them on the city map) instead of between the "
              "GTs (README, issue 17)");
+    set_.add("path_cover", &t.learner.path_cover, 0, ddpg::LearnerOptions::kMaxPathCover,
+             "path: while at most this many GTs are unserved, list them in the order of the "
+             "shortest tour over spots that serve them (one spot may serve several), and with "
+             "approach give each its spot as approach point (0 = off; README, issue 17)");
     set_.add("approach", &t.learner.approach,
              "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
              "that sees it on the city map) in the state; with rotate the frame turns toward the "
@@ -432,6 +436,7 @@ class Ddpg final : public Solver {
            o_.train.learner.path == def.o_.train.learner.path &&
            o_.train.learner.path_exact == def.o_.train.learner.path_exact &&
            o_.train.learner.path_spots == def.o_.train.learner.path_spots &&
+           o_.train.learner.path_cover == def.o_.train.learner.path_cover &&
            o_.train.learner.approach == def.o_.train.learner.approach &&
            o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
@@ -487,8 +492,8 @@ class Ddpg final : public Solver {
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
   static constexpr const char* kOwnFields[] = {"nearest",  "stall",       "los",        "rotate",
-                                               "path",     "path_exact",  "path_spots", "approach",
-                                               "lookahead", "stay_inside", "vertical_scale"};
+                                               "path",     "path_exact",  "path_spots", "path_cover",
+                                               "approach", "lookahead",   "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
     for (const char* k : kOwnFields) {
@@ -510,6 +515,7 @@ class Ddpg final : public Solver {
     l.path = h.value("path", d["path"].get<bool>());
     l.path_exact = h.value("path_exact", d["path_exact"].get<int>());
     l.path_spots = h.value("path_spots", d["path_spots"].get<bool>());
+    l.path_cover = h.value("path_cover", d["path_cover"].get<int>());
     l.approach = h.value("approach", d["approach"].get<bool>());
     l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());

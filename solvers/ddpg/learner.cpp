@@ -47,6 +47,10 @@ bool LearnerOptions::is_valid(std::string* error) const {
                 std::to_string(kMaxPathExact) + "] (0 = off)");
   if (path_exact > 0 && !path) return fail("path_exact > 0 needs path = true");
   if (path_spots && !path) return fail("path_spots = true needs path = true");
+  if (path_cover < 0 || path_cover > kMaxPathCover)
+    return fail("path_cover = " + std::to_string(path_cover) + ", allowed: [0, " +
+                std::to_string(kMaxPathCover) + "] (0 = off)");
+  if (path_cover > 0 && !path) return fail("path_cover > 0 needs path = true");
   if (lookahead && !(approach && path))
     return fail("lookahead = true needs approach = true and path = true");
   if (approach && state != StateKind::kNearest)
@@ -58,6 +62,16 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("shaping = " + std::to_string(shaping) + ", allowed: >= 0");
   return true;
 }
+
+namespace {
+double approach_radius(const env::Env& e, const Vec3& g, double z);
+// Whether q is in GT g's approach range (within approach_radius at q.z) and sees it on the city
+// map: approach_point's rule for q itself, and path_cover's for a spot that serves the GT.
+bool in_approach_range(const env::Env& e, const Vec3& g, const Vec3& q) {
+  const double r = approach_radius(e, g, q.z);
+  return r >= 0 && std::hypot(q.x - g.x, q.y - g.y) <= r && e.city().los(q, g);
+}
+}  // namespace
 
 Learner::Learner(const scenario::Params& p, const LearnerOptions& o) : p_(&p), o_(o) {
   mst_d_.reserve(static_cast<size_t>(p.gts.count));
@@ -105,9 +119,12 @@ void Learner::observe(const env::Env& e, float* out) const {
   // keep the lower index first).
   std::array<std::pair<double, int>, LearnerOptions::kMaxNearest> best;
   int found = 0;
+  // path_cover: the spot that serves each listed GT (when `covered`).
+  std::array<Vec3, LearnerOptions::kMaxNearest> cover_at;
+  bool covered = false;
   if (o_.path) {
     std::array<int, LearnerOptions::kMaxNearest> order;
-    found = path_order(e, order.data(), m);
+    found = path_order(e, order.data(), m, cover_at.data(), &covered);
     for (int i = 0; i < found; ++i) {
       const Vec3 g = e.city().gt(order[i]);
       best[i] = {(g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y), order[i]};
@@ -137,7 +154,10 @@ void Learner::observe(const env::Env& e, float* out) const {
   // With approach, each listed GT's approach point, computed once (the frame uses the first).
   std::array<Vec3, LearnerOptions::kMaxNearest> ap;
   if (o_.approach)
-    for (int i = 0; i < found; ++i) ap[i] = approach_point(e, best[i].second, next_of(i));
+    for (int i = 0; i < found; ++i)
+      ap[i] = !covered ? approach_point(e, best[i].second, next_of(i))
+              : in_approach_range(e, listed[i], q) ? q
+                                                   : cover_at[i];
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
     alpha = heading_to(q, listed[0], o_.approach ? &ap[0] : nullptr);
@@ -188,9 +208,17 @@ double Learner::frame_angle(const env::Env& e) const {
   const Vec3 q = e.position();
   if (o_.path) {
     int two[2] = {-1, -1};
+    Vec3 at[2];
+    bool covered = false;
     // As observe(): the next listed GT exists only when the state lists two or more.
-    const int n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1);
+    const int n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1, at, &covered);
     if (n == 0) return 0.0;
+    if (covered) {
+      const Vec3 g = e.city().gt(two[0]);
+      if (!o_.approach) return heading_to(q, g, nullptr);
+      const Vec3 a = in_approach_range(e, g, q) ? q : at[0];
+      return heading_to(q, g, &a);
+    }
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
     return frame_toward(e, two[0], n > 1 ? &next : nullptr);
   }
@@ -224,8 +252,7 @@ Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
   const double D = p_->city.area_m;
   auto radius = [&](double z) { return approach_radius(e, g, z); };
   const double dq = std::hypot(q.x - g.x, q.y - g.y);
-  const double rq = radius(q.z);
-  if (rq >= 0 && dq <= rq && e.city().los(q, g)) return q;
+  if (in_approach_range(e, g, q)) return q;
   // At most 2 altitudes x (1 + 16 + 32 + 1) candidates, with their score: the squared
   // distance to q, or with next the way q -> c -> next (3D, then horizontal).
   std::array<std::pair<double, Vec3>, 100> c;
@@ -379,6 +406,8 @@ class SpotTable {
     for (const Vec3& s : spots_[k]) best = std::min(best, dist(q, s));
     return best;
   }
+  // The spots of GT k (at least one).
+  const std::vector<Vec3>& spots(int k) const { return spots_[k]; }
   // Unique per build on this thread (>= 1): names the world the table was built for.
   std::uint64_t serial() const { return serial_; }
   double between(int i, int j) {
@@ -432,9 +461,155 @@ class SpotTable {
   std::vector<double> pair_;
 };
 
+// LearnerOptions::path_cover: the least 3D flight from the UAV through spots that together
+// serve every unserved GT. The pool is the spots (SpotTable) of the GTs of a set U, spot p
+// serving cov[p] (bits over U: in its approach range, with a micrometre of slack, and in
+// sight); h[S][p] is the least flight from spot p
+// that serves U \ S, S a set of GTs served, by dynamic programming over S from U down:
+// h[U][p] = 0, h[S][p] = min over q with cov[q] not in S of |p q| + h[S | cov[q]][q] (S | cov[q]
+// > S as a number, so it is done first). It does not depend on the UAV, and for a subset of U
+// (GTs served en route) the served bits are set, so a table serves a whole mission. Kept per
+// thread (a few, replaced round-robin), keyed by the spot table's serial (its world) and U.
+// Writes the unserved GTs in the order the tour first serves them (lower index first within
+// a spot) and, with at, each one's spot; returns their count (at most m), or 0 when some
+// unserved GT has no spot that serves it (then the caller's path applies).
+int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
+  struct Table {
+    std::uint64_t serial = 0;
+    std::vector<int> U;  // GT indices, bit i = U[i]
+    std::vector<Vec3> pool;
+    std::vector<unsigned> cov;
+    std::vector<float> h;  // h[S * P + p]
+    bool servable = false;
+  };
+  constexpr int kTables = 4;
+  thread_local std::array<Table, kTables> tables;
+  thread_local int replace = 0;
+  thread_local std::vector<int> unserved;
+  thread_local std::vector<float> d;
+  unserved.clear();
+  for (int k = 0; k < e.gt_count(); ++k)
+    if (!e.served(k)) unserved.push_back(k);
+  auto holds = [&](const Table& t) {
+    if (t.serial != spots.serial()) return false;
+    size_t at_u = 0;  // both ascending
+    for (int k : unserved) {
+      while (at_u < t.U.size() && t.U[at_u] < k) ++at_u;
+      if (at_u == t.U.size() || t.U[at_u] != k) return false;
+    }
+    return true;
+  };
+  Table* t = nullptr;
+  for (auto& c : tables)
+    if (holds(c)) {
+      t = &c;
+      break;
+    }
+  if (!t) {
+    t = &tables[replace];
+    replace = (replace + 1) % kTables;
+    t->serial = spots.serial();
+    t->U = unserved;
+    t->pool.clear();
+    t->cov.clear();
+    const int n = static_cast<int>(t->U.size());
+    for (int k : t->U)
+      for (const Vec3& s : spots.spots(k)) t->pool.push_back(s);
+    unsigned any = 0;
+    for (const Vec3& s : t->pool) {
+      unsigned c = 0;
+      for (int i = 0; i < n; ++i) {
+        // A spot on a ring at r is at r from its GT up to rounding: a micrometre of slack.
+        const Vec3 g = e.city().gt(t->U[i]);
+        const double r = approach_radius(e, g, s.z);
+        if (r >= 0 && std::hypot(s.x - g.x, s.y - g.y) <= r + 1e-6 && e.city().los(s, g))
+          c |= 1u << i;
+      }
+      t->cov.push_back(c);
+      any |= c;
+    }
+    const unsigned full = (1u << n) - 1;
+    t->servable = any == full;
+    const int P = static_cast<int>(t->pool.size());
+    if (t->servable) {
+      d.resize(static_cast<size_t>(P) * P);
+      for (int a = 0; a < P; ++a)
+        for (int b = 0; b < P; ++b) {
+          const Vec3 &x = t->pool[a], &y = t->pool[b];
+          d[static_cast<size_t>(a) * P + b] = static_cast<float>(std::sqrt(
+              (x.x - y.x) * (x.x - y.x) + (x.y - y.y) * (x.y - y.y) + (x.z - y.z) * (x.z - y.z)));
+        }
+      t->h.assign(static_cast<size_t>(full + 1) * P, std::numeric_limits<float>::infinity());
+      std::fill_n(t->h.begin() + static_cast<std::ptrdiff_t>(full) * P, P, 0.0f);
+      thread_local std::vector<int> next;
+      thread_local std::vector<float> tail;
+      for (unsigned S = full; S-- > 0;) {
+        // The spots that serve a GT not in S, and the rest of the tour from each.
+        next.clear();
+        tail.clear();
+        for (int q = 0; q < P; ++q)
+          if (t->cov[q] & ~S) {
+            next.push_back(q);
+            tail.push_back(t->h[static_cast<size_t>(S | t->cov[q]) * P + q]);
+          }
+        float* hs = &t->h[static_cast<size_t>(S) * P];
+        for (int p = 0; p < P; ++p) {
+          const float* dp = &d[static_cast<size_t>(p) * P];
+          float best = std::numeric_limits<float>::infinity();
+          for (size_t j = 0; j < next.size(); ++j) best = std::min(best, dp[next[j]] + tail[j]);
+          hs[p] = best;
+        }
+      }
+    }
+  }
+  if (!t->servable) return 0;
+  const int P = static_cast<int>(t->pool.size()), n = static_cast<int>(t->U.size());
+  const unsigned full = (1u << n) - 1;
+  unsigned S = 0;
+  for (int i = 0; i < n; ++i)
+    if (e.served(t->U[i])) S |= 1u << i;
+  Vec3 from = e.position();
+  int count = 0;
+  while (S != full && count < m) {
+    int pick = -1;
+    float best = std::numeric_limits<float>::infinity();
+    for (int q = 0; q < P; ++q) {
+      if (!(t->cov[q] & ~S)) continue;
+      const Vec3& y = t->pool[q];
+      const float v = static_cast<float>(std::sqrt((from.x - y.x) * (from.x - y.x) +
+                                                   (from.y - y.y) * (from.y - y.y) +
+                                                   (from.z - y.z) * (from.z - y.z))) +
+                      t->h[static_cast<size_t>(S | t->cov[q]) * P + q];
+      if (v < best) best = v, pick = q;
+    }
+    const unsigned fresh = t->cov[pick] & ~S;
+    for (int i = 0; i < n && count < m; ++i)
+      if (fresh >> i & 1u) {
+        if (at) at[count] = t->pool[pick];
+        out[count++] = t->U[i];
+      }
+    S |= fresh;
+    from = t->pool[pick];
+  }
+  return count;
+}
+
 }  // namespace
 
-int Learner::path_order(const env::Env& e, int* out, int m) const {
+std::vector<Vec3> Learner::spots(const env::Env& e, int k) const {
+  return SpotTable::of(e, *p_).spots(k);
+}
+
+int Learner::path_order(const env::Env& e, int* out, int m, Vec3* spot_of, bool* covered) const {
+  if (covered) *covered = false;
+  const int left = e.gt_count() - e.served_count();
+  if (o_.path_cover > 0 && left > 0 && left <= o_.path_cover && m > 0) {
+    const int c = cover_tour(e, SpotTable::of(e, *p_), out, m, spot_of);
+    if (c > 0) {
+      if (covered) *covered = true;
+      return c;
+    }
+  }
   // Node 0 is the UAV, node i >= 1 the GT idx[i - 1]; d the horizontal distance matrix.
   thread_local std::vector<int> idx, seq;
   thread_local std::vector<double> d;

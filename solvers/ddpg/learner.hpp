@@ -110,6 +110,25 @@ struct LearnerOptions {
   // 7, 4, 8: GT 7 is served from beside GT 9). false = off.
   bool path_spots = false;
   static constexpr int kMaxPathExact = 14;
+  // path: while at most this many GTs are unserved (and at least one), the path is a tour over
+  // spots instead of GTs: the least 3D flight from the UAV through a sequence of spots that
+  // together serve every unserved GT (each spot serves every unserved GT in whose approach
+  // range, r(z) of approach_point, it lies and which it sees on the city map; the spots are
+  // path_spots' fixed per-world set of every unserved GT), exact by dynamic programming over
+  // (GTs served, last spot). The GTs are listed in the order the tour first serves them (those
+  // one spot serves together, consecutively, lower index first), and with approach each listed
+  // GT's approach point is the spot that serves it (the UAV's own position when it is in the
+  // GT's approach range and sees it). Where one spot covers two GTs the tour serves them in one
+  // step, which an order of single GTs does not say (measured: issue 17's general actor served
+  // such pairs one by one at the paper's K = 10, and its path over GT positions ended at the
+  // far pair where ompl starts). The table (2^n P^2 operations, P <= 50 n spots) depends only
+  // on the unserved GTs, not on the UAV, and answers for every subset (a GT served en route is
+  // a served bit), so it is built once per mission, when path_cover GTs are left (per decision
+  // over whole flights in the paper's city, README: 0.2 to 0.4 ms at 10 GTs, 1 to 4 ms at 12,
+  // against 0.1 ms with path_exact alone). Takes precedence over path_exact and path_spots.
+  // 0 = off; at most kMaxPathCover.
+  int path_cover = 0;
+  static constexpr int kMaxPathCover = 12;
   // state=nearest: three more features per listed GT, the vector from the UAV to its approach
   // point (Learner::approach_point: the nearest of a few positions at the UAV's altitude or at
   // z_max, within the GT's line-of-sight wake range with kApproachMarginDb to spare, from which
@@ -201,7 +220,16 @@ class Learner {
   // With path_exact >= the unserved count (> 1): the shortest open path from the UAV over them
   // instead (ties: the lower GT index first at each place). Legs are horizontal distances
   // between the UAV and the GTs, or with path_spots the distances between their spots.
-  int path_order(const env::Env& e, int* out, int m) const;
+  // With path_cover >= the unserved count: the GTs in the order of the spot tour (see
+  // LearnerOptions::path_cover), and, when spot_of is given, spot_of[i] = the spot that serves
+  // out[i]. *covered (when given) says whether the spot tour made the order.
+  int path_order(const env::Env& e, int* out, int m, Vec3* spot_of = nullptr,
+                 bool* covered = nullptr) const;
+  // The fixed spots of GT k in e's world that path_spots and path_cover price and tour (at z_max
+  // and mid-altitude, the point above the GT and 8 at r / 2 and 16 at r around it, r the
+  // approach radius, inside the area and seeing the GT on the city map; the point above at
+  // z_max when none does).
+  std::vector<Vec3> spots(const env::Env& e, int k) const;
   // Phi(s) = -(U + d / (sqrt(2) D)): U the GTs still unserved, d the horizontal distance to
   // the nearest of them, sqrt(2) D the largest such distance; Phi = 0 once every GT is served.
   // Serving a GT raises Phi by 1 - (d' - d) / (sqrt(2) D) >= 0 even when the next nearest GT

@@ -163,6 +163,7 @@ const nlohmann::json& identity_defaults() {
                                    {"path", false},
                                    {"path_exact", 0},
                                    {"path_spots", false},
+                                   {"path_cover", 0},
                                    {"approach", false},
                                    {"lookahead", false}};
   return d;
@@ -350,6 +351,7 @@ nlohmann::json Trainer::identity() const {
   put_if("path", l.path);
   put_if("path_exact", l.path_exact);
   put_if("path_spots", l.path_spots);
+  put_if("path_cover", l.path_cover);
   put_if("approach", l.approach);
   put_if("lookahead", l.lookahead);
   put_if("action", to_string(l.action));

@@ -213,7 +213,7 @@ nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
 // "" when a file with this identity header holds a network of the state and action definition
 // that `mine` (a Trainer::identity()) asks for; else what differs (state, nearest, action,
 // state_dim, hidden), so that an actor of another definition is refused by name before its
-// bytes are read into a network of another shape. path_exact and path_spots are not
+// bytes are read into a network of another shape. path_exact, path_spots and path_cover are not
 // compared: they say how the same quantity (the open path's order) is computed, so an actor of
 // `path` may be flown with other values (README, issue 17: the S17 actors, trained with 2-opt
 // paths, fly faster with exact ones); a shipped general actor is still flown with its header's.
