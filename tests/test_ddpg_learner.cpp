@@ -614,8 +614,8 @@ TEST(Learner, PathCoverIsTheShortestTourOverSpotsThatServeEveryGt) {
   // Random layouts of 3 GTs (no buildings): the spot tour's length (UAV -> the distinct spots
   // of the listed GTs, in order) equals the least over every sequence of spots of the pool
   // (each GT's spots, Learner::spots) in which each spot serves a GT not served before, every
-  // listed GT is served by its spot, and with a GT served (read from the same table) the tour
-  // is the least over the GTs left.
+  // listed GT is served by its spot, and with a GT served the tour is the least over the GTs
+  // left and their spots (a table of its own: the answer does not depend on the tables before).
   const int n = 3;
   const auto p = los_only(n);
   const double range = channel::ChannelModel(p, city::City(1000.0, {}, {{500, 500}})).los_range_m() *
@@ -643,14 +643,20 @@ TEST(Learner, PathCoverIsTheShortestTourOverSpotsThatServeEveryGt) {
     const ddpg::Learner l(w.p, o);
     std::vector<Vec3> pool;
     std::vector<unsigned> cov;
-    for (int k = 0; k < n; ++k)
-      for (const Vec3& s : l.spots(e, k)) {
-        unsigned c = 0;
-        for (int j = 0; j < n; ++j)
-          if (serves(s, w.city.gt(j))) c |= 1u << j;
-        pool.push_back(s);
-        cov.push_back(c);
+    auto fill = [&](unsigned served) {
+      pool.clear();
+      cov.clear();
+      for (int k = 0; k < n; ++k) {
+        if (served >> k & 1u) continue;
+        for (const Vec3& s : l.spots(e, k)) {
+          unsigned c = 0;
+          for (int j = 0; j < n; ++j)
+            if (serves(s, w.city.gt(j))) c |= 1u << j;
+          pool.push_back(s);
+          cov.push_back(c);
+        }
       }
+    };
     // The least tour from `from` serving every GT not in S (depth at most n).
     std::function<double(const Vec3&, unsigned)> least = [&](const Vec3& from, unsigned S) {
       if (S == (1u << n) - 1) return 0.0;
@@ -681,10 +687,12 @@ TEST(Learner, PathCoverIsTheShortestTourOverSpotsThatServeEveryGt) {
       }
       return len;
     };
+    fill(0);
     EXPECT_NEAR(tour(0), least(q, 0), 1e-2) << trial;
     std::vector<unsigned char> served(n, 0);
     served[trial % n] = 1;
     e.reset({0, q, 1}, served, 0);
+    fill(1u << (trial % n));
     EXPECT_NEAR(tour(1u << (trial % n)), least(q, 1u << (trial % n)), 1e-2) << trial;
   }
   EXPECT_GT(joint, 0);

@@ -389,8 +389,11 @@ class SpotTable {
     // by the next world), then every GT.
     double fingerprint = 0;
     for (const auto& b : e.city().buildings()) fingerprint += b.x0 + 3 * b.y0 + 5 * b.x1 + 7 * b.y1 + 11 * b.h;
+    // Then what the spots' radii and altitudes depend on: the channel's LoS range and the
+    // flight band.
     key.assign({static_cast<double>(reinterpret_cast<std::uintptr_t>(&e.city())),
                 static_cast<double>(e.city().buildings().size()), fingerprint,
+                e.model().los_range_m(), p.uav.z_min_m, p.uav.z_max_m,
                 static_cast<double>(e.gt_count())});
     for (int k = 0; k < e.gt_count(); ++k) key.insert(key.end(), {e.city().gt(k).x, e.city().gt(k).y});
     for (auto& t : tables)
@@ -467,9 +470,12 @@ class SpotTable {
 // sight); h[S][p] is the least flight from spot p
 // that serves U \ S, S a set of GTs served, by dynamic programming over S from U down:
 // h[U][p] = 0, h[S][p] = min over q with cov[q] not in S of |p q| + h[S | cov[q]][q] (S | cov[q]
-// > S as a number, so it is done first). It does not depend on the UAV, and for a subset of U
-// (GTs served en route) the served bits are set, so a table serves a whole mission. Kept per
-// thread (a few, replaced round-robin), keyed by the spot table's serial (its world) and U.
+// > S as a number, so it is done first). It does not depend on the UAV, so one table serves
+// every step until a GT is served. A table is used only for exactly its U: a table of a larger
+// set would answer with the spots of GTs already served in its pool, so the tour would depend
+// on which missions ran before on the thread. Rebuilding at each service costs about twice
+// the first build (the sets halve). Kept per thread (a few, replaced round-robin), keyed by the
+// spot table's serial (its world) and U.
 // Writes the unserved GTs in the order the tour first serves them (lower index first within
 // a spot) and, with at, each one's spot; returns their count (at most m), or 0 when some
 // unserved GT has no spot that serves it (then the caller's path applies).
@@ -490,15 +496,7 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
   unserved.clear();
   for (int k = 0; k < e.gt_count(); ++k)
     if (!e.served(k)) unserved.push_back(k);
-  auto holds = [&](const Table& t) {
-    if (t.serial != spots.serial()) return false;
-    size_t at_u = 0;  // both ascending
-    for (int k : unserved) {
-      while (at_u < t.U.size() && t.U[at_u] < k) ++at_u;
-      if (at_u == t.U.size() || t.U[at_u] != k) return false;
-    }
-    return true;
-  };
+  auto holds = [&](const Table& t) { return t.serial == spots.serial() && t.U == unserved; };
   Table* t = nullptr;
   for (auto& c : tables)
     if (holds(c)) {
@@ -565,9 +563,7 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
   if (!t->servable) return 0;
   const int P = static_cast<int>(t->pool.size()), n = static_cast<int>(t->U.size());
   const unsigned full = (1u << n) - 1;
-  unsigned S = 0;
-  for (int i = 0; i < n; ++i)
-    if (e.served(t->U[i])) S |= 1u << i;
+  unsigned S = 0;  // the table's U is the unserved set
   Vec3 from = e.position();
   int count = 0;
   while (S != full && count < m) {
@@ -582,6 +578,7 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
                       t->h[static_cast<size_t>(S | t->cov[q]) * P + q];
       if (v < best) best = v, pick = q;
     }
+    if (pick < 0) break;  // not reached: every GT of U has a spot that serves it
     const unsigned fresh = t->cov[pick] & ~S;
     for (int i = 0; i < n && count < m; ++i)
       if (fresh >> i & 1u) {
