@@ -552,6 +552,8 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
           }
         float* hs = &t->h[static_cast<size_t>(S) * P];
         for (int p = 0; p < P; ++p) {
+          // h[S][p] is read only where S holds cov[p] (the tour left p with its GTs served).
+          if (t->cov[p] & ~S) continue;
           const float* dp = &d[static_cast<size_t>(p) * P];
           float best = std::numeric_limits<float>::infinity();
           for (size_t j = 0; j < next.size(); ++j) best = std::min(best, dp[next[j]] + tail[j]);
