@@ -473,8 +473,8 @@ class SpotTable {
 // > S as a number, so it is done first). It does not depend on the UAV, so one table serves
 // every step until a GT is served. A table is used only for exactly its U: a table of a larger
 // set would answer with the spots of GTs already served in its pool, so the tour would depend
-// on which missions ran before on the thread. Rebuilding at each service costs about twice
-// the first build (the sets halve). Kept per thread (a few, replaced round-robin), keyed by the
+// on which missions ran before on the thread; a table is rebuilt at each service instead.
+// Kept per thread (a few, replaced round-robin), keyed by the
 // spot table's serial (its world) and U.
 // Writes the unserved GTs in the order the tour first serves them (lower index first within
 // a spot) and, with at, each one's spot; returns their count (at most m), or 0 when some

@@ -122,11 +122,10 @@ struct LearnerOptions {
   // step, which an order of single GTs does not say (measured: issue 17's general actor served
   // such pairs one by one at the paper's K = 10, and its path over GT positions ended at the
   // far pair where ompl starts). The table (2^n P^2 operations, P <= 50 n spots) depends only
-  // on the unserved GTs, not on the UAV, so it is built when the set changes, about twice the
-  // cost of the first, at path_cover GTs left, per mission (per decision
-  // over whole flights in the paper's city, README: 0.2 to 0.4 ms at 10 GTs, 1 to 4 ms at 12,
-  // against 0.1 ms with path_exact alone). Takes precedence over path_exact and path_spots.
-  // 0 = off; at most kMaxPathCover.
+  // on the unserved GTs, not on the UAV, so it is built when the set changes (from path_cover
+  // GTs left: README, issue 17, P8, 17 to 34 ms per mission at path_cover = 10, against a few
+  // ms with path_exact alone). Takes precedence over path_exact and path_spots. 0 = off; at
+  // most kMaxPathCover.
   int path_cover = 0;
   static constexpr int kMaxPathCover = 12;
   // state=nearest: three more features per listed GT, the vector from the UAV to its approach
