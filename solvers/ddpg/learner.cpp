@@ -287,6 +287,21 @@ Vec3 Learner::approach_point(const env::Env& e, int k, const Vec3* next) const {
 
 namespace {
 
+// A per-thread cache of a few tables: the one `holds` accepts, else the next one round-robin
+// (*fresh = true: the caller fills it).
+template <class Table, size_t N, class Holds>
+Table& cached_table(std::array<Table, N>& tables, int& replace, const Holds& holds, bool* fresh) {
+  for (auto& c : tables)
+    if (holds(c)) {
+      *fresh = false;
+      return c;
+    }
+  Table& t = tables[replace];
+  replace = (replace + 1) % static_cast<int>(N);
+  *fresh = true;
+  return t;
+}
+
 // The shortest open path from node 0 over nodes 1..n of the distance D (Held-Karp), as
 // seq = 0, then the n nodes in order. h[S][j] (j in S, S a set of a table's GTs as bits) is the
 // shortest path that starts at j and visits all of S; it does not depend on node 0 (the UAV),
@@ -322,15 +337,9 @@ void exact_path(int n, const Dist& D, std::vector<int>& seq, const std::vector<d
     }
     return true;
   };
-  Table* t = nullptr;
-  for (auto& c : tables)
-    if (holds(c)) {
-      t = &c;
-      break;
-    }
-  if (!t) {
-    t = &tables[replace];
-    replace = (replace + 1) % kTables;
+  bool fresh = false;
+  Table* t = &cached_table(tables, replace, holds, &fresh);
+  if (fresh) {
     t->set_key.assign(key.begin() + 3, key.end());
     t->n = n;
     const size_t full = (size_t{1} << n) - 1;
@@ -497,15 +506,9 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
   for (int k = 0; k < e.gt_count(); ++k)
     if (!e.served(k)) unserved.push_back(k);
   auto holds = [&](const Table& t) { return t.serial == spots.serial() && t.U == unserved; };
-  Table* t = nullptr;
-  for (auto& c : tables)
-    if (holds(c)) {
-      t = &c;
-      break;
-    }
-  if (!t) {
-    t = &tables[replace];
-    replace = (replace + 1) % kTables;
+  bool fresh = false;
+  Table* t = &cached_table(tables, replace, holds, &fresh);
+  if (fresh) {
     t->serial = spots.serial();
     t->U = unserved;
     t->pool.clear();
