@@ -65,11 +65,18 @@ bool LearnerOptions::is_valid(std::string* error) const {
 
 namespace {
 double approach_radius(const env::Env& e, const Vec3& g, double z);
-// Whether q is in GT g's approach range (within approach_radius at q.z) and sees it on the city
-// map: approach_point's rule for q itself, and path_cover's for a spot that serves the GT.
-bool in_approach_range(const env::Env& e, const Vec3& g, const Vec3& q) {
+// Whether q is in GT g's approach range (within approach_radius at q.z, plus slack metres) and
+// sees it on the city map: approach_point's rule for q itself, and path_cover's for a spot that
+// serves the GT (with a micrometre of slack: a spot on a ring at r is at r from its GT only up
+// to rounding).
+bool in_approach_range(const env::Env& e, const Vec3& g, const Vec3& q, double slack = 0) {
   const double r = approach_radius(e, g, q.z);
-  return r >= 0 && std::hypot(q.x - g.x, q.y - g.y) <= r && e.city().los(q, g);
+  return r >= 0 && std::hypot(q.x - g.x, q.y - g.y) <= r + slack && e.city().los(q, g);
+}
+// path_cover's approach point of GT g, served from spot: the UAV's own position q once it is in
+// g's approach range (approach_point's rule), else the spot.
+Vec3 cover_approach(const env::Env& e, const Vec3& g, const Vec3& q, const Vec3& spot) {
+  return in_approach_range(e, g, q) ? q : spot;
 }
 }  // namespace
 
@@ -155,9 +162,8 @@ void Learner::observe(const env::Env& e, float* out) const {
   std::array<Vec3, LearnerOptions::kMaxNearest> ap;
   if (o_.approach)
     for (int i = 0; i < found; ++i)
-      ap[i] = !covered ? approach_point(e, best[i].second, next_of(i))
-              : in_approach_range(e, listed[i], q) ? q
-                                                   : cover_at[i];
+      ap[i] = covered ? cover_approach(e, listed[i], q, cover_at[i])
+                      : approach_point(e, best[i].second, next_of(i));
   double alpha = 0, ca = 1, sa = 0;
   if (o_.rotate && found > 0) {
     alpha = heading_to(q, listed[0], o_.approach ? &ap[0] : nullptr);
@@ -216,7 +222,7 @@ double Learner::frame_angle(const env::Env& e) const {
     if (covered) {
       const Vec3 g = e.city().gt(two[0]);
       if (!o_.approach) return heading_to(q, g, nullptr);
-      const Vec3 a = in_approach_range(e, g, q) ? q : at[0];
+      const Vec3 a = cover_approach(e, g, q, at[0]);
       return heading_to(q, g, &a);
     }
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
@@ -519,13 +525,8 @@ int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
     unsigned any = 0;
     for (const Vec3& s : t->pool) {
       unsigned c = 0;
-      for (int i = 0; i < n; ++i) {
-        // A spot on a ring at r is at r from its GT up to rounding: a micrometre of slack.
-        const Vec3 g = e.city().gt(t->U[i]);
-        const double r = approach_radius(e, g, s.z);
-        if (r >= 0 && std::hypot(s.x - g.x, s.y - g.y) <= r + 1e-6 && e.city().los(s, g))
-          c |= 1u << i;
-      }
+      for (int i = 0; i < n; ++i)
+        if (in_approach_range(e, e.city().gt(t->U[i]), s, 1e-6)) c |= 1u << i;
       t->cov.push_back(c);
       any |= c;
     }
