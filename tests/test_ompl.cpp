@@ -314,7 +314,7 @@ TEST(OmplSolver, LandingFlownKeepsTheFasterOfTheRoutesWithAndWithoutLandingPoint
   const env::World w(p);
   std::vector<std::unique_ptr<Solver>> s;
   for (const char* v : {"false", "true", "flown"}) {
-    s.push_back(registry().create({"ompl", {{"landing", v}}}));
+    s.push_back(registry().create({"ompl", {{"landing", v}, {"rollout", "false"}}}));
     s.back()->prepare(w, Budget());
   }
   EXPECT_THROW(registry().create({"ompl", {{"landing", "sometimes"}}}), OptionError);
@@ -334,6 +334,49 @@ TEST(OmplSolver, LandingFlownKeepsTheFasterOfTheRoutesWithAndWithoutLandingPoint
   }
   EXPECT_GT(differ, 0);
   EXPECT_GT(landed_faster, 0);
+}
+
+TEST(OmplSolver, RolloutKeepsAnImprovedRouteOnlyWhenItFliesFaster) {
+  // rollout (plan/rollout.hpp) replaces the route when its flights are faster: in the los_only
+  // mode its los_only flight, which is then the mission, so no run is slower than with
+  // rollout=false and some are faster; with rician fading it is judged by the mean of sampled
+  // fading flights, recorded in the run's info.
+  EXPECT_THROW(registry().create({"ompl", {{"rollout", "sometimes"}}}), OptionError);
+  EXPECT_THROW(registry().create({"ompl", {{"rollout_margin_db", "-1"}}}), OptionError);
+  for (auto fading : {scenario::Fading::kLosOnly, scenario::Fading::kRician}) {
+    auto p = scenario::load_scenario("");
+    p.gts.count = 10;
+    p.channel.fading = fading;
+    const env::World w(p);
+    auto on = registry().create({"ompl", {}}), off = registry().create({"ompl", {{"rollout", "false"}}});
+    on->prepare(w, Budget());
+    off->prepare(w, Budget());
+    env::Env e(w.params, w.city, w.model);
+    int kept = 0, faster = 0;
+    for (int r = 0; r < 6; ++r) {
+      const auto real = env::make_realization(p, w.city, r);
+      const auto ep = on->episode(w, real);
+      const auto& ro = ep.info["rollout"];
+      ASSERT_TRUE(ro.is_object()) << r;
+      const bool rician = fading == scenario::Fading::kRician;
+      const char* a = rician ? "mean_improved_s" : "los_improved_s";
+      const char* b = rician ? "mean_route_s" : "los_route_s";
+      if (ro["kept"].get<bool>()) {
+        ++kept;
+        EXPECT_LT(ro[a].get<double>(), ro[b].get<double>()) << r;
+      }
+      const auto m = env::rollout(e, real, ep.policy).metrics;
+      ASSERT_TRUE(m.success) << r;
+      if (!rician) {
+        const auto m_off = env::rollout(e, real, off->episode(w, real).policy).metrics;
+        EXPECT_LE(m.mission_time_s, m_off.mission_time_s + 1e-9) << r;
+        EXPECT_NEAR(m.mission_time_s, ro["kept"].get<bool>() ? ro[a].get<double>() : ro[b].get<double>(), 1e-6);
+        faster += m.mission_time_s < m_off.mission_time_s - 1e-9;
+      }
+    }
+    EXPECT_GT(kept, 0) << static_cast<int>(fading);
+    if (fading == scenario::Fading::kLosOnly) EXPECT_GT(faster, 0);
+  }
 }
 
 TEST(OmplRefined, NeverSlowerThanOmplAndFasterThanAcoInLosOnly) {

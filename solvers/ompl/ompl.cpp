@@ -50,6 +50,7 @@
 #include "tdctm/plan/follower.hpp"
 #include "tdctm/plan/hover.hpp"
 #include "tdctm/plan/obstacles.hpp"
+#include "tdctm/plan/rollout.hpp"
 #include "tdctm/util/rng.hpp"
 
 namespace tdctm::harness {
@@ -149,6 +150,16 @@ struct OmplOptions {
   // Flights of each route sampled in the channel's fading model to choose between the current
   // route and the replanned one (the lower mean wins); 0 = compare their los_only flights.
   int replan_samples = 64;
+  // Rollout improvement of the route flown (plan/rollout.hpp), at the start and at each replan,
+  // where no building reaches the flight band, for the time objective, while at most
+  // rollout_max_gts GTs are unserved: "fading" (the default) keeps the improved route when its
+  // mean time over replan_samples fading flights is no higher than the route's (with los_only
+  // fading: when its flight is faster); "los" when its los_only flight is faster; "false"
+  // never. Its model wakes a GT only rollout_margin_db above rho_th. Measured in README (issue
+  // 13, session 17): paper's city K = 10 over 100 realizations -0.43 +- 0.15 s.
+  std::string rollout = "fading";
+  double rollout_margin_db = 0.5;
+  int rollout_max_gts = 12;
 
   // Every field against its range, naming the field (the OptionSet checks the same ranges for
   // values set by name; this also covers a struct filled in code).
@@ -177,8 +188,12 @@ struct OmplOptions {
           range("goal_samples", goal_samples, 1, 100000), range("range_m", range_m, 0, 1e5),
           range("visible_tries", visible_tries, 0, 1000000),
           range("replan_ils", replan_ils, 0, 1000000),
-          range("replan_samples", replan_samples, 0, 100000)})
+          range("replan_samples", replan_samples, 0, 100000),
+          range("rollout_margin_db", rollout_margin_db, 0, 30),
+          range("rollout_max_gts", rollout_max_gts, 0, 100000)})
       if (!e.empty()) return e;
+    if (rollout != "false" && rollout != "los" && rollout != "fading")
+      return "ompl option rollout = " + rollout + ": allowed: false, los, fading";
     if (deep_margin_db > 0 && deep_margin_db <= snr_margin_db)
       return "ompl option deep_margin_db = " + std::to_string(deep_margin_db) +
              " must exceed snr_margin_db = " + std::to_string(snr_margin_db) +
@@ -321,6 +336,13 @@ class Ompl final : public Solver {
     set_.add("replan_ils", &o.replan_ils, 0, 1000000, "perturbations of each replan's hover plan");
     set_.add("replan_samples", &o.replan_samples, 0, 100000,
              "fading samples of the current and the replanned route (0 = los_only flights)");
+    set_.add("rollout", &o.rollout, {"false", "los", "fading"},
+             "rollout improvement of the route at the start and each replan: kept when its "
+             "fading flights (fading) or its los_only flight (los) are faster; false = off");
+    set_.add("rollout_margin_db", &o.rollout_margin_db, 0, 30,
+             "rollout: its model wakes a GT only this far above rho_th, dB");
+    set_.add("rollout_max_gts", &o.rollout_max_gts, 0, 100000,
+             "rollout: only while at most this many GTs are unserved");
     set_.add("refine", &o.refine, {"none", "ipopt", "nlopt", "nlopt_cobyla", "ceres"},
              "refine the hover points with this backend before planning the legs");
   }
@@ -461,6 +483,14 @@ class Ompl final : public Solver {
                              flown(alt.sim) <= flown(best.sim);
       if (refined_info["kept"].get<bool>()) best = std::move(alt);
     }
+    nlohmann::json rolled = nullptr;
+    {
+      const std::uint64_t seed = util::hash_draw(0x7011, std::bit_cast<std::uint64_t>(r.start.x),
+                                                 std::bit_cast<std::uint64_t>(r.start.y),
+                                                 std::bit_cast<std::uint64_t>(r.start.z));
+      if (auto alt = rolled_out(w, from0, best.route, best.sim, seed, &rolled))
+        best.route = std::move(alt->route), best.sim = std::move(alt->sim);
+    }
     auto& route = best.route;
     const auto& legs = best.legs;
     const int replanned = best.replanned;
@@ -486,6 +516,7 @@ class Ompl final : public Solver {
                {"refine", refined_info},
                {"search_check", searched},
                {"fading_choice", chosen},
+               {"rollout", rolled},
                {"hover_plan_s", hover_plan_s},
                {"legs", jl},
                {"ompl_legs", ompl_legs},
@@ -837,6 +868,8 @@ class Ompl final : public Solver {
             old = std::move(fresh.sim);
           }
         }
+        if (auto alt = rolled_out(w, from, rest, old, seed ^ 0x7011, nullptr))
+          rest = std::move(alt->route), old = std::move(alt->sim);
         st->route = std::move(rest);
         st->next = 0;
         st->predicted = std::move(old.served_by_step);
@@ -846,6 +879,45 @@ class Ompl final : public Solver {
       }
       return st->follow(e);
     };
+  }
+
+  // OmplOptions::rollout: the route improved by rollout (plan/rollout.hpp) from `from`, with
+  // its los_only flight, if it applies there and is kept (compared with the route's `sim`;
+  // fading flights seeded from `seed`); else nothing. info (if given) receives what it did.
+  struct Rolled {
+    plan::Route route;
+    plan::LosFlight sim;
+  };
+  std::optional<Rolled> rolled_out(const env::World& w, const plan::LosStart& from,
+                                   const plan::Route& route, const plan::LosFlight& sim,
+                                   std::uint64_t seed, nlohmann::json* info) const {
+    if (o_.rollout == "false" || !obs_->empty() || o_.objective != "time") return std::nullopt;
+    int unserved = w.city.gt_count();
+    for (char c : from.served) unserved -= c != 0;
+    if (unserved > o_.rollout_max_gts) return std::nullopt;
+    const double cruise = hover_->cruise_mps();
+    plan::RolloutOptions ro;
+    ro.wake_margin_db = o_.rollout_margin_db;
+    plan::RolloutStats rs;
+    Rolled alt{plan::rollout_route(w, from, route, ro, cruise, &rs), {}};
+    alt.sim = plan::fly_los_only(w, from, alt.route, -1, cruise);
+    // No move changed: the same flight.
+    bool keep = rs.changed > 0 && alt.sim.served_count >= sim.served_count;
+    const bool fading = o_.rollout == "fading" && o_.replan_samples > 0 &&
+                        w.params.channel.fading == scenario::Fading::kRician;
+    double mean_alt = alt.sim.mission_time_s, mean_route = sim.mission_time_s;
+    if (keep && fading) {
+      mean_alt = plan::mean_flight(w, from, alt.route, o_.replan_samples, seed, cruise).time_s;
+      mean_route = plan::mean_flight(w, from, route, o_.replan_samples, seed, cruise).time_s;
+    }
+    keep = keep && mean_alt < mean_route - 1e-9;
+    if (info)
+      *info = {{"changed_steps", rs.changed}, {"steps", rs.steps}, {"plays", rs.plays},
+               {"model_route_s", rs.base_s}, {"model_improved_s", rs.improved_s},
+               {fading ? "mean_route_s" : "los_route_s", mean_route},
+               {fading ? "mean_improved_s" : "los_improved_s", mean_alt}, {"kept", keep}};
+    if (!keep) return std::nullopt;
+    return alt;
   }
 
   Leg plan_leg(const env::World& w, const Vec3& from, const std::vector<int>& gts,
