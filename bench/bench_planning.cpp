@@ -5,7 +5,9 @@
 // (flight / v_max + hover, s) is reported as a counter, so speed and quality read side by side.
 // BM_OmplMission: the whole `ompl` solver per realization in the rician mode (its plan, the
 // route, and the rollout with the replans made during the flight), with and without replanning:
-// all the planning a realization costs, and the mission time it buys.
+// all the planning a realization costs, and the mission time it buys (rollout on and off).
+// BM_Rollout: plan/rollout.hpp on the search's route from the start (the ompl solver's margin,
+// 0.5 dB), with the los_only flight before and after as counters.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -16,6 +18,7 @@
 #include "tdctm/harness/solver.hpp"
 #include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/hover.hpp"
+#include "tdctm/plan/rollout.hpp"
 #include "tdctm/scenario/load.hpp"
 
 namespace {
@@ -91,9 +94,40 @@ void BM_LowerBound(benchmark::State& state) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
-void BM_OmplMission(benchmark::State& state, bool replan) {
+void BM_Rollout(benchmark::State& state) {
   auto& s = setup(static_cast<int>(state.range(0)));
-  auto ompl = harness::registry().create({"ompl", {{"replan", replan ? "true" : "false"}}});
+  std::vector<plan::Route> routes;
+  std::vector<Vec3> starts;
+  double before = 0, after = 0;
+  for (int r = 0; r < kRealizations; ++r) {
+    starts.push_back(env::make_realization(s.p, s.w->city, r).start);
+    plan::Route route;
+    for (const auto& h : s.hp->plan(starts.back()).points) route.push_back({h.position, h.gts});
+    before += plan::fly_los_only(*s.w, starts.back(), route).mission_time_s / kRealizations;
+    routes.push_back(std::move(route));
+  }
+  plan::RolloutOptions ro;
+  ro.wake_margin_db = 0.5;
+  for (auto _ : state) {
+    after = 0;
+    for (int r = 0; r < kRealizations; ++r) {
+      const auto out = plan::rollout_route(*s.w, plan::LosStart{starts[r], {}, 0}, routes[r], ro);
+      state.PauseTiming();
+      after += plan::fly_los_only(*s.w, starts[r], out).mission_time_s / kRealizations;
+      state.ResumeTiming();
+    }
+  }
+  state.counters["flown_before_s"] = before;
+  state.counters["flown_after_s"] = after;
+  state.counters["s_per_realization"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kRealizations),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_OmplMission(benchmark::State& state, bool replan, bool rollout) {
+  auto& s = setup(static_cast<int>(state.range(0)));
+  auto ompl = harness::registry().create(
+      {"ompl", {{"replan", replan ? "true" : "false"}, {"rollout", rollout ? "fading" : "false"}}});
   ompl->prepare(*s.w, harness::Budget());
   env::Env e(s.w->params, s.w->city, s.w->model);
   double t = 0;
@@ -116,8 +150,10 @@ void BM_OmplMission(benchmark::State& state, bool replan) {
 BENCHMARK_CAPTURE(BM_HoverPlan, search_exact, -1, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_HoverPlan, search, -1, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OmplMission, replan, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OmplMission, no_replan, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplMission, replan, true, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplMission, replan_no_rollout, true, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplMission, no_replan, false, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Rollout)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LowerBound)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
