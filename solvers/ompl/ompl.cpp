@@ -159,7 +159,7 @@ struct OmplOptions {
   // 13, session 17): paper's city K = 10 over 100 realizations -0.43 +- 0.15 s.
   std::string rollout = "fading";
   double rollout_margin_db = 0.5;
-  int rollout_max_gts = 12;
+  int rollout_max_gts = 20;
 
   // Every field against its range, naming the field (the OptionSet checks the same ranges for
   // values set by name; this also covers a struct filled in code).
