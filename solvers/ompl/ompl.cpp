@@ -21,8 +21,10 @@
 // skippable only if every segment the follower might fly from its incoming segment (and its
 // fallbacks) to the next leg's first point is clear; otherwise it is always flown, and its
 // fallbacks return to it before the next leg. Every segment of the route clears the buildings
-// by margin_m (but for a first hop out of that margin when the start lies within it). The hover
-// plan, the legs, the route and the los_only prediction go into Episode::info.
+// by margin_m (but for a first hop out of that margin when the start lies within it). Where no
+// building reaches the flight band, the route is then improved step by step by rollout
+// (plan/rollout.hpp; OmplOptions::rollout), at the start and at each replan. The hover plan, the
+// legs, the route and the los_only prediction go into Episode::info.
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
