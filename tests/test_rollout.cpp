@@ -20,8 +20,7 @@ scenario::Params params(int K, scenario::Fading fading = scenario::Fading::kLosO
   return p;
 }
 
-// The hover plan's route with a fallback per point (the point again, tagged): what the ompl
-// solver's routes look like to the rollout.
+// The hover plan's route: one waypoint per point, tagged with its GTs.
 Route route_of(const HoverPlan& plan) {
   Route r;
   for (const auto& h : plan.points) r.push_back({h.position, h.gts});

@@ -155,7 +155,7 @@ struct OmplOptions {
   // Rollout improvement of the route flown (plan/rollout.hpp), at the start and at each replan,
   // where no building reaches the flight band, for the time objective, while at most
   // rollout_max_gts GTs are unserved: "fading" (the default) keeps the improved route when its
-  // mean time over replan_samples fading flights is no higher than the route's (with los_only
+  // mean time over replan_samples fading flights is lower than the route's (with los_only
   // fading: when its flight is faster); "los" when its los_only flight is faster; "false"
   // never. Its model wakes a GT only rollout_margin_db above rho_th. Measured in README (issue
   // 13, session 17): paper's city K = 10 over 100 realizations -0.43 +- 0.15 s.
@@ -825,13 +825,7 @@ class Ompl final : public Solver {
     return [this, &w, st, cruise, energy](const env::Env& e) -> env::Action {
       const Vec3 q = e.position();
       auto& r = st->route;
-      while (st->next < r.size()) {
-        const auto& wp = r[st->next];
-        const bool all = !wp.gts.empty() && std::all_of(wp.gts.begin(), wp.gts.end(),
-                                                        [&](int k) { return e.served(k); });
-        if (!all && dist(q, wp.position) >= 1e-6) break;
-        ++st->next;
-      }
+      st->next = plan::next_waypoint(e, r, st->next);
       const int i = e.step_index() - st->base;
       const bool deviated =
           i > 0 && (i > static_cast<int>(st->predicted.size()) ||
@@ -901,9 +895,9 @@ class Ompl final : public Solver {
     plan::RolloutOptions ro;
     ro.wake_margin_db = o_.rollout_margin_db;
     plan::RolloutStats rs;
-    Rolled alt{plan::rollout_route(w, from, route, ro, cruise, &rs), {}};
-    alt.sim = plan::fly_los_only(w, from, alt.route, -1, cruise);
-    // No move changed: the same flight.
+    Rolled alt{plan::rollout_route(w, from, route, ro, cruise, &rs), sim};
+    // No move changed: the model's flight is the route's own, and the route stays.
+    if (rs.changed > 0) alt.sim = plan::fly_los_only(w, from, alt.route, -1, cruise);
     bool keep = rs.changed > 0 && alt.sim.served_count >= sim.served_count;
     const bool fading = o_.rollout == "fading" && o_.replan_samples > 0 &&
                         w.params.channel.fading == scenario::Fading::kRician;

@@ -100,6 +100,18 @@ env::Action step_for(FollowerState& st, const env::Env& e, const Vec3& q, const 
 }
 }  // namespace
 
+size_t next_waypoint(const env::Env& e, const Route& route, size_t next) {
+  const Vec3 q = e.position();
+  while (next < route.size()) {
+    const auto& w = route[next];
+    const bool all_served =
+        !w.gts.empty() && std::all_of(w.gts.begin(), w.gts.end(), [&](int k) { return e.served(k); });
+    if (!all_served && dist(q, w.position) >= 1e-6) break;
+    ++next;
+  }
+  return next;
+}
+
 env::Policy follow_route(Route route, double tail_altitude_m, double cruise_mps) {
   auto st = std::make_shared<FollowerState>();
   st->route = std::move(route);
@@ -107,16 +119,7 @@ env::Policy follow_route(Route route, double tail_altitude_m, double cruise_mps)
   return [st, tail_altitude_m](const env::Env& e) -> env::Action {
     const Vec3 q = e.position();
     auto& r = st->route;
-    while (st->next < r.size()) {
-      const auto& w = r[st->next];
-      const bool all_served =
-          !w.gts.empty() && std::all_of(w.gts.begin(), w.gts.end(), [&](int k) { return e.served(k); });
-      if (all_served || dist(q, w.position) < 1e-6) {
-        ++st->next;
-        continue;
-      }
-      break;
-    }
+    st->next = next_waypoint(e, r, st->next);
     if (st->next < r.size())
       return step_for(*st, e, q, r[st->next].position, static_cast<long long>(st->next));
     // Route done: the nearest unserved GT, at the tail altitude (or the current one).

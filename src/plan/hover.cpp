@@ -1048,16 +1048,7 @@ LosFlight fly_los_only(const env::World& w, const LosStart& from, const Route& r
   LosFlight out;
   while (!e.done()) {
     if (stop_after >= 0) {
-      const Vec3 q = e.position();
-      while (next < route.size()) {
-        const auto& wp = route[next];
-        const bool all = !wp.gts.empty() && std::all_of(wp.gts.begin(), wp.gts.end(),
-                                                        [&](int k) { return e.served(k); });
-        if (all || dist(q, wp.position) < 1e-6)
-          ++next;
-        else
-          break;
-      }
+      next = next_waypoint(e, route, next);
       if (next > static_cast<size_t>(stop_after)) {
         out.stopped = true;
         break;

@@ -12,20 +12,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// The follower's waypoint index after its skip rule at e's state: waypoints whose GTs are all
-// served, or where the UAV is, are passed (follow_route's rule).
-size_t advance(const env::Env& e, const Route& route, size_t next) {
-  const Vec3 q = e.position();
-  while (next < route.size()) {
-    const auto& wp = route[next];
-    const bool all = !wp.gts.empty() && std::all_of(wp.gts.begin(), wp.gts.end(),
-                                                    [&](int k) { return e.served(k); });
-    if (!all && dist(q, wp.position) >= 1e-6) break;
-    ++next;
-  }
-  return next;
-}
-
 env::Policy base_policy(const Route& route, size_t next, double cruise) {
   return follow_route(Route(route.begin() + static_cast<std::ptrdiff_t>(next), route.end()),
                       std::numeric_limits<double>::quiet_NaN(), cruise);
@@ -110,8 +96,12 @@ Route rollout_route(const env::World& w, const LosStart& from, const Route& rout
   }
 
   std::vector<Vec3> flown;
-  std::vector<std::vector<char>> served_by;  // the GTs served after each step
-  size_t next = advance(e, route, 0);
+  // The step (index into flown) after which each GT is served: 0 if served before `from`, the
+  // largest size_t while not yet.
+  std::vector<size_t> served_at(K, 0);
+  for (int k = 0; k < K; ++k)
+    if (!e.served(k)) served_at[k] = std::numeric_limits<size_t>::max();
+  size_t next = next_waypoint(e, route, 0);
   while (!e.done()) {
     const auto cands = candidates(e, base_policy(route, next, cruise)(e), o, cruise);
     int best = 0, best_served = -1;
@@ -120,7 +110,7 @@ Route rollout_route(const env::World& w, const LosStart& from, const Route& rout
       env::Env x = e;
       x.step(cands[c]);
       ++st.plays;
-      if (!play(x, advance(x, route, next), best_served, best_time)) continue;
+      if (!play(x, next_waypoint(x, route, next), best_served, best_time)) continue;
       const double t = x.metrics().mission_time_s;
       if (x.served_count() > best_served ||
           (x.served_count() == best_served && t < best_time - 1e-9))
@@ -130,9 +120,10 @@ Route rollout_route(const env::World& w, const LosStart& from, const Route& rout
     st.changed += best != 0;
     e.step(cands[best]);
     flown.push_back(e.position());
-    served_by.emplace_back(K);
-    for (int k = 0; k < K; ++k) served_by.back()[k] = e.served(k);
-    next = advance(e, route, next);
+    for (int k = 0; k < K; ++k)
+      if (e.served(k) && served_at[k] == std::numeric_limits<size_t>::max())
+        served_at[k] = flown.size() - 1;
+    next = next_waypoint(e, route, next);
   }
   st.improved_s = e.metrics().mission_time_s;
 
@@ -142,9 +133,7 @@ Route rollout_route(const env::World& w, const LosStart& from, const Route& rout
     const auto& g = route[i].gts;
     if (g.empty()) continue;
     size_t s = 0;
-    while (s < flown.size() &&
-           !std::all_of(g.begin(), g.end(), [&](int k) { return served_by[s][k] != 0; }))
-      ++s;
+    for (int k : g) s = std::max(s, std::min(served_at[k], flown.size()));
     after.emplace(s, i);
   }
   Route out;

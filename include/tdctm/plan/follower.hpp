@@ -26,6 +26,11 @@ Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a);
 env::Action step_toward(const env::Env& e, const Vec3& q, Vec3 target,
                         double cruise_mps = std::numeric_limits<double>::quiet_NaN());
 
+// The follower's skip rule: from waypoint index `next`, the index of the first waypoint it still
+// flies to at e's state (waypoints whose GTs are all served, or where the UAV is, are passed).
+// Planners that mirror the follower's progress call this too.
+size_t next_waypoint(const env::Env& e, const Route& route, size_t next);
+
 // A policy that flies `route` in order (skipping waypoints whose GTs are all served), then,
 // while GTs remain unserved, flies toward the point above the nearest unserved GT, at
 // tail_altitude_m (NaN: the current altitude). Each returned policy has its own progress
