@@ -1,4 +1,4 @@
-// The general actor's state (issue 17): Learner::observe with the shipped recipe's options
+// The general actor's state: Learner::observe with the shipped recipe's options
 // (state=nearest, 8 listed, rotate, path, approach, lookahead) in the paper's city, with the
 // open path of nearest neighbour + 2-opt (path_exact = 0) or exact while at most 14 GTs are
 // unserved (path_exact = 14), and with that, the spot tour while at most 10 are (path_cover =

@@ -543,7 +543,7 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
 
 PYBIND11_MODULE(tdctm, m) {
   m.doc() = "tdctm: 3D trajectory design of a multi-antenna UAV serving ground terminals "
-            "(the environment of SPEC.md; Gymnasium-style, without gymnasium)";
+            "(the environment of docs/model.md; Gymnasium-style, without gymnasium)";
   py::class_<PyEnv>(m, "Env")
       .def(py::init<std::optional<std::string>, std::optional<std::string>, py::dict, std::string>(),
            py::arg("scenario") = py::none(), py::arg("preset") = py::none(),

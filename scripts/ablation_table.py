@@ -34,7 +34,7 @@ def full_from_results(k):
 def main():
     d = sys.argv[1]
     rows = list(csv.DictReader(open(os.path.join(d, "log.csv"))))
-    L = ["# DDPG ablation (issue 12)\n",
+    L = ["# DDPG ablation\n",
          "Written by `scripts/ablation` (through `scripts/ablation_table.py`); do not edit by hand.\n",
          "Each row trains the default profile (`ddpg`, options in `tdctm solvers`), or the same "
          "with one of its changes beyond the paper taken back to the paper's value (`state=paper` "

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Throughput of tdctm.VecEnv against the C++ environment (issue 14).
+"""Throughput of tdctm.VecEnv against the C++ environment.
 
 VecEnv(64) at K = 40 (paper's city, rician), random actions as bench_env's wander (speed 10-20
 m/s, pitch 1.2-1.9 rad), stepped for --seconds; prints environment steps per second (all 64

@@ -1,5 +1,5 @@
 #!/bin/bash
-# A Slurm batch script for a sweep over nodes (issue 15; an example, not run on this machine).
+# A Slurm batch script for a sweep over nodes (an example, not run on this machine).
 # Every rank is one tdctm process; ranks share the work units of `compare` (trainings and
 # plannings, then runs) dynamically, and rank 0 writes the output folder. The output folder and
 # DDPG's cache (out/cache by default) must be on a file system every node sees.

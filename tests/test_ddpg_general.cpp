@@ -1,4 +1,4 @@
-// One DDPG policy over a class of worlds (issue 17): the ranges and their check, a training
+// One DDPG policy over a class of worlds: the ranges and their check, a training
 // that draws a fresh world per episode (reproducibly, never a world a scenario names), and the
 // general actor used for a scenario inside its ranges and refused outside them.
 #include <gtest/gtest.h>
@@ -242,10 +242,11 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
 }
 
 // A shipped general actor trained with rotate = true, path = true (path_exact = 4, path_cover = 3) and
-// stay_inside = true is found for an
-// unseen world by the plain solver (whose own options are off) and flown with its own state and
+// stay_inside = true is found for an unseen world by ddpg+path (not by ddpg, whose network
+// decides alone: it refuses the file by name, naming ddpg+path) and flown with its own state and
 // action map: every action of the solver's policy is that map of the actor's output for that
-// state (two floats longer than the plain one), and it differs from the plain map.
+// state (two floats longer than the plain one), and it differs from the plain map. The options
+// it records are the definition flown: the header's.
 TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   const auto dir = test::temp_dir();
   const env::World w(small());
@@ -263,13 +264,42 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   auto p = small();
   p.gts.seed = 777;
   const env::World unseen(p);
+  // ddpg does not take it: with no training option it would train (here: one episode), and
+  // asked for by name it refuses it before any run.
+  const auto file = models + "/general-" + scenario::world_class_hash(w.params) + "-0123abcd.actor";
+  {
+    auto plain = harness::registry().create(
+        {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}, {"episodes", "1"}}});
+    EXPECT_EQ(plain->prepare(unseen, harness::Budget()).message.find("shipped"), std::string::npos);
+    auto named = harness::registry().create(
+        {"ddpg", {{"checkpoint", file}, {"cache_dir", ""}, {"progress", "false"}}});
+    const auto why = named->preflight(unseen);
+    EXPECT_NE(why.find("path=true"), std::string::npos) << why;
+    EXPECT_NE(why.find("fly it with solver ddpg+path"), std::string::npos) << why;
+    EXPECT_THROW(harness::registry().create({"ddpg", {{"path", "true"}}}), harness::OptionError);
+  }
   auto s = harness::registry().create(
-      {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
+      {"ddpg+path",
+       {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}, {"path_exact", "4"},
+        {"path_cover", "3"}}});
   const auto sum = s->prepare(unseen, harness::Budget());
   EXPECT_EQ(sum.iterations, 0);
-  EXPECT_NE(sum.message.find("flown with its own rotate=true, path=true, path_exact=4, path_cover=3, stay_inside=true"),
+  EXPECT_NE(sum.message.find("flown with its own approach=false, lookahead=false"),
             std::string::npos)
       << sum.message;
+  // The recorded options are the definition flown: the header's (approach and lookahead, on in
+  // ddpg+path's profile, are off in this file), and the flight options given.
+  const auto flown = sum.extra.at("flown_options");
+  EXPECT_EQ(flown.at("rotate"), true);
+  EXPECT_EQ(flown.at("path"), true);
+  EXPECT_EQ(flown.at("stay_inside"), true);
+  EXPECT_EQ(flown.at("approach"), false);
+  EXPECT_EQ(flown.at("lookahead"), false);
+  EXPECT_EQ(flown.at("path_exact"), 4);
+  EXPECT_EQ(flown.at("path_cover"), 3);
+  EXPECT_EQ(sum.extra.at("uses_city_map"), true);  // the spot tour sees GTs on the map
+  EXPECT_NE(sum.decided_by.find("planner output"), std::string::npos) << sum.decided_by;
+  EXPECT_EQ(s->options().to_json(), flown);
   const ddpg::Learner inside(unseen.params, o.learner);
   auto plain_options = o.learner;
   plain_options.stay_inside = false;

@@ -66,8 +66,8 @@ TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
 
 // K = 6 in a 500 m area with four buildings: the default profile completes most missions after
 // 300 episodes, more than the paper's Algorithm 1 (profile=paper) trained the same 300 episodes
-// with the same network, and much faster. Measured on the machine of session 4: 19/25 against
-// 0/25; on that of session 5 (the same code, another build: -march=native changes the float
+// with the same network, and much faster. Measured on one machine: 19/25 against
+// 0/25; on another (the same code, another build: -march=native changes the float
 // rounding, and 300 episodes of a small network amplify it): 23/25 at a median 33.2 s against
 // 21/25 at 58.6 s; random actions 1/25, greedy 25/25 at 33.1 s. So the test asserts what held
 // on both: more successes and a median mission under 0.75 of the paper profile's. Small

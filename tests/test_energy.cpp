@@ -94,9 +94,9 @@ TEST(Energy, TheEnergyObjectiveTradesTimeForEnergy) {
   // ompl:objective=energy flies at the speed of least energy per metre and prices hover at
   // P(0): over the same realizations it uses no more energy than the time objective, and the
   // time objective is no slower (los_only, so both are deterministic). At K = 25: at K = 10
-  // the time objective's landing points (ompl's default since session 14) save steps enough
+  // the time objective's landing points (ompl's default) save steps enough
   // that its energy is no higher than the energy objective's (16.09 against 16.24 kJ over
-  // these 6 realizations; README, issue 16).
+  // these 6 realizations; docs/energy.md).
   harness::CompareConfig cfg;
   auto p = scenario::load_scenario("");
   p.gts.count = 25;

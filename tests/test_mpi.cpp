@@ -1,4 +1,4 @@
-// `mpirun -n N tdctm compare` (issue 15, harness/mpi.hpp): the same files as one process, bar
+// `mpirun -n N tdctm compare` (harness/mpi.hpp): the same files as one process, bar
 // the wall-clock columns and the rank that did each unit; a training on one rank serves the
 // others through the cache; a killed rank loses only the units in flight and --resume redoes
 // only what is missing. Built only with MPI (tests/CMakeLists.txt). As root, OpenMPI needs

@@ -219,7 +219,7 @@ TEST(OmplSolver, SurvivesRicianFading) {
 
 TEST(OmplSolver, ReplanningChangesNothingInLosOnlyAndGainsWithFading) {
   // In the los_only mode the flight is its prediction, so nothing triggers a replan; with
-  // fading (K = 10, where the gain is largest: README, issue 13) the replanning follower is
+  // fading (K = 10, where the gain is largest: docs/planners.md) the replanning follower is
   // faster on average over the same realizations, and never fails.
   for (const auto fading : {scenario::Fading::kLosOnly, scenario::Fading::kRician}) {
     auto p = scenario::load_scenario("");

@@ -1,4 +1,4 @@
-// The user's own world (issue 16): GTs and buildings from files (scenario/world_files.hpp),
+// The user's own world: GTs and buildings from files (scenario/world_files.hpp),
 // their checks, their place in the scenario hash, the round trip through `tdctm city --json`,
 // and per-GT file sizes in the hover time, the planners and the lower bound.
 #include <gtest/gtest.h>

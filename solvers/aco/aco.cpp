@@ -41,6 +41,7 @@ class Aco final : public Solver {
 
   Summary prepare(const env::World& w, const Budget&) override {
     Summary s;
+    s.decided_by = "ant colony tour over the GT positions, flown point to point";
     const auto& u = w.params.uav;
     if (altitude_ > 0 && (altitude_ < u.z_min_m || altitude_ > u.z_max_m)) {
       s.status = Status::kInfeasible;

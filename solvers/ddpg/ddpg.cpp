@@ -1,6 +1,14 @@
 // The paper's DRL-TDCTM as a solver: its preparation trains DDPG (or loads a matching actor:
 // a given file, one shipped under results/models/, or one cached by an earlier run), and its
 // policy is the actor without noise.
+//
+// Two solvers share this class, so that a row's name says what decided:
+//   ddpg       the network decides from an observation of the UAV's own state and the GTs'
+//              positions and service flags: no planner output, no map query.
+//   ddpg+path  the observation is built by planning pieces at every decision (the order of a
+//              path over the unserved GTs, approach points and spots that see a GT on the city
+//              map, the spot tour); a hybrid of a planner and a network. Its network-free rule
+//              baseline is solver path-rule (path_rule.cpp).
 #include <Eigen/Core>
 #include <algorithm>
 #include <filesystem>
@@ -38,9 +46,22 @@ struct DdpgSolverOptions {
   bool progress = true;
 };
 
+// The options that make an observation read a planner's output or the city map: solver
+// ddpg+path takes them, solver ddpg refuses them.
+constexpr const char* kPlannerFields[] = {"los", "path", "path_exact", "path_spots",
+                                          "path_cover", "approach", "lookahead"};
+// Whether an actor file's header (or an identity) reads none of them.
+bool planner_free(const nlohmann::json& h) {
+  return !h.value("los", false) && !h.value("path", false) && !h.value("path_spots", false) &&
+         h.value("path_cover", 0) == 0 && !h.value("approach", false) &&
+         !h.value("lookahead", false) && h.value("path_exact", 0) == 0;
+}
+
 class Ddpg final : public Solver {
  public:
-  Ddpg() : set_("ddpg") {
+  enum class Kind { kNetwork, kPathAssisted };
+  explicit Ddpg(Kind kind = Kind::kNetwork)
+      : kind_(kind), set_(kind == Kind::kPathAssisted ? "ddpg+path" : "ddpg") {
     auto& t = o_.train;
     auto& a = t.agent;
     set_.add("episodes", &t.episodes, 0, 100000000, "training episodes M (paper: 8000)");
@@ -83,39 +104,45 @@ class Ddpg final : public Solver {
     set_.add("stall", &t.learner.stall, 0, 100000,
              "state=nearest|gts: add min(1, steps since the last service / stall) to the state "
              "(0 = off)");
-    set_.add("los", &t.learner.los,
-             "state=nearest: add each listed GT's line-of-sight flag from the city map (README, "
-             "issue 17)");
     set_.add("action", &action_, {"polar", "cartesian"},
              "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
     set_.add("stay_inside", &t.learner.stay_inside,
              "action=cartesian: cut a move that would leave the flight box back to its face "
-             "(README, issue 17)");
+             "(docs/general.md)");
     set_.add("rotate", &t.learner.rotate,
              "state=nearest, action=cartesian: GT vectors and the action's horizontal part in a "
-             "frame turned toward the nearest unserved GT (README, issue 17)");
+             "frame turned toward the nearest unserved GT (docs/general.md)");
+    if (kind_ == Kind::kPathAssisted) {
+    set_.add("los", &t.learner.los,
+             "state=nearest: add each listed GT's line-of-sight flag from the city map (docs/general.md)");
     set_.add("path", &t.learner.path,
              "state=nearest: list the unserved GTs in the order of a short open path from the "
              "UAV (nearest neighbour + 2-opt, every step) instead of nearest first; with rotate "
-             "the frame turns toward the path's first GT (README, issue 17)");
+             "the frame turns toward the path's first GT (docs/general.md)");
     set_.add("path_exact", &t.learner.path_exact, 0, ddpg::LearnerOptions::kMaxPathExact,
              "path: the shortest open path (exact, Held-Karp) while at most this many GTs are "
-             "unserved, instead of nearest neighbour + 2-opt (0 = off; README, issue 17)");
+             "unserved, instead of nearest neighbour + 2-opt (0 = off; docs/general.md)");
     set_.add("path_spots", &t.learner.path_spots,
              "path: the path's legs priced between the spots that serve the GTs (fixed per "
              "world, in their wake ranges, seeing them on the city map) instead of between the "
-             "GTs (README, issue 17)");
+             "GTs (docs/general.md)");
     set_.add("path_cover", &t.learner.path_cover, 0, ddpg::LearnerOptions::kMaxPathCover,
              "path: while at most this many GTs are unserved, list them in the order of the "
              "shortest tour over spots that serve them (one spot may serve several), and with "
-             "approach give each its spot as approach point (0 = off; README, issue 17)");
+             "approach give each its spot as approach point (0 = off; docs/general.md)");
     set_.add("approach", &t.learner.approach,
              "state=nearest: each listed GT's approach point (the nearest spot in its wake range "
              "that sees it on the city map) in the state; with rotate the frame turns toward the "
-             "first one's (README, issue 17)");
+             "first one's (docs/general.md)");
     set_.add("lookahead", &t.learner.lookahead,
              "approach and path: each listed GT's approach point on the way to the next listed "
              "one (least way through it) instead of the nearest");
+    } else {
+      for (const char* k : kPlannerFields)
+        set_.refuse(k, "it makes each decision read a planner's output or the city map, and "
+                       "solver ddpg decides by its network alone; that is solver ddpg+path "
+                       "(rule baseline: path-rule)");
+    }
     set_.add("vertical_scale", &t.learner.vertical_scale, 1e-6, 1,
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
@@ -162,8 +189,21 @@ class Ddpg final : public Solver {
     const bool paper = profile_ == "paper";
     for (const auto& v : kProfile)
       if (!set_.was_set(v.key)) set_.set(v.key, paper ? v.paper : v.tdctm, /*explicit_choice=*/false);
+    // ddpg+path: the recipe of its shipped general actor (the frame, the box, the path, the
+    // approach points on the way on) and the flight options its figures are flown with (the
+    // exact path while at most 14 GTs are unserved, the spot tour while at most 10 are).
+    static const std::pair<const char*, const char*> kPathProfile[] = {
+        {"rotate", "true"},   {"stay_inside", "true"}, {"path", "true"},      {"approach", "true"},
+        {"lookahead", "true"}, {"path_exact", "14"},   {"path_cover", "10"}};
+    if (kind_ == Kind::kPathAssisted)
+      for (const auto& [k, v] : kPathProfile)
+        if (!set_.was_set(k)) set_.set(k, v, /*explicit_choice=*/false);
   }
-  Capabilities capabilities() const override { return {true, true, false, false}; }
+  Capabilities capabilities() const override {
+    const auto& l = o_.train.learner;
+    const bool map = l.los || l.approach || l.path_spots || l.path_cover > 0;
+    return {true, true, map, false};
+  }
   OptionSet& options() override { return set_; }
   std::string validate_options() const override {
     if (o_.resume && o_.out.empty()) return "resume needs out=FOLDER (where checkpoint.bin is)";
@@ -195,6 +235,7 @@ class Ddpg final : public Solver {
     try {
       const bool full = bytes.rfind("TDCTMCKP", 0) == 0;
       const auto h = ddpg::parse_file_bytes(bytes, o_.checkpoint, full).first;
+      if (const auto m = kind_mismatch(h); !m.empty()) return "checkpoint " + o_.checkpoint + ": " + m;
       if (h.contains("general")) {
         if (const auto m = ddpg::general_mismatch(h["general"], w.params); !m.empty())
           return "checkpoint " + o_.checkpoint + ": a general actor, and this scenario lies outside "
@@ -231,6 +272,7 @@ class Ddpg final : public Solver {
       // The world first (another world's file is refused as such), then the definition. A
       // general actor's world is any inside its ranges.
       const auto header = load_actor_header(path);
+      if (const auto m = kind_mismatch(header); !m.empty()) throw std::runtime_error(path + ": " + m);
       std::string world = w.world_hash;
       if (header.contains("general")) {
         if (const auto m = ddpg::general_mismatch(header["general"], w.params); !m.empty())
@@ -239,7 +281,9 @@ class Ddpg final : public Solver {
         world = header.value("world_hash", std::string("?"));
       }
       auto options = o_.train;
-      if (own_definition) options.learner = with_own_fields(options.learner, header);
+      if (own_definition)
+        options.learner = with_own_fields(options.learner, header,
+                                          /*keep_flight=*/kind_ == Kind::kPathAssisted);
       // The file is read into a trainer of its own definition (its network's input size).
       std::optional<ddpg::Trainer> own;
       if (own_definition) own.emplace(w, options, static_cast<std::uint64_t>(o_.seed));
@@ -260,15 +304,22 @@ class Ddpg final : public Solver {
       s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
       if (header.contains("general"))
         s.message += "; a general actor: " + describe_ranges(header["general"]);
+      // What is flown is this solver's options with the file's own definition: recorded as
+      // the run's options (meta.json, SQLite), so they tell what decided; the message names
+      // every option the file changed.
+      const auto asked = set_.to_json();
+      o_.train.learner = options.learner;
       if (own_definition) {
         std::string own_fields;
-        for (const char* k : kOwnFields)
-          if (header.contains(k) && (!id.contains(k) || id[k] != header[k]))
-            own_fields += std::string(own_fields.empty() ? "" : ", ") + k + "=" + header[k].dump();
+        const auto flown = set_.to_json();
+        for (const auto& [k, v] : flown.items())
+          if (asked.contains(k) && asked[k] != v)
+            own_fields += (own_fields.empty() ? "" : ", ") + k + "=" + v.dump();
         if (!own_fields.empty()) s.message += "; flown with its own " + own_fields;
       }
       s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
                  {"model_key", key}};
+      record_flown(s);
       if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
       return s;
     };
@@ -295,7 +346,7 @@ class Ddpg final : public Solver {
           }
           return r;
         }
-      // No actor of this world: a shipped general actor whose ranges hold it (issue 17).
+      // No actor of this world: a shipped general actor whose ranges hold it.
       if (training_options_default())
         if (const auto p = shipped_general(w.params, id); !p.empty()) return use(p, "shipped actor", true);
     }
@@ -351,6 +402,7 @@ class Ddpg final : public Solver {
     for (const auto& r : trainer.log()) s.progress.push_back({r.wall_s, r.episode, r.reward});
     s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()},
                {"model_key", key}};
+    record_flown(s);
     if (!trainer.evals().empty()) {
       s.extra["last_eval_success_rate"] = trainer.evals().back().success_rate;
       s.extra["last_eval_mission_time_s"] = trainer.evals().back().mission_time_mean_s;
@@ -369,8 +421,9 @@ class Ddpg final : public Solver {
     auto st = std::make_shared<State>(State{actor_, ddpg::MlpWorkspace(*actor_, 1),
                                             ddpg::Matrix(actor_->in_dim(), 1), learner_});
     Episode ep;
-    // The actor sees only the learner's state of the environment (no planner, map or channel
-    // query); its output is read by the same action map as in training.
+    // The actor sees the learner's state of the environment (ddpg: no planner, map or channel
+    // query; ddpg+path: with the planning pieces its options name); its output is read by the
+    // same action map as in training.
     ep.policy = [st](const env::Env& e) {
       st->learner->observe(e, st->x.data());
       const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
@@ -381,6 +434,43 @@ class Ddpg final : public Solver {
 
  private:
   void resolve() { o_.train = resolved_train(); }
+  // "" when an actor file of header h may be flown by this solver, else why not: ddpg flies
+  // no actor whose observation reads a planner or the map, ddpg+path only such actors.
+  std::string kind_mismatch(const nlohmann::json& h) const {
+    if (kind_ == Kind::kNetwork && !planner_free(h))
+      return "its observation reads a planner's output or the city map (" + planner_fields(h) +
+             "), and solver ddpg decides by its network alone; fly it with solver ddpg+path";
+    return "";
+  }
+  static std::string planner_fields(const nlohmann::json& h) {
+    std::string out;
+    for (const char* k : kPlannerFields)
+      if (h.contains(k) && h[k] != false && h[k] != 0)
+        out += (out.empty() ? "" : ", ") + std::string(k) + "=" + h[k].dump();
+    return out;
+  }
+  // The options as flown, what made the decisions, and whether the city map was read.
+  void record_flown(Summary& s) const {
+    s.extra["flown_options"] = set_.to_json();
+    s.extra["uses_city_map"] = capabilities().uses_city_map;
+    const auto& l = o_.train.learner;
+    if (kind_ == Kind::kNetwork) {
+      s.decided_by = "network alone (observation: GT vectors and service flags, own state; "
+                     "no planner, no map query)";
+    } else {
+      std::string parts;
+      auto add = [&](bool on, const std::string& what) {
+        if (on) parts += (parts.empty() ? "" : ", ") + what;
+      };
+      add(l.path, "the order of a path over the unserved GTs (nearest neighbour + 2-opt" +
+                      std::string(l.path_exact > 0 ? ", Held-Karp while <= " + std::to_string(l.path_exact) + " unserved" : "") + ")");
+      add(l.path_cover > 0, "the shortest spot tour while <= " + std::to_string(l.path_cover) + " unserved");
+      add(l.path_spots, "legs priced between spots");
+      add(l.approach, "approach points seen on the city map");
+      add(l.los, "line-of-sight flags from the city map");
+      s.decided_by = "network reading planner output each step: " + (parts.empty() ? "none" : parts);
+    }
+  }
   // The training options with every field derived from the solver's options.
   ddpg::TrainOptions resolved_train() const {
     ddpg::TrainOptions t = o_.train;
@@ -422,8 +512,10 @@ class Ddpg final : public Solver {
     return ddpg::Trainer(w, resolved_train(), static_cast<std::uint64_t>(o_.seed)).identity();
   }
   // True when no option that shapes a training differs from its default (the paper's).
+  // path_exact and path_cover are flight options (no training changes with them), so a shipped
+  // actor is flown with any value of them.
   bool training_options_default() const {
-    const Ddpg def;
+    const Ddpg def(kind_);
     const auto& a = o_.train.agent;
     const auto& d = def.o_.train.agent;
     return profile_ == def.profile_ && state_ == def.state_ && action_ == def.action_ &&
@@ -434,9 +526,7 @@ class Ddpg final : public Solver {
            o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
            o_.train.learner.rotate == def.o_.train.learner.rotate &&
            o_.train.learner.path == def.o_.train.learner.path &&
-           o_.train.learner.path_exact == def.o_.train.learner.path_exact &&
            o_.train.learner.path_spots == def.o_.train.learner.path_spots &&
-           o_.train.learner.path_cover == def.o_.train.learner.path_cover &&
            o_.train.learner.approach == def.o_.train.learner.approach &&
            o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
            o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
@@ -485,7 +575,9 @@ class Ddpg final : public Solver {
   // (use(..., true)), which also checks that they give the file's state size.
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
-      return h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
+      // ddpg flies a planner-free actor, ddpg+path one whose observation holds the path.
+      const bool kind_fits = kind_ == Kind::kNetwork ? planner_free(h) : h.value("path", false);
+      return kind_fits && h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
              ddpg::definition_mismatch(h, with_own_fields(id, h)).empty();
     });
   }
@@ -506,7 +598,11 @@ class Ddpg final : public Solver {
     return id;
   }
   // Learner options with the details of the file header `h` (absent = the paper's value).
-  static ddpg::LearnerOptions with_own_fields(ddpg::LearnerOptions l, const nlohmann::json& h) {
+  // keep_flight: path_exact and path_cover stay this solver's (flight options: they change
+  // the order the observation lists, not its size or meaning, and no training sets them).
+  static ddpg::LearnerOptions with_own_fields(ddpg::LearnerOptions l, const nlohmann::json& h,
+                                              bool keep_flight = false) {
+    const int exact = l.path_exact, cover = l.path_cover;
     const auto& d = ddpg::identity_defaults();
     l.nearest = h.value("nearest", d["nearest"].get<int>());
     l.stall = h.value("stall", d["stall"].get<int>());
@@ -520,6 +616,7 @@ class Ddpg final : public Solver {
     l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
     l.stay_inside = h.value("stay_inside", d["stay_inside"].get<bool>());
     l.vertical_scale = h.value("vertical_scale", d["vertical_scale"].get<double>());
+    if (keep_flight) l.path_exact = exact, l.path_cover = cover;
     return l;
   }
   static std::string describe_ranges(const nlohmann::json& r) {
@@ -557,6 +654,7 @@ class Ddpg final : public Solver {
     return std::string(buf, 8);
   }
 
+  Kind kind_;
   DdpgSolverOptions o_;
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
   int threads_ = 1;
@@ -570,10 +668,19 @@ class Ddpg final : public Solver {
 
 }  // namespace
 
+void register_path_rule(Registry& r);
+
 void register_solver_ddpg(Registry& r) {
-  r.add("ddpg", "The paper's DRL-TDCTM: DDPG with pheromone reward shaping (trains, or loads a "
-                "matching actor)",
-        [] { return std::make_unique<Ddpg>(); });
+  r.add("ddpg",
+        "DDPG whose network alone decides from the GTs' vectors and its own state (no planner, "
+        "no map); loads a shipped or cached actor, or trains one (profile=paper: the paper's "
+        "Algorithm 1)",
+        [] { return std::make_unique<Ddpg>(Ddpg::Kind::kNetwork); });
+  r.add("ddpg+path",
+        "Hybrid: DDPG whose observation is a planner's path over the unserved GTs and approach "
+        "points from the city map, recomputed every step (rule baseline: path-rule)",
+        [] { return std::make_unique<Ddpg>(Ddpg::Kind::kPathAssisted); });
+  register_path_rule(r);
 }
 
 }  // namespace tdctm::harness

@@ -239,6 +239,37 @@ double Learner::frame_angle(const env::Env& e) const {
   return nearest < 0 ? 0.0 : frame_toward(e, nearest);
 }
 
+Vec3 Learner::rule_target(const env::Env& e) const {
+  const Vec3 q = e.position();
+  int two[2] = {-1, -1};
+  Vec3 at[2];
+  bool covered = false;
+  int n = 0;
+  if (o_.path) {
+    // As observe(): the next listed GT exists only when the state lists two or more.
+    n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1, at, &covered);
+  } else {
+    double best = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < e.gt_count(); ++k) {
+      if (e.served(k)) continue;
+      const Vec3 g = e.city().gt(k);
+      const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
+      if (d2 < best) best = d2, two[0] = k, n = 1;
+    }
+  }
+  if (n == 0) return q;
+  const Vec3 g = e.city().gt(two[0]);
+  Vec3 a = g;
+  if (covered) {
+    a = o_.approach ? cover_approach(e, g, q, at[0]) : at[0];
+  } else if (o_.approach) {
+    const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
+    a = approach_point(e, two[0], n > 1 ? &next : nullptr);
+  }
+  if (!o_.approach && !covered) return {g.x, g.y, q.z};
+  return norm(a - q) >= 1.0 ? a : Vec3{g.x, g.y, q.z};
+}
+
 namespace {
 
 // The horizontal radius at altitude z of GT g's line-of-sight wake range with kApproachMarginDb

@@ -62,7 +62,7 @@ struct LearnerOptions {
   // a GT out of sight does not wake however near the UAV is: without the flag the state of a
   // UAV 80 m beside a hidden GT equals that of one 80 m beside a visible GT about to wake, and
   // a policy trained over many layouts learns to stop at the usual waking distance (measured:
-  // issue 17's general actors circle there for the rest of the mission). The buildings are
+  // early general actors circle there for the rest of the mission). The buildings are
   // part of the world the UAV is sent into (every planner reads them), so the flag is an
   // observation of a known map, not an oracle of the realization. false = off.
   bool los = false;
@@ -70,7 +70,7 @@ struct LearnerOptions {
   // is cut back to the box's face (the landing point clamped into it, plan::step_toward), so a
   // move along a face slides along it instead of being refused whole. SPEC 6 refuses a move
   // that leaves the box and the UAV stays put; a deterministic actor pressed on a face then
-  // sees a state that no longer changes and repeats the move to N_max (measured: issue 17's
+  // sees a state that no longer changes and repeats the move to N_max (measured: early
   // general actors, up to 197 refused moves in one mission). The environment and the cost of
   // a step are unchanged; only the map from the actor's output to the action. false = off.
   bool stay_inside = false;
@@ -119,11 +119,11 @@ struct LearnerOptions {
   // one spot serves together, consecutively, lower index first), and with approach each listed
   // GT's approach point is the spot that serves it (the UAV's own position when it is in the
   // GT's approach range and sees it). Where one spot covers two GTs the tour serves them in one
-  // step, which an order of single GTs does not say (measured: issue 17's general actor served
+  // step, which an order of single GTs does not say (measured: an early general actor served
   // such pairs one by one at the paper's K = 10, and its path over GT positions ended at the
   // far pair where ompl starts). The table (2^n P^2 operations, P <= 50 n spots) depends only
   // on the unserved GTs, not on the UAV, so it is built when the set changes (from path_cover
-  // GTs left: README, issue 17, P8, 17 to 34 ms per mission at path_cover = 10, against a few
+  // GTs left: docs/general.md: 17 to 34 ms per mission at path_cover = 10, against a few
   // ms with path_exact alone). Takes precedence over path_exact and path_spots. 0 = off; at
   // most kMaxPathCover.
   int path_cover = 0;
@@ -224,6 +224,13 @@ class Learner {
   // out[i]. *covered (when given) says whether the spot tour made the order.
   int path_order(const env::Env& e, int* out, int m, Vec3* spot_of = nullptr,
                  bool* covered = nullptr) const;
+  // The target of the network-free rule beside a path-assisted actor (solver path-rule): the
+  // first GT this learner's observation lists, and the point its state says to go to, found
+  // exactly as observe() finds them (path order, approach point or spot, lookahead). The
+  // approach point while it is a metre or more away, else the point above the GT at the UAV's
+  // altitude (the UAV is in its range and sees it, so closing in is what is left). The UAV's
+  // own position when every GT is served.
+  Vec3 rule_target(const env::Env& e) const;
   // The fixed spots of GT k in e's world that path_spots and path_cover price and tour (at z_max
   // and mid-altitude, the point above the GT and 8 at r / 2 and 16 at r around it, r the
   // approach radius, inside the area and seeing the GT on the city map; the point above at

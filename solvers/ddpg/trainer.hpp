@@ -45,7 +45,7 @@ class NStepQueue {
   int head_ = 0, count_ = 0;
 };
 
-// Training over a class of worlds instead of one (issue 17): every episode flies a freshly
+// Training over a class of worlds instead of one: every episode flies a freshly
 // drawn world: a city generator among `cities` (preset names), a city seed, K uniform in
 // [k_min, k_max] and a GT seed, all drawn from the training seed, with the scenario's channel,
 // UAV, MDP, area and file size. Drawn seeds have bit 62 set, so no world a user names with a
@@ -215,7 +215,7 @@ nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
 // state_dim, hidden), so that an actor of another definition is refused by name before its
 // bytes are read into a network of another shape. path_exact, path_spots and path_cover are not
 // compared: they say how the same quantity (the open path's order) is computed, so an actor of
-// `path` may be flown with other values (README, issue 17: the S17 actors, trained with 2-opt
+// `path` may be flown with other values (docs/general.md: the shipped path actors, trained with 2-opt
 // paths, fly faster with exact ones); a shipped general actor is still flown with its header's.
 std::string definition_mismatch(const nlohmann::json& header, const nlohmann::json& mine);
 

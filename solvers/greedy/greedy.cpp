@@ -1,6 +1,6 @@
 // Greedy: fly straight to the point above the nearest unserved GT at z_max, through the shared
 // follower (so it goes around a building in its way like every planner), until every GT is
-// served. No map, no plan, no training: the yardstick a learned policy must beat (issue 12)
+// served. No map, no plan, no training: the yardstick a learned policy must beat
 // and the simplest "reasonable" trajectory in every table. Distances are 3D, from the UAV to
 // the point at z_max above each GT; the GT is usually served well before the UAV is overhead,
 // since a GT wakes within its coverage radius (about 150 m at z_max in the paper's city).
@@ -22,6 +22,7 @@ class Greedy final : public Solver {
     const auto& u = w.params.uav;
     alt_ = altitude_ > 0 ? altitude_ : u.z_max_m;
     Summary s;
+    s.decided_by = "rule: nearest unserved GT first, straight at a fixed altitude";
     if (alt_ < u.z_min_m || alt_ > u.z_max_m) {
       s.status = Status::kInfeasible;
       s.message = "altitude " + std::to_string(alt_) + " m is outside the flight band [" +

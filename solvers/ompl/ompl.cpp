@@ -117,7 +117,7 @@ struct OmplOptions {
   // The hover plan's best distinct plans by los_only flight (plan/hover.hpp) among which the
   // route of least mean time over replan_samples fading flights is flown, at the start and at
   // each replan (rician fading, worlds without buildings in the flight band); 0 or 1 = the
-  // los_only best alone. Measured in README (issue 13, session 12): 8 is faster at each of the
+  // los_only best alone. Measured (docs/planners.md): 8 is faster at each of the
   // 7 K of Fig. 3(a) (K = 40: 159.9 -> 158.7 s), neutral in dense-urban; 32 no better.
   int alternatives = 8;
   // What the plan minimises: time, or propulsion energy (plan/hover.hpp, Objective).
@@ -146,7 +146,7 @@ struct OmplOptions {
   // GT woken early by a good fading draw, or left asleep at its hover point by a bad one), plan
   // the GTs still unserved from where the UAV is (HoverPlanner::plan from that state, with
   // replan_ils perturbations) and fly that route if it is the better of the two from here
-  // (replan_samples; the objective's time or energy). Measured in README (issue 13).
+  // (replan_samples; the objective's time or energy). Measured (docs/planners.md).
   bool replan = true;
   int replan_ils = 100;
   // Flights of each route sampled in the channel's fading model to choose between the current
@@ -157,8 +157,8 @@ struct OmplOptions {
   // rollout_max_gts GTs are unserved: "fading" (the default) keeps the improved route when its
   // mean time over replan_samples fading flights is lower than the route's (with los_only
   // fading: when its flight is faster); "los" when its los_only flight is faster; "false"
-  // never. Its model wakes a GT only rollout_margin_db above rho_th. Measured in README (issue
-  // 13, session 17): paper's city K = 10 over 100 realizations -0.43 +- 0.15 s.
+  // never. Its model wakes a GT only rollout_margin_db above rho_th. Measured (docs/planners.md):
+  // paper's city K = 10 over 100 realizations -0.43 +- 0.15 s.
   std::string rollout = "fading";
   double rollout_margin_db = 0.5;
   int rollout_max_gts = 20;
@@ -400,6 +400,18 @@ class Ompl final : public Solver {
       s.message += "; no service position clear of buildings for " + std::to_string(un.size()) +
                    " GTs (the follower's fallback tries them)";
     }
+    // Which legs OMPL plans: none where no roof reaches the flight band (every leg is a
+    // straight segment then, and OMPL is never called), else those a straight segment cannot
+    // fly (each run's info counts them: ompl_legs).
+    s.decided_by = std::string("hover plan (coverage regions, local search") +
+                   (o_.rollout != "false" && open_band ? ", rollout" : "") +
+                   (o_.refine != "none" ? ", hover points refined by " + o_.refine : "") +
+                   "); legs: " +
+                   (!o_.straight ? "OMPL " + o_.planner + " for every leg"
+                    : open_band      ? std::string("straight segments, OMPL not called (no "
+                                                   "building reaches the flight band)")
+                                     : "straight where clear, else OMPL " + o_.planner +
+                                      " around buildings");
     s.extra["prepare_s"] = since(t0);
     return s;
   }
@@ -658,7 +670,7 @@ class Ompl final : public Solver {
     // With landing=flown, at a replan (current given) the alternatives' routes are built
     // without landing points and only the pick's with them too, kept if its fading flights are
     // faster: building both for every alternative at every replan cost up to 0.7 s more per
-    // realization at K = 40 (README, issue 13). At the start each route is the faster of both.
+    // realization at K = 40 (docs/planners.md). At the start each route is the faster of both.
     const bool land_pick = o_.landing == "flown" && !energy && current.has_value();
     auto alternative = [&](size_t i) {
       plan::HoverPlan h = hp;
@@ -1086,7 +1098,9 @@ class Ompl final : public Solver {
 }  // namespace
 
 void register_solver_ompl(Registry& r) {
-  r.add("ompl", "Hover points covering every GT, joined by OMPL legs around tall buildings",
+  r.add("ompl",
+        "Hover points covering every GT flown as a tour; legs are straight where clear, and "
+        "OMPL plans only legs blocked by buildings in the flight band (none in the paper's city)",
         [] { return std::make_unique<Ompl>(); });
   for (const char* b : {"ipopt", "nlopt", "ceres"})
     r.add(std::string("ompl+") + b,

@@ -15,7 +15,11 @@ class Random final : public Solver {
   Random() : set_("random") { set_.add("seed", &seed_, 0, std::numeric_limits<long>::max(), "seed"); }
   Capabilities capabilities() const override { return {false, true, false, false}; }
   OptionSet& options() override { return set_; }
-  Summary prepare(const env::World&, const Budget&) override { return {}; }
+  Summary prepare(const env::World&, const Budget&) override {
+    Summary s;
+    s.decided_by = "uniformly random actions";
+    return s;
+  }
   Episode episode(const env::World& w, const env::Realization& r) const override {
     auto rng = std::make_shared<util::Rng>(static_cast<std::uint64_t>(seed_),
                                            static_cast<std::uint64_t>(r.index));

@@ -1,4 +1,4 @@
-// Refinement of an ordered list of hover points (issue 5, part 4). Given the start, the hover
+// Refinement of an ordered list of hover points. Given the start, the hover
 // points in flight order and the GTs each point must serve, moves the points continuously to
 // shorten the mission: flight time (straight legs at v_max) plus hover time (SPEC 5, los_only),
 // while every GT keeps line of sight and an SNR margin over rho_th from its point.

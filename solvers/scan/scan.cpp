@@ -46,6 +46,7 @@ class Scan final : public Solver {
     const auto& u = w.params.uav;
     alt_ = o_.altitude > 0 ? o_.altitude : u.z_max_m;
     Summary s;
+    s.decided_by = "fixed lanes over the whole area (no GT position used)";
     if (alt_ < u.z_min_m || alt_ > u.z_max_m) {
       s.status = Status::kInfeasible;
       s.message = "altitude " + std::to_string(alt_) + " m is outside the flight band [" +

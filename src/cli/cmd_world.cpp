@@ -36,7 +36,7 @@ void run_city(const CityArgs& a) {
     auto& g = j["gts"] = nlohmann::json::array();
     for (const auto& x : c.gts()) g.push_back({x.x, x.y});
     // Each GT's D_k (its own from gts.file, else gts.file_size_bits): with "buildings" and
-    // "gts" this output reads back as city.file and gts.file (issue 16).
+    // "gts" this output reads back as city.file and gts.file.
     j["gt_file_size_bits"] = scenario::gt_file_bits(p, c.gt_count());
     j["params"] = scenario::to_json(p);
     print_json(j);

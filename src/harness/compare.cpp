@@ -332,6 +332,15 @@ CompareResult run_compare(const CompareConfig& cfg) {
       for (size_t sc = 0; sc < nsc; ++sc)
         for (int so = 0; so < nsol; ++so)
           out.solvers[sc][so].summary = detail::summary_of(all.at("summaries").at(sc * nsol + so));
+    // What a preparation says it flies is what the row records (Summary::decided_by).
+    for (auto& recs : out.solvers)
+      for (auto& rec : recs) {
+        const auto& x = rec.summary.extra;
+        if (x.contains("flown_options") && x["flown_options"].is_object())
+          rec.options = x["flown_options"];
+        if (x.contains("uses_city_map") && x["uses_city_map"].is_boolean())
+          rec.caps.uses_city_map = x["uses_city_map"].get<bool>();
+      }
   }
 
   // Phase 2, scenario by scenario: the runs, one farm each.
@@ -489,6 +498,25 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
         s += buf;
         break;
       }
+  // What decided each row: one line per solver (per scenario where it differs).
+  std::string decided;
+  for (size_t so = 0; so < cfg.solvers.size(); ++so) {
+    bool same = true;
+    for (size_t sc = 1; sc < r.solvers.size(); ++sc)
+      same = same && r.solvers[sc][so].summary.decided_by == r.solvers[0][so].summary.decided_by;
+    for (size_t sc = 0; sc < r.solvers.size(); ++sc) {
+      const auto& rec = r.solvers[sc][so];
+      if (!rec.summary.decided_by.empty())
+        decided += "| " + rec.spec.label() + " | " +
+                   (same ? std::string("every scenario") : cfg.scenario_labels[sc]) + " | " +
+                   rec.summary.decided_by + " | " +
+                   (rec.caps.uses_city_map ? "yes" : "no") + " |\n";
+      if (same) break;
+    }
+  }
+  if (!decided.empty())
+    s += "\n| solver | where | what decided | reads the city map |\n| --- | --- | --- | --- |\n" +
+         decided;
   return s;
 }
 

@@ -102,7 +102,8 @@ json summary_json(const std::string& sh, const std::string& solver, const Summar
           {"solver", solver},           {"status", to_string(s.status)},
           {"message", s.message},       {"wall_s", s.wall_s},
           {"iterations", s.iterations}, {"progress_label", s.progress_label},
-          {"progress", prog},           {"extra", s.extra}};
+          {"progress", prog},           {"extra", s.extra},
+          {"decided_by", s.decided_by}};
 }
 
 Summary summary_of(const json& j) {
@@ -115,6 +116,7 @@ Summary summary_of(const json& j) {
   for (const auto& p : j.at("progress"))
     s.progress.push_back({num(p.at(0)), p.at(1).get<long>(), num(p.at(2))});
   s.extra = j.at("extra");
+  s.decided_by = j.value("decided_by", std::string());
   return s;
 }
 

@@ -77,7 +77,7 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
         "success_ci_hi,mission_time_mean_s,mission_time_ci_lo_s,mission_time_ci_hi_s,"
         "mission_time_median_s,mission_time_q1_s,mission_time_q3_s,flight_distance_mean_m,"
         "hover_time_mean_s,steps_mean,violations_mean,energy_mean_j,lower_bound_mean_s,ratio_to_bound_mean,"
-        "prepare_s,plan_s_mean,decision_us_mean\n";
+        "prepare_s,plan_s_mean,decision_us_mean,uses_city_map,decided_by\n";
   for (const auto& s : r.summary) {
     const auto& sr = r.solvers[s.scenario][s.solver];
     os << csv_field(cfg.scenario_labels[s.scenario]) << ',' << r.scenario_hashes[s.scenario] << ','
@@ -89,7 +89,8 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(s.distance_mean) << ',' << num(s.hover_mean) << ',' << num(s.steps_mean) << ','
        << num(s.violations_mean) << ',' << num(s.energy_mean) << ',' << num(s.bound_mean) << ',' << num(s.ratio_mean) << ','
        << num(s.prepare_s) << ',' << num(s.plan_s_mean) << ','
-       << num(s.decision_us_mean) << '\n';
+       << num(s.decision_us_mean) << ',' << (sr.caps.uses_city_map ? 1 : 0) << ','
+       << csv_field(sr.summary.decided_by) << '\n';
   }
   return os.str();
 }
@@ -159,7 +160,8 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
             "options_json TEXT, needs_training INTEGER, stochastic INTEGER, uses_city_map "
             "INTEGER, handles_tall_buildings INTEGER)");
     db.exec("CREATE TABLE preparations (scenario_id INTEGER, solver_id INTEGER, status TEXT, "
-            "message TEXT, wall_s REAL, iterations INTEGER, progress_label TEXT, extra_json TEXT)");
+            "message TEXT, wall_s REAL, iterations INTEGER, progress_label TEXT, extra_json TEXT, "
+            "decided_by TEXT, options_json TEXT, uses_city_map INTEGER)");
     db.exec("CREATE TABLE runs (scenario_id INTEGER, solver_id INTEGER, realization INTEGER, "
             "start_x REAL, start_y REAL, start_z REAL, fading_seed TEXT, status TEXT, error TEXT, "
             "success INTEGER, mission_time_s REAL, steps INTEGER, flight_distance_m REAL, "
@@ -185,10 +187,12 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
     }
     for (size_t sc = 0; sc < r.solvers.size(); ++sc)
       for (size_t so = 0; so < r.solvers[sc].size(); ++so) {
-        const auto& s = r.solvers[sc][so].summary;
+        const auto& rec = r.solvers[sc][so];
+        const auto& s = rec.summary;
         db.insert("preparations", {(long long)sc, (long long)so, std::string(to_string(s.status)),
                                    s.message, s.wall_s, (long long)s.iterations, s.progress_label,
-                                   s.extra.dump()});
+                                   s.extra.dump(), s.decided_by, rec.options.dump(),
+                                   (long long)rec.caps.uses_city_map});
         for (const auto& pt : s.progress)
           db.insert("progress", {(long long)sc, (long long)so, pt.time_s, (long long)pt.iteration,
                                  pt.value, s.progress_label});
@@ -262,6 +266,8 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
     for (const auto& x : r.solvers[sc])
       sol.push_back({{"label", x.spec.label()}, {"name", x.spec.name}, {"options", x.options},
                      {"status", to_string(x.summary.status)}, {"message", x.summary.message},
+                     {"decided_by", x.summary.decided_by},
+                     {"uses_city_map", x.caps.uses_city_map},
                      {"prepare_s", x.summary.wall_s}, {"iterations", x.summary.iterations},
                      {"extra", x.summary.extra}, {"rank", x.rank}});
     scs.push_back(s);

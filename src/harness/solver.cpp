@@ -57,6 +57,9 @@ void OptionSet::set(const std::string& key, const std::string& value, bool expli
   for (const auto& x : entries_)
     if (x.key == key) e = &x;
   if (!e) {
+    if (auto r = refused_.find(key); r != refused_.end())
+      throw OptionError("solver " + solver_ + ": option " + key + " = \"" + value + "\": " +
+                        r->second);
     std::string known;
     for (const auto& x : entries_) known += (known.empty() ? "" : ", ") + x.key;
     throw OptionError("solver " + solver_ + ": unknown option \"" + key + "\"; known: " +

@@ -28,7 +28,7 @@ inline int scenario_body(const std::uint8_t* data, std::size_t size) {
   return 0;
 }
 
-// The readers of the user's world files (issue 16): the same bytes as a GT file and as a
+// The readers of the user's world files: the same bytes as a GT file and as a
 // building file (CSV, the JSON of `tdctm city --json`, GeoJSON). What they return is checked.
 inline int worldfile_body(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

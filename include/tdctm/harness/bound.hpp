@@ -35,7 +35,7 @@
 //    max_j D_j / R_g >= D_k* / R_k*^max for k* its member of largest (H H^H)_kk, so still at
 //    least the smallest tau of its members.)
 // 4. Mission time = sum over steps of (delta_ft + hover) >= S_min delta_ft + H_min.
-// 5. Shadows and one wake point per GT (session 8; tighter than the gaps of 2, which let the
+// 5. Shadows and one wake point per GT (tighter than the gaps of 2, which let the
 //    path enter a disk at one point and leave it from another). If the NLoS gain cannot wake GT
 //    k at any draw (snr_c_NLoS U_k / rho_th < z_min^2), every wake position of GT k also has
 //    LoS to it. The shadow of one closed box B seen from the GT, {q : [w_k, q] meets B}, is
@@ -70,7 +70,7 @@ namespace tdctm::harness {
 // Exact shortest Hamiltonian path (Held-Karp) up to this many GTs; the 1-tree bound beyond.
 inline constexpr int kExactGts = 16;
 // Section 5: GTs of the exact region path, the column size (m) and the block size (columns).
-// Measured (README, issue 13; mean bound over compare's 25 realizations at K = 10 / 25 / 40):
+// Measured (docs/bound.md; mean bound over compare's 25 realizations at K = 10 / 25 / 40):
 // 3-column blocks 50.0 / 59.7 / 77.2 s, about 30 ms per realization; 5-column blocks about
 // 45 / 52 / 70 s; 2-column blocks about 53 / 64 / 80 s for ten times the time.
 inline constexpr int kRegionGts = 10;

@@ -1,4 +1,4 @@
-// MPI for sweeps past one machine (issue 15). Built when Debian's OpenMPI is found (CMake option
+// MPI for sweeps past one machine. Built when Debian's OpenMPI is found (CMake option
 // TDCTM_MPI); a plain build has the same functions, as a single process. Under `mpirun -n N`
 // (or srun), `tdctm compare` hands its work units (preparations, then runs) out over the ranks
 // dynamically and rank 0 gathers them and writes every file (harness/compare.cpp); every other

@@ -38,6 +38,13 @@ struct Summary {
   std::string progress_label = "best_cost";  // what ProgressPoint::value means
   std::vector<ProgressPoint> progress;
   nlohmann::json extra = nlohmann::json::object();  // the solver's own figures
+  // One line on what makes this solver's decisions, as prepared: a network alone, a network
+  // reading a planner's output, a rule, a planner and how its legs were planned. Written into
+  // summary.csv, summary.md, SQLite and meta.json beside the row, so that no reader takes a
+  // row for what it is not. extra["flown_options"] (an object), when given, replaces the
+  // row's recorded options (a solver that flies a file's own definition), and
+  // extra["uses_city_map"] (a bool) its capability flag.
+  std::string decided_by;
   std::string brief() const;
 };
 
@@ -63,6 +70,9 @@ class OptionSet {
   void add(const std::string& key, bool* v, const std::string& help);
   void add(const std::string& key, std::string* v, std::vector<std::string> allowed,
            const std::string& help);
+  // A key this solver does not take on purpose: set() refuses it with `why` (e.g. which
+  // solver has it) instead of the list of known keys.
+  void refuse(const std::string& key, const std::string& why) { refused_[key] = why; }
   // Parses value into the field; throws OptionError naming the solver, key, value, allowed.
   // explicit_choice = false: a value filled in by the solver (a profile), not the user's.
   void set(const std::string& key, const std::string& value, bool explicit_choice = true);
@@ -84,6 +94,7 @@ class OptionSet {
   std::string solver_;
   std::vector<Entry> entries_;
   std::vector<std::string> explicit_;
+  std::map<std::string, std::string> refused_;
 };
 
 // The per-realization part of a solver: its policy and what it cost to make.

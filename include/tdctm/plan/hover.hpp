@@ -53,7 +53,7 @@ struct HoverOptions {
   std::uint64_t ils_seed = 1;
   // Keep a perturbed plan when the los_only flight of its route (the shared follower, whole
   // steps, GTs woken en route) is faster, instead of when its model cost is lower. Measured in
-  // README (issue 13): faster in los_only at every K, in rician at 6 of the 7 K of Fig. 3(a).
+  // docs/planners.md: faster in los_only at every K, in rician at 6 of the 7 K of Fig. 3(a).
   bool ils_flown = true;
   // After the search, place the points by dynamic programming over whole steps (the flight's
   // real unit), kept when the plan scores no worse.

@@ -1,4 +1,4 @@
-// Every parameter of SPEC.md, with its default. The simulator's single source of truth.
+// Every parameter of the model (docs/model.md), with its default. The simulator's single source of truth.
 #pragma once
 #include <cstdint>
 #include <string>

@@ -1,4 +1,4 @@
-// The user's own world (issue 16): GTs and buildings read from files instead of drawn from
+// The user's own world: GTs and buildings read from files instead of drawn from
 // seeds. Formats (detected by content: a file whose first non-blank character is '{' is JSON):
 //   GTs (gts.file):        CSV with a header naming x, y and optionally file_size_bits (any
 //                          order; '#' starts a comment line), or the JSON of `tdctm city --json`
