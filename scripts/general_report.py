@@ -66,16 +66,18 @@ def paired(runs, a, b, k):
 
 
 meta = json.load(open(os.path.join(free_dir, "meta.json")))
-train = read_csv(os.path.join(free_dir, "train.csv"))
 evals = read_csv(os.path.join(free_dir, "eval.csv"))
+episodes = meta["summary"]["episodes"]
+# The training's wall time: its last evaluation row (eval.csv is kept; train.csv is not).
+train_min = fnum(evals[-1]["wall_s"]) / 60 if evals and "wall_s" in evals[-1] else math.nan
 lines = ["# One policy for unseen worlds", "",
          "Written by `scripts/general` (through `scripts/general_report.py`); do not edit by hand.", "",
          f"- Command: `{os.environ.get('CMDLINE', 'scripts/general')}`",
          f"- `ddpg general`: `ddpg:checkpoint={free_actor}`, the actor plain `ddpg` flies on a world "
          f"with no actor of its own. Its network alone decides, from the 8 nearest unserved GTs as "
          f"vectors (in the frame turned toward the nearest), its own position, step index, share "
-         f"unserved and stall count: no planner output, no map query. {len(train)} training "
-         f"episodes ({float(train[-1]['wall_s']) / 60:.1f} min on one core), a fresh world per "
+         f"unserved and stall count: no planner output, no map query. {episodes} training "
+         f"episodes ({train_min:.1f} min on one core), a fresh world per "
          "episode (the paper's or the urban city generator, K in [10, 40], city and GT seeds with "
          "bit 62 set, so never 1 or 101), `rotate=true`, `stay_inside=true`, `keep_best=true`, "
          "training seed 1.",

@@ -39,7 +39,7 @@ def main():
              ("" if ks == full else f" (a partial run: the paper's Fig. 3(a) has K = {', '.join(map(str, full))})"))
     ep = meta["ddpg_episodes_per_K"]
     L.append(f"- DDPG (`ddpg`, the default profile `tdctm`; its options beyond the paper are listed by "
-             f"`tdctm solvers` and in the top README): {ep} training episodes per K" +
+             f"`tdctm solvers` and in docs/ddpg.md): {ep} training episodes per K" +
              (" (the paper's 8000)" if ep == 8000 else " (**fewer than the paper's 8000**)") +
              (f"; more options: `{meta['ddpg_options_beyond_paper']}`"
               if meta["ddpg_options_beyond_paper"] else ""))
@@ -101,7 +101,7 @@ def main():
                 L.append(f"- K = {k}: DDPG completed no mission in {d['runs']} realizations "
                          f"(Wilson 95 % CI of the success rate [{num(d['success_ci_lo']):.2f}, "
                          f"{num(d['success_ci_hi']):.2f}]), where the paper reports all GTs served; "
-                         "see the training curve (fig_training) and the README's DRL-TDCTM section.")
+                         "see the training curve (fig_training) and docs/ddpg.md.")
             else:
                 L.append(f"- K = {k}: DDPG success rate {sr:.2f}, mean mission time "
                          f"{num(d['mission_time_mean_s']):.1f} s over its successful runs.")
@@ -129,8 +129,9 @@ def main():
         if os.path.exists(os.path.join(out, "compare", f + ".png")):
             L.append(f"- {what}: [PNG](compare/{f}.png), [SVG](compare/{f}.svg)")
     L.append("\nTables: `compare/summary.csv` and `compare/runs.csv` (one row per solver and "
-             "realization), `compare/results.sqlite`; training logs: `train/K*/train.csv`, "
-             "`train/K*/eval.csv`; actors: `models/` (used by `tdctm compare --solvers ddpg` when "
+             "realization); training logs: `train/K*/train.csv.gz` (one row per episode), "
+             "`train/K*/eval.csv`; `compare/results.sqlite` and `compare/trajectories/` are written "
+             "by `scripts/reproduce` but not kept in git (the figures are made from them); actors: `models/` (used by `tdctm compare --solvers ddpg` when "
              "the scenario's world hash matches).")
     open(os.path.join(out, "README.md"), "w").write("\n".join(L) + "\n")
     print(f"wrote {os.path.join(out, 'README.md')}")

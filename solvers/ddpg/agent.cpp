@@ -15,6 +15,7 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include "tdctm/util/hash.hpp"
 
 namespace tdctm::ddpg {
 
@@ -35,12 +36,8 @@ constexpr char kActorMagic[16] = {'t', 'd', 'c', 't', 'm', '.', 'd', 'd',
                                   'p', 'g', '.', 'a', 'c', 't', 'o', 'r'};
 constexpr std::uint64_t kMaxHiddenLayers = 64;
 
-std::uint64_t fnv1a64(const char* data, std::size_t n, std::uint64_t h = 14695981039346656037ull) {
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 1099511628211ull;
-  }
-  return h;
+std::uint64_t fnv1a64(const char* data, std::size_t n, std::uint64_t h = util::kFnvOffset) {
+  return util::fnv1a(data, n, h);
 }
 
 class Writer {

@@ -22,6 +22,7 @@
 #include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/follower.hpp"
 #include "tdctm/plan/hover.hpp"
+#include "tdctm/util/hash.hpp"
 
 #ifndef TDCTM_SOURCE_DIR_STR
 #define TDCTM_SOURCE_DIR_STR "."
@@ -167,6 +168,20 @@ class Ddpg final : public Solver {
     set_.add("reward", &reward_, {"paper", "time"},
              "reward trained on: the paper's pheromone level and completion bonus, or the "
              "mission's cost (minus the step's duration in flight steps)");
+    // What each option changes (OptionSet::tag): untagged options are the algorithm's. The
+    // state and action definition and the worlds trained on, then the flight options (how a
+    // trained actor's observation is built at flight time, no training changes with them),
+    // then the run's plumbing.
+    set_.tag({"profile", "state", "nearest", "stall", "action", "stay_inside", "rotate",
+              "vertical_scale", "general", "k_min", "k_max", "cities"},
+             OptionKind::kDefinition);
+    if (kind_ == Kind::kPathAssisted) {
+      set_.tag({"los", "path", "path_spots", "approach", "lookahead"}, OptionKind::kDefinition);
+      set_.tag({"path_exact", "path_cover"}, OptionKind::kFlight);
+    }
+    set_.tag({"episodes", "out", "resume", "checkpoint", "models_dir", "cache_dir", "progress",
+              "checkpoint_every", "threads"},
+             OptionKind::kRun);
     finalize_options();
   }
   // Fills every profile option not given explicitly from the profile (the constructor applies
@@ -511,39 +526,18 @@ class Ddpg final : public Solver {
   nlohmann::json definition_identity(const env::World& w) const {
     return ddpg::Trainer(w, resolved_train(), static_cast<std::uint64_t>(o_.seed)).identity();
   }
-  // True when no option that shapes a training differs from its default (the paper's).
-  // path_exact and path_cover are flight options (no training changes with them), so a shipped
-  // actor is flown with any value of them.
+  // True when no option that shapes a training (algorithm and definition, OptionSet::tag)
+  // differs from this solver's default. Flight options (path_exact, path_cover) and the run's
+  // plumbing do not count: a shipped actor is flown with any value of them.
   bool training_options_default() const {
     const Ddpg def(kind_);
-    const auto& a = o_.train.agent;
-    const auto& d = def.o_.train.agent;
-    return profile_ == def.profile_ && state_ == def.state_ && action_ == def.action_ &&
-           reward_ == def.reward_ && potential_ == def.potential_ &&
-           o_.train.learner.nearest == def.o_.train.learner.nearest &&
-           o_.train.learner.stall == def.o_.train.learner.stall &&
-           o_.train.learner.los == def.o_.train.learner.los &&
-           o_.train.learner.stay_inside == def.o_.train.learner.stay_inside &&
-           o_.train.learner.rotate == def.o_.train.learner.rotate &&
-           o_.train.learner.path == def.o_.train.learner.path &&
-           o_.train.learner.path_spots == def.o_.train.learner.path_spots &&
-           o_.train.learner.approach == def.o_.train.learner.approach &&
-           o_.train.learner.lookahead == def.o_.train.learner.lookahead &&
-           o_.train.general.on == def.o_.train.general.on && cities_ == def.cities_ &&
-           o_.train.general.k_min == def.o_.train.general.k_min &&
-           o_.train.general.k_max == def.o_.train.general.k_max &&
-           o_.train.learner.vertical_scale == def.o_.train.learner.vertical_scale &&
-           o_.train.learner.shaping == def.o_.train.learner.shaping &&
-           o_.train.noise_min == def.o_.train.noise_min && o_.train.n_step == def.o_.train.n_step &&
-           o_.train.demos == def.o_.train.demos && o_.train.keep_best == def.o_.train.keep_best &&
-           o_.train.eval_realizations == def.o_.train.eval_realizations &&
-           o_.train.eval_every == def.o_.train.eval_every &&
-           o_.variant == def.o_.variant && o_.hidden == def.o_.hidden && o_.seed == def.o_.seed &&
-           batch_ == def.batch_ && gamma_ == def.gamma_ && tau_ == def.tau_ &&
-           replay_ == def.replay_ && warmup_ == def.warmup_ && a.actor_lr == d.actor_lr &&
-           a.critic_lr == d.critic_lr && o_.train.noise_std == def.o_.train.noise_std &&
-           o_.train.noise_decay == def.o_.train.noise_decay && o_.train.envs == def.o_.train.envs &&
-           final_init_ == def.final_init_ && pitch_noise_ == def.pitch_noise_;
+    const auto mine = set_.to_json(), theirs = def.set_.to_json();
+    for (const auto& [k, v] : mine.items()) {
+      const auto kind = set_.kind(k);
+      if ((kind == OptionKind::kAlgorithm || kind == OptionKind::kDefinition) && theirs.at(k) != v)
+        return false;
+    }
+    return true;
   }
   // The first shipped actor (by name) whose file name starts with `prefix` and whose header
   // `accept` takes; unreadable files are no candidates (a file asked for by name is refused
@@ -647,11 +641,7 @@ class Ddpg final : public Solver {
     nlohmann::json j = id;
     j.erase("world_hash");
     const std::string t = j.dump();
-    std::uint64_t h = 0xcbf29ce484222325ULL;
-    for (unsigned char c : t) h = (h ^ c) * 0x100000001b3ULL;
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-    return std::string(buf, 8);
+    return util::hex16(util::fnv1a(t)).substr(0, 8);
   }
 
   Kind kind_;

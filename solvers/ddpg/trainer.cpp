@@ -13,6 +13,7 @@
 #include "tdctm/scenario/params.hpp"
 #include "tdctm/util/atomic_file.hpp"
 #include "tdctm/util/rng.hpp"
+#include "tdctm/util/hash.hpp"
 
 namespace tdctm::ddpg {
 
@@ -22,13 +23,7 @@ constexpr char kCheckpointMagic[8] = {'T', 'D', 'C', 'T', 'M', 'C', 'K', 'P'};
 constexpr char kActorMagic[8] = {'T', 'D', 'C', 'T', 'M', 'A', 'C', 'T'};
 constexpr std::uint32_t kFormatVersion = 1;
 
-std::uint64_t fnv1a(const char* p, size_t n, std::uint64_t h = 0xcbf29ce484222325ULL) {
-  for (size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(p[i]);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
+using util::fnv1a;
 
 template <class T>
 void put(std::string& out, T v) {

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "tdctm/scenario/load.hpp"
+#include "tdctm/util/hash.hpp"
 
 namespace tdctm::scenario {
 
@@ -196,14 +197,7 @@ std::string hash_text(const Params& p, HashOf what) {
     add("energy.rotor_area_m2", exact(e.rotor_area_m2));
     add("energy.weight_n", exact(e.weight_n));
   }
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char ch8 : t) {
-    h ^= ch8;
-    h *= 0x100000001b3ULL;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  return util::hex16(util::fnv1a(t));
 }
 }  // namespace
 

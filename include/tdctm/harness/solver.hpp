@@ -5,6 +5,7 @@
 #pragma once
 #include <algorithm>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -60,6 +61,12 @@ class OptionError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What an option changes, so that code can ask instead of keeping lists by hand: which
+// options a stored trained model must match (algorithm and definition), which only change how
+// a model is flown (flight), and which only run the work (run: files, progress, threads).
+enum class OptionKind { kAlgorithm, kDefinition, kFlight, kRun };
+const char* to_string(OptionKind k);
+
 // Binds option names to the fields of a solver's options struct, with ranges and help.
 class OptionSet {
  public:
@@ -73,6 +80,10 @@ class OptionSet {
   // A key this solver does not take on purpose: set() refuses it with `why` (e.g. which
   // solver has it) instead of the list of known keys.
   void refuse(const std::string& key, const std::string& why) { refused_[key] = why; }
+  // Marks the given options (every one must exist) as of kind k; untagged ones are
+  // kAlgorithm.
+  void tag(std::initializer_list<const char*> keys, OptionKind k);
+  OptionKind kind(const std::string& key) const;
   // Parses value into the field; throws OptionError naming the solver, key, value, allowed.
   // explicit_choice = false: a value filled in by the solver (a profile), not the user's.
   void set(const std::string& key, const std::string& value, bool explicit_choice = true);
@@ -90,6 +101,7 @@ class OptionSet {
     std::variant<int*, long*, double*, bool*, std::string*> ptr;
     double lo = 0, hi = 0;
     std::vector<std::string> allowed;
+    OptionKind kind = OptionKind::kAlgorithm;
   };
   std::string solver_;
   std::vector<Entry> entries_;
