@@ -99,7 +99,7 @@ if evals:
     lines += [f"The trainer's own held-out worlds (25, one start each) at the end of the "
               f"`ddpg general` training: {float(last['success_rate']) * 25:.0f}/25 completed.", ""]
 
-goal_rows = []   # (group, K, ok, faster than greedy and aco)
+goal_rows = []   # (group, K, successes, faster than greedy, faster than aco)
 paper_sum = {"ddpg general": 0.0, "ddpg per-world": 0.0}
 learned = []     # (group, K, paired diff of ddpg+path - path-rule)
 fig, axes = plt.subplots(1, len(GROUPS), figsize=(5 * len(GROUPS), 4), sharey=False)
@@ -136,8 +136,8 @@ for ax, (folder, title) in zip(axes, GROUPS):
         g = by.get((k, "ddpg general"))
         if g is not None:
             tg = fnum(g["mission_time_mean_s"])
-            faster = all(tg < fnum(by[(k, b)]["mission_time_mean_s"]) for b in ("greedy", "aco") if (k, b) in by)
-            goal_rows.append((folder, k, int(g["successes"]), faster))
+            fast = {b: (k, b) in by and tg < fnum(by[(k, b)]["mission_time_mean_s"]) for b in ("greedy", "aco")}
+            goal_rows.append((folder, k, int(g["successes"]), fast["greedy"], fast["aco"]))
             if folder == "paper-seed1" and (k, "ddpg per-world") in by:
                 paper_sum["ddpg general"] += tg
                 paper_sum["ddpg per-world"] += fnum(by[(k, "ddpg per-world")]["mission_time_mean_s"])
@@ -158,15 +158,14 @@ for ax, (folder, title) in zip(axes, GROUPS):
 fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=len(ORDER), fontsize=8)
 
 # What the tables say, derived from them.
-n_ok = sum(1 for _, _, ok, _ in goal_rows if ok >= 24)
-n_fast = sum(1 for _, _, _, f in goal_rows if f)
+n_ok = sum(1 for r in goal_rows if r[2] >= 24)
+n_greedy = sum(1 for r in goal_rows if r[3])
+n_aco = sum(1 for r in goal_rows if r[4])
 ratio = paper_sum["ddpg general"] / paper_sum["ddpg per-world"] if paper_sum["ddpg per-world"] else math.nan
 lines += ["## What the tables say", "",
           f"- `ddpg general` (planner-free) completes at least 24 of 25 on {n_ok} of {len(goal_rows)} "
-          f"worlds, is faster than both greedy and aco on {n_fast} of {len(goal_rows)}, and flies "
-          f"{ratio:.3f} x the per-world actors' time summed over the paper's seven worlds.",
-          "- Worlds where it is not faster than greedy and aco: " +
-          (", ".join(f"{g} K = {k}" for g, k, _, f in goal_rows if not f) or "none") + "."]
+          f"worlds; it is faster than greedy on {n_greedy} and faster than aco on {n_aco} of them, and "
+          f"flies {ratio:.3f} x the per-world actors' time summed over the paper's seven worlds."]
 wins = [(g, k, p) for g, k, p in learned if p[2] < 0]
 losses = [(g, k, p) for g, k, p in learned if p[1] > 0]
 lines += [f"- `ddpg+path` against its rule `path-rule` (paired over the realizations both completed): "

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the headline table of README.md from results/compare/summary.csv.
+"""Writes the headline table of README.md from results/compare/summary.csv, and the results
+block of docs/general.md from results/general/README.md.
 
   python3 scripts/readme_tables.py            rewrite the block in README.md
   python3 scripts/readme_tables.py --check    exit 1 if README.md's block is not up to date
@@ -174,6 +175,69 @@ def block(summary_path):
     return "\n".join(lines)
 
 
+GENERAL = os.path.join("results", "general", "README.md")
+GENERAL_DOC = os.path.join("docs", "general.md")
+G_BEGIN, G_END = "<!-- general:begin -->", "<!-- general:end -->"
+
+
+def general_block(path):
+    """The paper's worlds table and the derived statements of results/general/README.md (which
+    scripts/general writes), with its headings one level down and its links made relative to
+    docs/."""
+    with open(path) as f:
+        text = f.read().split("\n")
+    keep, on = [], False
+    for line in text:
+        if line.startswith("## "):
+            on = line.startswith("## The paper's worlds") or line.startswith("## What the tables say")
+            if on:
+                keep.append("#" + line)
+            continue
+        if on:
+            keep.append(line.replace("](fig_general.png)", "](../results/general/fig_general.png)"))
+    return "\n".join([G_BEGIN,
+                      "<!-- copied by `python3 scripts/readme_tables.py` from "
+                      "results/general/README.md (written by scripts/general); do not edit by hand -->",
+                      ""] + keep + [G_END])
+
+
+S_BEGIN, S_END = "<!-- general-summary:begin -->", "<!-- general-summary:end -->"
+
+
+def general_summary(path):
+    """The bullets of the "What the tables say" section of results/general/README.md."""
+    with open(path) as f:
+        text = f.read().split("\n")
+    out, on = [], False
+    for line in text:
+        if line.startswith("## "):
+            on = line.startswith("## What the tables say")
+            continue
+        if on and line.startswith("- "):
+            out.append(line)
+    return "\n".join([S_BEGIN] + out + [S_END])
+
+
+def replace_block(path, begin, end, new_block, check):
+    with open(path) as f:
+        text = f.read()
+    i, j = text.find(begin), text.find(end)
+    if i < 0 or j < i:
+        print(f"readme_tables: {path} has no {begin} ... {end} block", file=sys.stderr)
+        return 2
+    updated = text[:i] + new_block + text[j + len(end):]
+    if check:
+        if updated != text:
+            print(f"readme_tables: {path} is not up to date (run python3 scripts/readme_tables.py)",
+                  file=sys.stderr)
+            return 1
+        return 0
+    if updated != text:
+        with open(path, "w") as f:
+            f.write(updated)
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="exit 1 if README.md is not up to date")
@@ -185,24 +249,14 @@ def main():
     if a.print:
         print(new_block)
         return 0
-    with open(a.readme) as f:
-        text = f.read()
-    i, j = text.find(BEGIN), text.find(END)
-    if i < 0 or j < i:
-        print(f"readme_tables: {a.readme} has no {BEGIN} ... {END} block", file=sys.stderr)
-        return 2
-    updated = text[:i] + new_block + text[j + len(END):]
-    if a.check:
-        if updated != text:
-            print(f"readme_tables: {a.readme}'s headline is not up to date "
-                  "(run python3 scripts/readme_tables.py)", file=sys.stderr)
-            return 1
-        return 0
-    if updated != text:
-        with open(a.readme, "w") as f:
-            f.write(updated)
-    return 0
-
+    rc = replace_block(a.readme, BEGIN, END, new_block, a.check)
+    general = os.path.join(ROOT, GENERAL)
+    if rc == 0 and os.path.exists(general):
+        rc = replace_block(a.readme, S_BEGIN, S_END, general_summary(general), a.check)
+    if rc == 0 and os.path.exists(general):
+        rc = replace_block(os.path.join(ROOT, GENERAL_DOC), G_BEGIN, G_END, general_block(general),
+                           a.check)
+    return rc
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -50,8 +50,9 @@ class PathRule final : public Solver {
     Summary s;
     s.message = "no network: flies toward the first target of ddpg+path's observation";
     s.wall_s = budget.elapsed_s();
-    s.decided_by = std::string("rule, no network: straight toward the first GT of the path") +
-                   (o_.approach ? "'s approach point, then the GT" : "") +
+    s.decided_by = std::string("rule, no network: straight toward ") +
+                   (o_.approach ? "the approach point of the path's first GT, then the GT"
+                                : "the path's first GT") +
                    " (the observation of ddpg+path with these options)";
     s.extra["uses_city_map"] = capabilities().uses_city_map;
     return s;
