@@ -268,103 +268,18 @@ class Ddpg final : public Solver {
     return "";
   }
 
+  // Loads a matching actor (a given file, a shipped or a cached one), or trains one.
   Summary prepare(const env::World& w, const Budget& budget) override {
     resolve();
     Eigen::setNbThreads(threads_);
     struct Restore {
       ~Restore() { Eigen::setNbThreads(1); }
     } restore;
-    Summary s;
-    s.progress_label = "episode_return";
     ddpg::Trainer trainer(w, o_.train, static_cast<std::uint64_t>(o_.seed));
     const auto id = trainer.identity();
     // A general training's world_hash is "general-CLASS" (any world inside its ranges).
     const std::string key = id.value("world_hash", w.world_hash) + "-" + options_key(id) + ".actor";
-    // own_definition: a shipped general actor found for an unseen world is flown with the
-    // state and action details it was trained with (kOwnFields), whatever this solver's
-    // options say.
-    auto use = [&](const std::string& path, const std::string& what, bool own_definition = false) {
-      // The world first (another world's file is refused as such), then the definition. A
-      // general actor's world is any inside its ranges.
-      const auto header = load_actor_header(path);
-      if (const auto m = kind_mismatch(header); !m.empty()) throw std::runtime_error(path + ": " + m);
-      std::string world = w.world_hash;
-      if (header.contains("general")) {
-        if (const auto m = ddpg::general_mismatch(header["general"], w.params); !m.empty())
-          throw std::runtime_error(path + ": a general actor, and this scenario lies outside the "
-                                   "ranges it was trained on: " + m);
-        world = header.value("world_hash", std::string("?"));
-      }
-      auto options = o_.train;
-      if (own_definition)
-        options.learner = with_own_fields(options.learner, header,
-                                          /*keep_flight=*/kind_ == Kind::kPathAssisted);
-      // The file is read into a trainer of its own definition (its network's input size).
-      std::optional<ddpg::Trainer> own;
-      if (own_definition) own.emplace(w, options, static_cast<std::uint64_t>(o_.seed));
-      ddpg::Trainer& reader = own ? *own : trainer;
-      if (header.value("world_hash", std::string("?")) == world)
-        if (const auto d = ddpg::definition_mismatch(header, reader.identity()); !d.empty())
-          throw std::runtime_error(path + ": another state or action definition (" + d + ")");
-      const auto h = ddpg::load_actor_or_checkpoint(path, reader, world);
-      ddpg::Mlp deployed = reader.agent().actor();
-      // A full checkpoint of a keep_best training deploys its kept actor, as its actor.bin does.
-      if (o_.train.keep_best && h.contains("best")) {
-        const auto p = h["best"]["params"].get<std::vector<float>>();
-        if (static_cast<Eigen::Index>(p.size()) == deployed.num_params())
-          deployed.params() = Eigen::Map<const ddpg::Vector>(p.data(), deployed.num_params());
-      }
-      actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
-      learner_ = std::make_shared<ddpg::Learner>(w.params, options.learner);
-      s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
-      if (header.contains("general"))
-        s.message += "; a general actor: " + describe_ranges(header["general"]);
-      // What is flown is this solver's options with the file's own definition: recorded as
-      // the run's options (meta.json, SQLite), so they tell what decided; the message names
-      // every option the file changed.
-      const auto asked = set_.to_json();
-      o_.train.learner = options.learner;
-      if (own_definition) {
-        std::string own_fields;
-        const auto flown = set_.to_json();
-        for (const auto& [k, v] : flown.items())
-          if (asked.contains(k) && asked[k] != v)
-            own_fields += (own_fields.empty() ? "" : ", ") + k + "=" + v.dump();
-        if (!own_fields.empty()) s.message += "; flown with its own " + own_fields;
-      }
-      s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
-                 {"model_key", key}};
-      record_flown(s);
-      if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
-      return s;
-    };
-    if (!o_.checkpoint.empty()) return use(o_.checkpoint, "the given actor");
-    if (!o_.resume) {
-      if (const auto p = fs::path(o_.models_dir) / key; fs::exists(p)) return use(p.string(), "shipped actor");
-      if (const auto p = fs::path(o_.cache_dir) / key; !o_.cache_dir.empty() && fs::exists(p))
-        return use(p.string(), "cached actor");
-      // With no training option given, a shipped actor of this world is used whatever options
-      // trained it (they are in its header and printed): the shipped models are the toolkit's
-      // answer for the default scenarios. Asking for any training option asks for that training.
-      if (training_options_default())
-        if (const auto p = shipped_for_world(w.world_hash, id); !p.empty()) {
-          auto r = use(p, "shipped actor");
-          const auto h = load_actor_header(p);
-          std::string differs;
-          for (const auto& [k, v] : h.items())
-            if (k != "world_hash" && k != "kind" && k != "general" && (!id.contains(k) || id[k] != v))
-              differs += (differs.empty() ? "" : ", ") + k + "=" + v.dump();
-          if (!differs.empty()) {
-            r.message += "; trained with " + differs;
-            r.extra["trained_with"] = differs;
-            if (o_.progress) std::cerr << "ddpg: the shipped actor was trained with " << differs << "\n";
-          }
-          return r;
-        }
-      // No actor of this world: a shipped general actor whose ranges hold it.
-      if (training_options_default())
-        if (const auto p = shipped_general(w.params, id); !p.empty()) return use(p, "shipped actor", true);
-    }
+    if (auto found = find_actor(w, trainer, id, key)) return *found;
     if (o_.resume) {
       trainer.load_checkpoint(o_.out + "/checkpoint.bin");
       if (o_.progress)
@@ -374,32 +289,140 @@ class Ddpg final : public Solver {
       std::cerr << "ddpg: no shipped or cached actor for world " << w.world_hash
                 << " with these options; training " << o_.train.episodes << " episodes\n";
     }
-    // Demonstrations: the coverage regions and hover points of the shared planner (plan/,
-    // los_only), flown through the shared follower. They exist during training only.
+    // The demonstrator's planner lives as long as the training.
     std::unique_ptr<plan::Coverage> cov;
     std::unique_ptr<plan::HoverPlanner> hover;
-    if (o_.train.demos > 0 && trainer.episodes_done() < o_.train.demos) {
-      if (!o_.train.general.on) {
-        cov = std::make_unique<plan::Coverage>(w);
-        hover = std::make_unique<plan::HoverPlanner>(w, *cov);
+    set_demonstrations(w, trainer, cov, hover);
+    return train(w, budget, trainer, key);
+  }
+
+  // The actor to fly without training, in order: the given file, a shipped or cached actor of
+  // this world and definition, then (with no training option given) a shipped actor of this
+  // world trained with other options, and a shipped general actor whose ranges hold it.
+  std::optional<Summary> find_actor(const env::World& w, ddpg::Trainer& trainer,
+                                    const nlohmann::json& id, const std::string& key) {
+    if (!o_.checkpoint.empty()) return use_actor(w, trainer, key, o_.checkpoint, "the given actor");
+    if (o_.resume) return std::nullopt;
+    if (const auto p = fs::path(o_.models_dir) / key; fs::exists(p))
+      return use_actor(w, trainer, key, p.string(), "shipped actor");
+    if (const auto p = fs::path(o_.cache_dir) / key; !o_.cache_dir.empty() && fs::exists(p))
+      return use_actor(w, trainer, key, p.string(), "cached actor");
+    // With no training option given, a shipped actor of this world is used whatever options
+    // trained it (they are in its header and printed): the shipped models are the toolkit's
+    // answer for the default scenarios. Asking for any training option asks for that training.
+    if (!training_options_default()) return std::nullopt;
+    if (const auto p = shipped_for_world(w.world_hash, id); !p.empty()) {
+      auto r = use_actor(w, trainer, key, p, "shipped actor");
+      const auto h = load_actor_header(p);
+      std::string differs;
+      for (const auto& [k, v] : h.items())
+        if (k != "world_hash" && k != "kind" && k != "general" && (!id.contains(k) || id[k] != v))
+          differs += (differs.empty() ? "" : ", ") + k + "=" + v.dump();
+      if (!differs.empty()) {
+        r.message += "; trained with " + differs;
+        r.extra["trained_with"] = differs;
+        if (o_.progress) std::cerr << "ddpg: the shipped actor was trained with " << differs << "\n";
       }
-      // A general training's episode flies its own drawn world (hover is null then): its
-      // regions and planner are built for that episode (about the plan's own time again) and
-      // dropped with it.
-      trainer.set_demonstrator([h = hover.get()](const env::World& world, const env::Realization& r) {
-        std::unique_ptr<plan::Coverage> c;
-        std::unique_ptr<plan::HoverPlanner> own;
-        const plan::HoverPlanner* planner = h;
-        if (!h) {
-          c = std::make_unique<plan::Coverage>(world);
-          own = std::make_unique<plan::HoverPlanner>(world, *c);
-          planner = own.get();
-        }
-        plan::Route route;
-        for (const auto& p : planner->plan(r.start).points) route.push_back({p.position, p.gts});
-        return plan::follow_route(std::move(route), world.params.uav.z_max_m);
-      });
+      return r;
     }
+    // No actor of this world: a shipped general actor whose ranges hold it.
+    if (const auto p = shipped_general(w.params, id); !p.empty())
+      return use_actor(w, trainer, key, p, "shipped actor", /*own_definition=*/true);
+    return std::nullopt;
+  }
+
+  // Flies the actor file at `path`. The world first (another world's file is refused as such),
+  // then the definition; a general actor's world is any inside its ranges. own_definition: a
+  // shipped general actor found for an unseen world is flown with the state and action
+  // details it was trained with (kOwnFields), whatever this solver's options say.
+  Summary use_actor(const env::World& w, ddpg::Trainer& trainer, const std::string& key,
+                    const std::string& path, const std::string& what, bool own_definition = false) {
+    const auto header = load_actor_header(path);
+    if (const auto m = kind_mismatch(header); !m.empty()) throw std::runtime_error(path + ": " + m);
+    std::string world = w.world_hash;
+    if (header.contains("general")) {
+      if (const auto m = ddpg::general_mismatch(header["general"], w.params); !m.empty())
+        throw std::runtime_error(path + ": a general actor, and this scenario lies outside the "
+                                 "ranges it was trained on: " + m);
+      world = header.value("world_hash", std::string("?"));
+    }
+    auto options = o_.train;
+    if (own_definition)
+      options.learner = with_own_fields(options.learner, header,
+                                        /*keep_flight=*/kind_ == Kind::kPathAssisted);
+    // The file is read into a trainer of its own definition (its network's input size).
+    std::optional<ddpg::Trainer> own;
+    if (own_definition) own.emplace(w, options, static_cast<std::uint64_t>(o_.seed));
+    ddpg::Trainer& reader = own ? *own : trainer;
+    if (header.value("world_hash", std::string("?")) == world)
+      if (const auto d = ddpg::definition_mismatch(header, reader.identity()); !d.empty())
+        throw std::runtime_error(path + ": another state or action definition (" + d + ")");
+    const auto h = ddpg::load_actor_or_checkpoint(path, reader, world);
+    ddpg::Mlp deployed = reader.agent().actor();
+    // A full checkpoint of a keep_best training deploys its kept actor, as its actor.bin does.
+    if (o_.train.keep_best && h.contains("best")) {
+      const auto p = h["best"]["params"].get<std::vector<float>>();
+      if (static_cast<Eigen::Index>(p.size()) == deployed.num_params())
+        deployed.params() = Eigen::Map<const ddpg::Vector>(p.data(), deployed.num_params());
+    }
+    actor_ = std::make_shared<ddpg::Mlp>(std::move(deployed));
+    learner_ = std::make_shared<ddpg::Learner>(w.params, options.learner);
+    Summary s;
+    s.progress_label = "episode_return";
+    s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
+    if (header.contains("general"))
+      s.message += "; a general actor: " + describe_ranges(header["general"]);
+    // What is flown is this solver's options with the file's own definition: recorded as
+    // the run's options (meta.json, SQLite), so they tell what decided; the message names
+    // every option the file changed.
+    const auto asked = set_.to_json();
+    o_.train.learner = options.learner;
+    if (own_definition) {
+      std::string own_fields;
+      const auto flown = set_.to_json();
+      for (const auto& [k, v] : flown.items())
+        if (asked.contains(k) && asked[k] != v)
+          own_fields += (own_fields.empty() ? "" : ", ") + k + "=" + v.dump();
+      if (!own_fields.empty()) s.message += "; flown with its own " + own_fields;
+    }
+    s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
+               {"model_key", key}};
+    record_flown(s);
+    if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
+    return s;
+  }
+
+  // Demonstrations: the coverage regions and hover points of the shared planner (plan/,
+  // los_only), flown through the shared follower. They exist during training only.
+  void set_demonstrations(const env::World& w, ddpg::Trainer& trainer,
+                          std::unique_ptr<plan::Coverage>& cov,
+                          std::unique_ptr<plan::HoverPlanner>& hover) const {
+    if (o_.train.demos <= 0 || trainer.episodes_done() >= o_.train.demos) return;
+    if (!o_.train.general.on) {
+      cov = std::make_unique<plan::Coverage>(w);
+      hover = std::make_unique<plan::HoverPlanner>(w, *cov);
+    }
+    // A general training's episode flies its own drawn world (hover is null then): its
+    // regions and planner are built for that episode (about the plan's own time again) and
+    // dropped with it.
+    trainer.set_demonstrator([h = hover.get()](const env::World& world, const env::Realization& r) {
+      std::unique_ptr<plan::Coverage> c;
+      std::unique_ptr<plan::HoverPlanner> own;
+      const plan::HoverPlanner* planner = h;
+      if (!h) {
+        c = std::make_unique<plan::Coverage>(world);
+        own = std::make_unique<plan::HoverPlanner>(world, *c);
+        planner = own.get();
+      }
+      plan::Route route;
+      for (const auto& p : planner->plan(r.start).points) route.push_back({p.position, p.gts});
+      return plan::follow_route(std::move(route), world.params.uav.z_max_m);
+    });
+  }
+
+  // Trains within the budget, caches a finished actor, and says what was done.
+  Summary train(const env::World& w, const Budget& budget, ddpg::Trainer& trainer,
+                const std::string& key) {
     const int done = trainer.run(budget, o_.out, o_.progress);
     actor_ = std::make_shared<ddpg::Mlp>(trainer.policy_actor());
     learner_ = std::make_shared<ddpg::Learner>(w.params, o_.train.learner);
@@ -408,6 +431,8 @@ class Ddpg final : public Solver {
       fs::create_directories(o_.cache_dir, ec);
       trainer.save_policy_actor((fs::path(o_.cache_dir) / key).string());
     }
+    Summary s;
+    s.progress_label = "episode_return";
     s.status = done >= o_.train.episodes ? Status::kSolved : Status::kTimeout;
     s.iterations = done;
     s.message = std::to_string(done) + " episodes" +

@@ -419,92 +419,22 @@ class Ompl final : public Solver {
   Episode episode(const env::World& w, const env::Realization& r) const override {
     const auto t0 = Clock::now();
     // The objective: the route is flown at the hover planner's cruise speed (v_max for time),
-    // and plans are compared by the los_only flight's time or energy.
-    const bool energy = o_.objective == "energy";
+    // and plans are compared by the los_only flight's time or energy (flown()).
     const double cruise = hover_->cruise_mps();
-    auto flown = [energy](const plan::LosFlight& f) { return energy ? f.energy_j : f.mission_time_s; };
     auto hp = hover_->plan(r.start);
     const plan::HoverPlan hp_plain = hp;
     const double hover_plan_s = since(t0);
     nlohmann::json refined = nullptr;
-    if (o_.refine != "none" && !hp.points.empty()) {
-      // Refinement moves the points to shorten flight + hover time with every GT kept in
-      // range and in line of sight; a point that lands too close to a tall building keeps
-      // its place.
-      refine::RefineInput in;
-      in.start = r.start;
-      for (const auto& h : hp.points) {
-        in.points.push_back(h.position);
-        in.gts.push_back(h.gts);
-      }
-      refine::RefineOptions ro;
-      ro.backend = o_.refine;
-      ro.margin_db = o_.snr_margin_db;
-      const auto res = refine::refine(w, in, ro);
-      int kept = 0;
-      for (size_t i = 0; i < hp.points.size(); ++i) {
-        if (obs_->point_free(res.points[i])) hp.points[i].position = res.points[i];
-        else ++kept;
-      }
-      refined = {{"backend", res.backend},       {"status", res.status},
-                 {"iterations", res.iterations}, {"wall_s", res.wall_s},
-                 {"cost_before_s", res.cost_before_s}, {"cost_after_s", res.cost_after_s},
-                 {"repaired", res.repaired},     {"kept_near_buildings", kept}};
-    }
+    if (o_.refine != "none" && !hp.points.empty()) refined = refine_points(w, r.start, hp);
     const plan::LosStart from0{r.start, {}, 0};
-    // With the fading choice, hp_plain's own route is among its alternatives' (the first), so
-    // it is built here only when no choice is made.
-    std::optional<Planned> picked;
     nlohmann::json chosen = nullptr;
-    if (fading_choice_) {
-      const std::uint64_t seed = util::hash_draw(0x5e1ec7, std::bit_cast<std::uint64_t>(r.start.x),
-                                                 std::bit_cast<std::uint64_t>(r.start.y),
-                                                 std::bit_cast<std::uint64_t>(r.start.z));
-      auto c = choose(w, from0, hp_plain, std::nullopt, seed);
-      chosen = {{"alternatives", hp_plain.alternatives.size()},
-                {"picked", c.index}, {"landed", c.landed},
-                {energy ? "mean_energy_j" : "mean_time_s", c.mean}};
-      if (c.planned) picked = std::move(*c.planned);
-    }
-    Planned best = picked ? std::move(*picked) : plan_route(w, from0, hp_plain);
-    // The search's plan is cheaper by its own measure (straight-line flight), but where legs
-    // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
-    // 209.6 s against 203.2 s without the search): the route of the plan without the search is
-    // built too, and the faster los_only flight is kept.
+    Planned best = start_route(w, from0, hp_plain, chosen);
     nlohmann::json searched = nullptr, plan_info = hp.to_json();
-    if (o_.ils_iterations > 0 && !obs_->empty()) {
-      const auto hp_local = hover_->plan(r.start, 0);
-      Planned alt = plan_route(w, from0, hp_local);
-      const bool keep = alt.sim.served_count > best.sim.served_count ||
-                        (alt.sim.served_count == best.sim.served_count &&
-                         flown(alt.sim) < flown(best.sim));
-      searched = {{"flown_with_search_s", best.sim.mission_time_s},
-                  {"flown_without_search_s", alt.sim.mission_time_s},
-                  {"kept", keep ? "without_search" : "with_search"}};
-      if (keep) {
-        best = std::move(alt);
-        plan_info = hp_local.to_json();
-      }
-    }
+    if (o_.ils_iterations > 0 && !obs_->empty()) searched = check_search(w, from0, best, plan_info);
     nlohmann::json refined_info = refined;
-    if (!refined.is_null()) {
-      // Keep the refined plan only if the los_only flight of it is no slower: the refinement's
-      // model serves GTs at the points only, while the environment serves them en route.
-      Planned alt = plan_route(w, from0, hp);
-      refined_info["flown_before_s"] = best.sim.mission_time_s;
-      refined_info["flown_after_s"] = alt.sim.mission_time_s;
-      refined_info["kept"] = alt.sim.served_count >= best.sim.served_count &&
-                             flown(alt.sim) <= flown(best.sim);
-      if (refined_info["kept"].get<bool>()) best = std::move(alt);
-    }
+    if (!refined.is_null()) check_refined(w, from0, hp, best, refined_info);
     nlohmann::json rolled = nullptr;
-    {
-      const std::uint64_t seed = util::hash_draw(0x7011, std::bit_cast<std::uint64_t>(r.start.x),
-                                                 std::bit_cast<std::uint64_t>(r.start.y),
-                                                 std::bit_cast<std::uint64_t>(r.start.z));
-      if (auto alt = rolled_out(w, from0, best.route, best.sim, seed, &rolled))
-        best.route = std::move(alt->route), best.sim = std::move(alt->sim);
-    }
+    roll_out_start(w, from0, best, rolled);
     auto& route = best.route;
     const auto& legs = best.legs;
     const int replanned = best.replanned;
@@ -512,18 +442,7 @@ class Ompl final : public Solver {
     Episode ep;
     ep.plan_s = since(t0);
     int ompl_legs = 0, failed = 0;
-    nlohmann::json jl = nlohmann::json::array();
-    for (const auto& l : legs) {
-      ompl_legs += l.method == "ompl";
-      failed += !l.ok;
-      nlohmann::json x = {{"method", l.method},
-                          {"plan_s", l.plan_s},
-                          {"length_m", l.length_m},
-                          {"lower_bound_m", l.lower_bound_m},
-                          {"nearest_goal_m", l.nearest_goal_m}};
-      if (!l.ompl_status.empty()) x["ompl_status"] = l.ompl_status;
-      jl.push_back(x);
-    }
+    nlohmann::json jl = legs_info(legs, ompl_legs, failed);
     nlohmann::json jr = nlohmann::json::array();
     for (const auto& wp : route) jr.push_back({{"position", vec(wp.position)}, {"gts", wp.gts}});
     ep.info = {{"hover_plan", plan_info},
@@ -548,7 +467,8 @@ class Ompl final : public Solver {
     if (o_.replan && obs_->empty())
       ep.policy = replanning(w, std::move(route), sim.served_by_step);
     else
-      ep.policy = plan::follow_route(std::move(route), std::numeric_limits<double>::quiet_NaN(), cruise);
+      ep.policy =
+          plan::follow_route(std::move(route), std::numeric_limits<double>::quiet_NaN(), cruise);
     return ep;
   }
 
@@ -926,6 +846,130 @@ class Ompl final : public Solver {
                {fading ? "mean_improved_s" : "los_improved_s", mean_alt}, {"kept", keep}};
     if (!keep) return std::nullopt;
     return alt;
+  }
+
+  // The objective's measure of a los_only flight: its time, or its energy.
+  double flown(const plan::LosFlight& f) const {
+    return o_.objective == "energy" ? f.energy_j : f.mission_time_s;
+  }
+
+  // OmplOptions::refine: hp's points refined from `start`; what the refinement did.
+  nlohmann::json refine_points(const env::World& w, const Vec3& start, plan::HoverPlan& hp) const {
+    // Refinement moves the points to shorten flight + hover time with every GT kept in
+    // range and in line of sight; a point that lands too close to a tall building keeps
+    // its place.
+    refine::RefineInput in;
+    in.start = start;
+    for (const auto& h : hp.points) {
+      in.points.push_back(h.position);
+      in.gts.push_back(h.gts);
+    }
+    refine::RefineOptions ro;
+    ro.backend = o_.refine;
+    ro.margin_db = o_.snr_margin_db;
+    const auto res = refine::refine(w, in, ro);
+    int kept = 0;
+    for (size_t i = 0; i < hp.points.size(); ++i) {
+      if (obs_->point_free(res.points[i]))
+        hp.points[i].position = res.points[i];
+      else
+        ++kept;
+    }
+    return {{"backend", res.backend},
+            {"status", res.status},
+            {"iterations", res.iterations},
+            {"wall_s", res.wall_s},
+            {"cost_before_s", res.cost_before_s},
+            {"cost_after_s", res.cost_after_s},
+            {"repaired", res.repaired},
+            {"kept_near_buildings", kept}};
+  }
+
+  // The route of hp_plain from the start: with the fading choice (fading_choice_), the one of
+  // its alternatives chosen by fading flights (chosen receives what choose() did), else its own.
+  Planned start_route(const env::World& w, const plan::LosStart& from0,
+                      const plan::HoverPlan& hp_plain, nlohmann::json& chosen) const {
+    const bool energy = o_.objective == "energy";
+    const Vec3& start = from0.position;
+    // With the fading choice, hp_plain's own route is among its alternatives' (the first), so
+    // it is built here only when no choice is made.
+    std::optional<Planned> picked;
+    if (fading_choice_) {
+      const std::uint64_t seed = util::hash_draw(0x5e1ec7, std::bit_cast<std::uint64_t>(start.x),
+                                                 std::bit_cast<std::uint64_t>(start.y),
+                                                 std::bit_cast<std::uint64_t>(start.z));
+      auto c = choose(w, from0, hp_plain, std::nullopt, seed);
+      chosen = {{"alternatives", hp_plain.alternatives.size()},
+                {"picked", c.index},
+                {"landed", c.landed},
+                {energy ? "mean_energy_j" : "mean_time_s", c.mean}};
+      if (c.planned) picked = std::move(*c.planned);
+    }
+    return picked ? std::move(*picked) : plan_route(w, from0, hp_plain);
+  }
+
+  // The search's plan is cheaper by its own measure (straight-line flight), but where legs
+  // bend around buildings the flown route can be slower (measured in high-rise, K = 40:
+  // 209.6 s against 203.2 s without the search): the route of the plan without the search is
+  // built too, and the faster los_only flight is kept (in best, its plan's JSON in plan_info).
+  // Returns what it did.
+  nlohmann::json check_search(const env::World& w, const plan::LosStart& from0, Planned& best,
+                              nlohmann::json& plan_info) const {
+    const auto hp_local = hover_->plan(from0.position, 0);
+    Planned alt = plan_route(w, from0, hp_local);
+    const bool keep =
+        alt.sim.served_count > best.sim.served_count ||
+        (alt.sim.served_count == best.sim.served_count && flown(alt.sim) < flown(best.sim));
+    nlohmann::json searched = {{"flown_with_search_s", best.sim.mission_time_s},
+                               {"flown_without_search_s", alt.sim.mission_time_s},
+                               {"kept", keep ? "without_search" : "with_search"}};
+    if (keep) {
+      best = std::move(alt);
+      plan_info = hp_local.to_json();
+    }
+    return searched;
+  }
+
+  // The route of the refined plan hp against best; refined_info receives the comparison.
+  void check_refined(const env::World& w, const plan::LosStart& from0, const plan::HoverPlan& hp,
+                     Planned& best, nlohmann::json& refined_info) const {
+    // Keep the refined plan only if the los_only flight of it is no slower: the refinement's
+    // model serves GTs at the points only, while the environment serves them en route.
+    Planned alt = plan_route(w, from0, hp);
+    refined_info["flown_before_s"] = best.sim.mission_time_s;
+    refined_info["flown_after_s"] = alt.sim.mission_time_s;
+    refined_info["kept"] =
+        alt.sim.served_count >= best.sim.served_count && flown(alt.sim) <= flown(best.sim);
+    if (refined_info["kept"].get<bool>()) best = std::move(alt);
+  }
+
+  // OmplOptions::rollout at the start: best's route improved by rolled_out(), seeded from the
+  // start; rolled receives what it did.
+  void roll_out_start(const env::World& w, const plan::LosStart& from0, Planned& best,
+                      nlohmann::json& rolled) const {
+    const Vec3& start = from0.position;
+    const std::uint64_t seed = util::hash_draw(0x7011, std::bit_cast<std::uint64_t>(start.x),
+                                               std::bit_cast<std::uint64_t>(start.y),
+                                               std::bit_cast<std::uint64_t>(start.z));
+    if (auto alt = rolled_out(w, from0, best.route, best.sim, seed, &rolled))
+      best.route = std::move(alt->route), best.sim = std::move(alt->sim);
+  }
+
+  // The legs' JSON for Episode::info; counts the legs OMPL planned and the failed ones.
+  static nlohmann::json legs_info(const std::vector<Leg>& legs, int& ompl_legs, int& failed) {
+    nlohmann::json jl = nlohmann::json::array();
+    for (const auto& l : legs) {
+      ompl_legs += l.method == "ompl";
+      failed += !l.ok;
+      nlohmann::json x = {{"method", l.method},
+                          {"plan_s", l.plan_s},
+                          {"length_m", l.length_m},
+                          {"lower_bound_m", l.lower_bound_m},
+                          {"nearest_goal_m", l.nearest_goal_m}};
+      if (!l.ompl_status.empty()) x["ompl_status"] = l.ompl_status;
+      jl.push_back(x);
+    }
+    return jl;
   }
 
   Leg plan_leg(const env::World& w, const Vec3& from, const std::vector<int>& gts,

@@ -158,182 +158,218 @@ std::string journal_path(const std::string& out_dir) {
   return (std::filesystem::path(out_dir) / ".partial" / "runs.jsonl").string();
 }
 
-CompareResult run_compare(const CompareConfig& cfg) {
-  CompareResult out;
-  out.started = now_iso();
-  const int hw = std::max(1u, std::thread::hardware_concurrency());
-  out.threads = cfg.jobs > 0 ? cfg.jobs : hw;
-  const int nsol = static_cast<int>(cfg.solvers.size());
-  out.total_runs = cfg.scenarios.size() * static_cast<size_t>(nsol) * cfg.realizations;
+namespace {
 
-  // What makes this comparison itself: a journal of another one is refused on resume.
-  std::vector<scenario::Params> params = cfg.scenarios;
-  nlohmann::json identity;
-  identity["realizations"] = cfg.realizations;
-  auto& id_sc = identity["scenarios"] = nlohmann::json::array();
-  for (size_t sc = 0; sc < params.size(); ++sc) {
-    params[sc].mission.realizations = cfg.realizations;
-    id_sc.push_back({{"label", cfg.scenario_labels[sc]},
-                     {"hash", scenario::scenario_hash(params[sc])}});
-  }
-  auto& id_so = identity["solvers"] = nlohmann::json::array();
-  for (const auto& spec : cfg.solvers)
-    id_so.push_back(
-        {{"label", spec.label()}, {"options", registry().create(spec)->options().to_json()}});
-  // Under MPI (harness/mpi.hpp) every rank runs this function with the same configuration;
-  // rank 0 alone keeps the journal, hands the units out and gathers the results; the other
-  // ranks follow the same steps (the same farms and broadcasts, in the same order).
-  const int my_rank = mpi::rank();
-  out.mpi_ranks = mpi::size();
-  const bool lead = my_rank == 0;
-  const bool progress = cfg.progress && lead;
-  std::unique_ptr<detail::Journal> journal;
-  std::string setup_error;
-  if (lead) {
-    try {
-      if (!cfg.out_dir.empty()) {
-        const std::string jp = journal_path(cfg.out_dir);
-        if (cfg.resume) {
-          journal = detail::Journal::resume(jp, identity);
-          if (!journal->started().empty()) out.started = journal->started();
-          std::fprintf(stderr, "resuming: %zu of %zu runs already done in %s\n",
-                       journal->runs().size(), out.total_runs, jp.c_str());
-        } else {
-          if (std::filesystem::exists(jp))
-            std::fprintf(stderr,
-                         "note: replacing the journal of an earlier, unfinished comparison in %s "
-                         "(--resume would have continued it)\n",
-                         jp.c_str());
-          journal = detail::Journal::create(jp, identity, out.started);
-        }
-      } else if (cfg.resume) {
-        throw ResumeError("--resume needs the output folder of the interrupted comparison");
+// One comparison, as named steps over shared state: its identity and journal, every
+// scenario's world and solvers, the preparations (one farm over all scenarios), then each
+// scenario's runs (one farm each), their lower bounds and summaries. Under MPI
+// (harness/mpi.hpp) every rank runs the same steps with the same configuration; rank 0 alone
+// keeps the journal, hands the units out and gathers the results; the other ranks follow the
+// same farms and broadcasts in the same order.
+class Comparison {
+ public:
+  explicit Comparison(const CompareConfig& cfg)
+      : cfg_(cfg), nsol_(static_cast<int>(cfg.solvers.size())), nsc_(cfg.scenarios.size()) {}
+
+  CompareResult run() {
+    out_.started = now_iso();
+    const int hw = std::max(1u, std::thread::hardware_concurrency());
+    out_.threads = cfg_.jobs > 0 ? cfg_.jobs : hw;
+    out_.total_runs = cfg_.scenarios.size() * static_cast<size_t>(nsol_) * cfg_.realizations;
+    my_rank_ = mpi::rank();
+    out_.mpi_ranks = mpi::size();
+    lead_ = my_rank_ == 0;
+    progress_ = cfg_.progress && lead_;
+    open_journal(identity());
+    set_up_scenes();
+    prepare_all();
+    share_preparations();
+    size_t processed = 0;  // scenarios whose runs are in out_.runs
+    for (size_t sc = 0; sc < nsc_ && !out_.interrupted; ++sc, ++processed)
+      if (!run_scenario(sc)) {
+        ++processed;
+        break;
       }
-    } catch (const ResumeError& e) {
-      setup_error = e.what();
-    }
+    if (out_.interrupted) count_finished(processed);
+    out_.finished = now_iso();
+    return std::move(out_);
   }
-  // A refused resume stops every rank, not rank 0 alone.
-  setup_error = detail::broadcast(nlohmann::json(setup_error)).get<std::string>();
-  if (!setup_error.empty()) throw ResumeError(setup_error);
 
-  // Phase 1, every scenario: its world, its solvers, what the journal holds, and the
-  // preparations still to do. All preparations of the sweep form one farm, so that the
-  // trainings of different scenarios go to different ranks.
-  const size_t nsc = cfg.scenarios.size();
+ private:
   struct Scene {
     std::unique_ptr<env::World> world;
     std::vector<std::unique_ptr<Solver>> solvers;
     std::vector<std::unique_ptr<std::once_flag>> prepared;  // this rank's copy is prepared
     std::vector<std::vector<const RunRecord*>> done;        // [solver][realization]
   };
-  std::vector<Scene> scenes(nsc);
-  std::vector<int> prep_units;  // sc * nsol + so
-  for (size_t sc = 0; sc < nsc; ++sc) {
-    auto& S = scenes[sc];
-    S.world = std::make_unique<env::World>(params[sc]);
-    const auto& world = *S.world;
-    out.scenario_hashes.push_back(world.hash);
-    out.world_hashes.push_back(world.world_hash);
-    auto& recs = out.solvers.emplace_back();
-    const bool tall = world.city.max_height_m() >= params[sc].uav.z_min_m;
-    S.done.assign(nsol, std::vector<const RunRecord*>(cfg.realizations));
-    for (int so = 0; so < nsol && journal; ++so)
-      for (int r = 0; r < cfg.realizations; ++r)
-        if (auto it = journal->runs().find({world.hash, cfg.solvers[so].label(), r});
-            it != journal->runs().end())
-          S.done[so][r] = &it->second;
-    for (int so = 0; so < nsol; ++so) {
-      const auto& spec = cfg.solvers[so];
-      SolverRecord rec;
-      rec.spec = spec;
-      auto sv = registry().create(spec);
-      rec.options = sv->options().to_json();
-      rec.caps = sv->capabilities();
-      if (tall && !rec.caps.handles_tall_buildings && progress)
-        std::fprintf(stderr,
-                     "[%s] note: roofs reach the flight band and %s does not plan around "
-                     "buildings; the environment checks only where each step lands, so its "
-                     "path may cross buildings between steps\n",
-                     cfg.scenario_labels[sc].c_str(), spec.label().c_str());
-      // Every run of this solver is in the journal, and so is its preparation: nothing to do.
-      const bool all_done = std::all_of(S.done[so].begin(), S.done[so].end(),
-                                        [](const RunRecord* x) { return x != nullptr; });
-      const Summary* prep = nullptr;
-      if (journal)
-        if (auto it = journal->preparations().find({world.hash, spec.label()});
-            it != journal->preparations().end())
-          prep = &it->second;
-      if (all_done && prep) {
-        rec.summary = *prep;
-        if (progress)
-          std::fprintf(stderr, "[%s] %s: every run in the journal\n",
-                       cfg.scenario_labels[sc].c_str(), spec.label().c_str());
-      } else if (lead) {
-        prep_units.push_back(static_cast<int>(sc) * nsol + so);
+
+  // What makes this comparison itself: a journal of another one is refused on resume.
+  nlohmann::json identity() {
+    params_ = cfg_.scenarios;
+    nlohmann::json id;
+    id["realizations"] = cfg_.realizations;
+    auto& id_sc = id["scenarios"] = nlohmann::json::array();
+    for (size_t sc = 0; sc < params_.size(); ++sc) {
+      params_[sc].mission.realizations = cfg_.realizations;
+      id_sc.push_back({{"label", cfg_.scenario_labels[sc]},
+                       {"hash", scenario::scenario_hash(params_[sc])}});
+    }
+    auto& id_so = id["solvers"] = nlohmann::json::array();
+    for (const auto& spec : cfg_.solvers)
+      id_so.push_back(
+          {{"label", spec.label()}, {"options", registry().create(spec)->options().to_json()}});
+    return id;
+  }
+
+  // Rank 0 opens (or resumes) the journal; a refused resume stops every rank, not rank 0
+  // alone.
+  void open_journal(const nlohmann::json& identity) {
+    std::string setup_error;
+    if (lead_) {
+      try {
+        if (!cfg_.out_dir.empty()) {
+          const std::string jp = journal_path(cfg_.out_dir);
+          if (cfg_.resume) {
+            journal_ = detail::Journal::resume(jp, identity);
+            if (!journal_->started().empty()) out_.started = journal_->started();
+            std::fprintf(stderr, "resuming: %zu of %zu runs already done in %s\n",
+                         journal_->runs().size(), out_.total_runs, jp.c_str());
+          } else {
+            if (std::filesystem::exists(jp))
+              std::fprintf(stderr,
+                           "note: replacing the journal of an earlier, unfinished comparison in %s "
+                           "(--resume would have continued it)\n",
+                           jp.c_str());
+            journal_ = detail::Journal::create(jp, identity, out_.started);
+          }
+        } else if (cfg_.resume) {
+          throw ResumeError("--resume needs the output folder of the interrupted comparison");
+        }
+      } catch (const ResumeError& e) {
+        setup_error = e.what();
       }
-      recs.push_back(std::move(rec));
-      S.solvers.push_back(std::move(sv));
-      S.prepared.push_back(std::make_unique<std::once_flag>());
+    }
+    setup_error = detail::broadcast(nlohmann::json(setup_error)).get<std::string>();
+    if (!setup_error.empty()) throw ResumeError(setup_error);
+  }
+
+  // Phase 1, every scenario: its world, its solvers, what the journal holds, and the
+  // preparations still to do. All preparations of the sweep form one farm, so that the
+  // trainings of different scenarios go to different ranks.
+  void set_up_scenes() {
+    scenes_.resize(nsc_);
+    for (size_t sc = 0; sc < nsc_; ++sc) {
+      auto& S = scenes_[sc];
+      S.world = std::make_unique<env::World>(params_[sc]);
+      const auto& world = *S.world;
+      out_.scenario_hashes.push_back(world.hash);
+      out_.world_hashes.push_back(world.world_hash);
+      auto& recs = out_.solvers.emplace_back();
+      const bool tall = world.city.max_height_m() >= params_[sc].uav.z_min_m;
+      S.done.assign(nsol_, std::vector<const RunRecord*>(cfg_.realizations));
+      for (int so = 0; so < nsol_ && journal_; ++so)
+        for (int r = 0; r < cfg_.realizations; ++r)
+          if (auto it = journal_->runs().find({world.hash, cfg_.solvers[so].label(), r});
+              it != journal_->runs().end())
+            S.done[so][r] = &it->second;
+      for (int so = 0; so < nsol_; ++so) {
+        const auto& spec = cfg_.solvers[so];
+        SolverRecord rec;
+        rec.spec = spec;
+        auto sv = registry().create(spec);
+        rec.options = sv->options().to_json();
+        rec.caps = sv->capabilities();
+        if (tall && !rec.caps.handles_tall_buildings && progress_)
+          std::fprintf(stderr,
+                       "[%s] note: roofs reach the flight band and %s does not plan around "
+                       "buildings; the environment checks only where each step lands, so its "
+                       "path may cross buildings between steps\n",
+                       cfg_.scenario_labels[sc].c_str(), spec.label().c_str());
+        // Every run of this solver is in the journal, and so is its preparation: nothing to do.
+        const bool all_done = std::all_of(S.done[so].begin(), S.done[so].end(),
+                                          [](const RunRecord* x) { return x != nullptr; });
+        const Summary* prep = nullptr;
+        if (journal_)
+          if (auto it = journal_->preparations().find({world.hash, spec.label()});
+              it != journal_->preparations().end())
+            prep = &it->second;
+        if (all_done && prep) {
+          rec.summary = *prep;
+          if (progress_)
+            std::fprintf(stderr, "[%s] %s: every run in the journal\n",
+                         cfg_.scenario_labels[sc].c_str(), spec.label().c_str());
+        } else if (lead_) {
+          prep_units_.push_back(static_cast<int>(sc) * nsol_ + so);
+        }
+        recs.push_back(std::move(rec));
+        S.solvers.push_back(std::move(sv));
+        S.prepared.push_back(std::make_unique<std::once_flag>());
+      }
     }
   }
+
   // A rank prepares a solver when it gets its preparation unit, or else before its first run
   // of it (a trained actor is then found in the cache that the preparing rank filled).
-  auto prepare_here = [&](size_t sc, int so) {
+  Summary prepare_here(size_t sc, int so) {
     const auto t0 = Clock::now();
     Summary sm;
     try {
-      Budget budget(cfg.prepare_time_s);
-      sm = scenes[sc].solvers[so]->prepare(*scenes[sc].world, budget);
+      Budget budget(cfg_.prepare_time_s);
+      sm = scenes_[sc].solvers[so]->prepare(*scenes_[sc].world, budget);
     } catch (const std::exception& e) {
       sm.status = Status::kFailed;
       sm.message = e.what();
     }
     sm.wall_s = seconds_since(t0);
     return sm;
-  };
-  // (One preparation at a time per rank: a preparation may use threads of its own.)
-  detail::farm(
-      0, prep_units, 1,
-      [&](int u, int) {
-        const size_t sc = static_cast<size_t>(u / nsol);
-        const int so = u % nsol;
-        if (progress)
-          std::fprintf(stderr, "[%s] preparing %s ...\n", cfg.scenario_labels[sc].c_str(),
-                       cfg.solvers[so].label().c_str());
-        Summary sm;
-        std::call_once(*scenes[sc].prepared[so], [&] { sm = prepare_here(sc, so); });
-        return detail::summary_json(out.scenario_hashes[sc], cfg.solvers[so].label(), sm);
-      },
-      [&](int u, int rank, const nlohmann::json& j) {
-        const size_t sc = static_cast<size_t>(u / nsol);
-        auto& rec = out.solvers[sc][u % nsol];
-        rec.summary = detail::summary_of(j);
-        rec.rank = rank;
-        if (journal) journal->add_preparation(out.scenario_hashes[sc], rec.spec.label(), rec.summary);
-        if (progress)
-          std::fprintf(stderr, "[%s] %s: %s%s\n", cfg.scenario_labels[sc].c_str(),
-                       rec.spec.label().c_str(), rec.summary.brief().c_str(),
-                       out.mpi_ranks > 1 ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
-      },
-      interrupted);
+  }
+
+  // The preparation farm (one preparation at a time per rank: a preparation may use threads
+  // of its own).
+  void prepare_all() {
+    detail::farm(
+        0, prep_units_, 1,
+        [&](int u, int) {
+          const size_t sc = static_cast<size_t>(u / nsol_);
+          const int so = u % nsol_;
+          if (progress_)
+            std::fprintf(stderr, "[%s] preparing %s ...\n", cfg_.scenario_labels[sc].c_str(),
+                         cfg_.solvers[so].label().c_str());
+          Summary sm;
+          std::call_once(*scenes_[sc].prepared[so], [&] { sm = prepare_here(sc, so); });
+          return detail::summary_json(out_.scenario_hashes[sc], cfg_.solvers[so].label(), sm);
+        },
+        [&](int u, int rank, const nlohmann::json& j) {
+          const size_t sc = static_cast<size_t>(u / nsol_);
+          auto& rec = out_.solvers[sc][u % nsol_];
+          rec.summary = detail::summary_of(j);
+          rec.rank = rank;
+          if (journal_) journal_->add_preparation(out_.scenario_hashes[sc], rec.spec.label(), rec.summary);
+          if (progress_)
+            std::fprintf(stderr, "[%s] %s: %s%s\n", cfg_.scenario_labels[sc].c_str(),
+                         rec.spec.label().c_str(), rec.summary.brief().c_str(),
+                         out_.mpi_ranks > 1 ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
+        },
+        interrupted);
+  }
+
   // Every rank learns every preparation's outcome (a failed one fails its runs) and whether
   // rank 0 was interrupted (an interrupted preparation may have been cut short: neither kept
   // nor used).
-  {
+  void share_preparations() {
     nlohmann::json st = nlohmann::json::array();
-    if (lead)
-      for (size_t sc = 0; sc < nsc; ++sc)
-        for (const auto& rec : out.solvers[sc])
-          st.push_back(detail::summary_json(out.scenario_hashes[sc], rec.spec.label(), rec.summary));
+    if (lead_)
+      for (size_t sc = 0; sc < nsc_; ++sc)
+        for (const auto& rec : out_.solvers[sc])
+          st.push_back(detail::summary_json(out_.scenario_hashes[sc], rec.spec.label(), rec.summary));
     const auto all = detail::broadcast({{"summaries", st}, {"interrupted", interrupted()}});
-    if (all.at("interrupted").get<bool>() || interrupted()) out.interrupted = true;
-    if (!lead && !out.interrupted)
-      for (size_t sc = 0; sc < nsc; ++sc)
-        for (int so = 0; so < nsol; ++so)
-          out.solvers[sc][so].summary = detail::summary_of(all.at("summaries").at(sc * nsol + so));
+    if (all.at("interrupted").get<bool>() || interrupted()) out_.interrupted = true;
+    if (!lead_ && !out_.interrupted)
+      for (size_t sc = 0; sc < nsc_; ++sc)
+        for (int so = 0; so < nsol_; ++so)
+          out_.solvers[sc][so].summary = detail::summary_of(all.at("summaries").at(sc * nsol_ + so));
     // What a preparation says it flies is what the row records (Summary::decided_by).
-    for (auto& recs : out.solvers)
+    for (auto& recs : out_.solvers)
       for (auto& rec : recs) {
         const auto& x = rec.summary.extra;
         if (x.contains("flown_options") && x["flown_options"].is_object())
@@ -343,122 +379,147 @@ CompareResult run_compare(const CompareConfig& cfg) {
       }
   }
 
-  // Phase 2, scenario by scenario: the runs, one farm each.
-  size_t processed = 0;  // scenarios whose runs are in out.runs
-  for (size_t sc = 0; sc < nsc && !out.interrupted; ++sc, ++processed) {
-    const auto& world = *scenes[sc].world;
-    auto& S = scenes[sc];
-    auto& recs = out.solvers[sc];
+  // Phase 2, one scenario: its (solver, realization) units, one farm; then, on rank 0, the
+  // lower bounds and the summaries. False when interrupted (the scenario's finished runs are
+  // kept).
+  bool run_scenario(size_t sc) {
+    auto& S = scenes_[sc];
     // Every (solver, realization) pair is one unit; results land at fixed indices.
-    const size_t first = out.runs.size();
-    const size_t njobs = static_cast<size_t>(nsol) * cfg.realizations;
-    out.runs.resize(first + njobs);
+    const size_t first = out_.runs.size();
+    const size_t njobs = static_cast<size_t>(nsol_) * cfg_.realizations;
+    out_.runs.resize(first + njobs);
     std::vector<unsigned char> finished(njobs, 0);
     std::vector<int> todo;
-    for (int so = 0; so < nsol; ++so)
-      for (int r = 0; r < cfg.realizations; ++r) {
-        const size_t i = static_cast<size_t>(so) * cfg.realizations + r;
-        auto& rec = out.runs[first + i];
+    for (int so = 0; so < nsol_; ++so)
+      for (int r = 0; r < cfg_.realizations; ++r) {
+        const size_t i = static_cast<size_t>(so) * cfg_.realizations + r;
+        auto& rec = out_.runs[first + i];
         if (S.done[so][r]) {
           rec = *S.done[so][r];
           finished[i] = 1;
-          ++out.reused_runs;
-        } else if (lead) {
+          ++out_.reused_runs;
+        } else if (lead_) {
           todo.push_back(static_cast<int>(i));
         }
         rec.scenario = static_cast<int>(sc);
         rec.solver = so;
         rec.realization = r;
       }
-    {
-      ProgressBar bar(progress, "[" + cfg.scenario_labels[sc] + "]", njobs,
-                      lead ? njobs - todo.size() : 0);
-      std::vector<std::unique_ptr<env::Env>> envs;
-      for (int t = 0; t < out.threads; ++t)
-        envs.push_back(std::make_unique<env::Env>(world.params, world.city, world.model));
-      detail::farm(
-          static_cast<int>(1 + sc), todo, out.threads,
-          [&](int i, int slot) {
-            RunRecord rec;
-            rec.scenario = static_cast<int>(sc);
-            rec.solver = i / cfg.realizations;
-            rec.realization = i % cfg.realizations;
-            rec.rank = my_rank;
-            const auto& sr = recs[rec.solver];
-            if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
-              rec.status = "failed";
-              rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
-                          sr.summary.message;
-              const auto real = env::make_realization(world.params, world.city, rec.realization);
-              rec.start = real.start;
-              rec.fading_seed = real.fading_seed;
-            } else {
-              std::call_once(*S.prepared[rec.solver], [&] { (void)prepare_here(sc, rec.solver); });
-              run_one(world, *S.solvers[rec.solver], *envs[slot], rec);
-            }
-            return detail::run_json(world.hash, cfg.solvers[rec.solver].label(), rec);
-          },
-          [&](int i, int, const nlohmann::json& j) {
-            auto& rec = out.runs[first + i];
-            rec = detail::run_of(j);
-            rec.scenario = static_cast<int>(sc);
-            rec.solver = i / cfg.realizations;
-            finished[i] = 1;
-            if (journal) journal->add_run_json(j);  // run_json of this very record
-            bar.tick();
-          },
-          interrupted);
-      const bool stop = detail::broadcast(nlohmann::json(interrupted())).get<bool>();
-      if (stop || interrupted()) out.interrupted = true;
-    }
-    if (out.interrupted) {
+    farm_runs(sc, first, todo, finished);
+    if (out_.interrupted) {
       // Keep only the finished runs of this scenario.
       std::vector<RunRecord> kept;
       for (size_t i = 0; i < njobs; ++i)
-        if (finished[i]) kept.push_back(std::move(out.runs[first + i]));
-      out.runs.resize(first);
-      for (auto& k : kept) out.runs.push_back(std::move(k));
-      ++processed;
-      break;
+        if (finished[i]) kept.push_back(std::move(out_.runs[first + i]));
+      out_.runs.resize(first);
+      for (auto& k : kept) out_.runs.push_back(std::move(k));
+      return false;
     }
-    if (!lead) continue;  // the other ranks' part of this scenario is done
-    // The lower bound of each realization (one per realization, shared by the solvers), and the
-    // check that no run beat it: a run below its bound means the bound is wrong, never the run.
-    {
-      std::vector<double> lb(cfg.realizations);
-      const WakeShadows shadows(world);
-      for (int r = 0; r < cfg.realizations; ++r)
-        lb[r] = mission_lower_bound(world, env::make_realization(world.params, world.city, r),
-                                    &shadows).time_s;
-      for (size_t i = first; i < out.runs.size(); ++i) {
-        auto& rec = out.runs[i];
-        rec.lower_bound_s = lb[rec.realization];
-        if (rec.success() && rec.metrics.mission_time_s < rec.lower_bound_s * (1 - 1e-12))
-          std::fprintf(stderr,
-                       "tdctm: warning: %s, %s, realization %d: mission time %.17g s is below "
-                       "the lower bound %.17g s (a bug in harness/bound.cpp; please report)\n",
-                       cfg.scenario_labels[sc].c_str(), cfg.solvers[rec.solver].label().c_str(),
-                       rec.realization, rec.metrics.mission_time_s, rec.lower_bound_s);
-      }
-    }
-    for (int so = 0; so < nsol; ++so)
-      out.summary.push_back(summarise(out.runs, static_cast<int>(sc), so, recs[so].summary.wall_s));
+    if (!lead_) return true;  // the other ranks' part of this scenario is done
+    bound_runs(sc, first);
+    for (int so = 0; so < nsol_; ++so)
+      out_.summary.push_back(
+          summarise(out_.runs, static_cast<int>(sc), so, out_.solvers[sc][so].summary.wall_s));
+    return true;
   }
-  if (out.interrupted) {
-    // Runs of later scenarios that the journal holds count as finished too.
-    out.finished_runs = out.runs.size();
-    if (journal)
-      for (const auto& [key, r] : journal->runs()) {
+
+  // The run farm of one scenario: each unit runs on a thread of some rank with its own env.
+  void farm_runs(size_t sc, size_t first, const std::vector<int>& todo,
+                 std::vector<unsigned char>& finished) {
+    auto& S = scenes_[sc];
+    const auto& world = *S.world;
+    auto& recs = out_.solvers[sc];
+    const size_t njobs = finished.size();
+    ProgressBar bar(progress_, "[" + cfg_.scenario_labels[sc] + "]", njobs,
+                    lead_ ? njobs - todo.size() : 0);
+    std::vector<std::unique_ptr<env::Env>> envs;
+    for (int t = 0; t < out_.threads; ++t)
+      envs.push_back(std::make_unique<env::Env>(world.params, world.city, world.model));
+    detail::farm(
+        static_cast<int>(1 + sc), todo, out_.threads,
+        [&](int i, int slot) {
+          RunRecord rec;
+          rec.scenario = static_cast<int>(sc);
+          rec.solver = i / cfg_.realizations;
+          rec.realization = i % cfg_.realizations;
+          rec.rank = my_rank_;
+          const auto& sr = recs[rec.solver];
+          if (sr.summary.status == Status::kFailed || sr.summary.status == Status::kInfeasible) {
+            rec.status = "failed";
+            rec.error = std::string("preparation ") + to_string(sr.summary.status) + ": " +
+                        sr.summary.message;
+            const auto real = env::make_realization(world.params, world.city, rec.realization);
+            rec.start = real.start;
+            rec.fading_seed = real.fading_seed;
+          } else {
+            std::call_once(*S.prepared[rec.solver], [&] { (void)prepare_here(sc, rec.solver); });
+            run_one(world, *S.solvers[rec.solver], *envs[slot], rec);
+          }
+          return detail::run_json(world.hash, cfg_.solvers[rec.solver].label(), rec);
+        },
+        [&](int i, int, const nlohmann::json& j) {
+          auto& rec = out_.runs[first + i];
+          rec = detail::run_of(j);
+          rec.scenario = static_cast<int>(sc);
+          rec.solver = i / cfg_.realizations;
+          finished[i] = 1;
+          if (journal_) journal_->add_run_json(j);  // run_json of this very record
+          bar.tick();
+        },
+        interrupted);
+    const bool stop = detail::broadcast(nlohmann::json(interrupted())).get<bool>();
+    if (stop || interrupted()) out_.interrupted = true;
+  }
+
+  // The lower bound of each realization (one per realization, shared by the solvers), and the
+  // check that no run beat it: a run below its bound means the bound is wrong, never the run.
+  void bound_runs(size_t sc, size_t first) {
+    const auto& world = *scenes_[sc].world;
+    std::vector<double> lb(cfg_.realizations);
+    const WakeShadows shadows(world);
+    for (int r = 0; r < cfg_.realizations; ++r)
+      lb[r] = mission_lower_bound(world, env::make_realization(world.params, world.city, r),
+                                  &shadows).time_s;
+    for (size_t i = first; i < out_.runs.size(); ++i) {
+      auto& rec = out_.runs[i];
+      rec.lower_bound_s = lb[rec.realization];
+      if (rec.success() && rec.metrics.mission_time_s < rec.lower_bound_s * (1 - 1e-12))
+        std::fprintf(stderr,
+                     "tdctm: warning: %s, %s, realization %d: mission time %.17g s is below "
+                     "the lower bound %.17g s (a bug in harness/bound.cpp; please report)\n",
+                     cfg_.scenario_labels[sc].c_str(), cfg_.solvers[rec.solver].label().c_str(),
+                     rec.realization, rec.metrics.mission_time_s, rec.lower_bound_s);
+    }
+  }
+
+  // After an interrupt: runs of later scenarios that the journal holds count as finished too.
+  void count_finished(size_t processed) {
+    out_.finished_runs = out_.runs.size();
+    if (journal_)
+      for (const auto& [key, r] : journal_->runs()) {
         const auto& h = std::get<0>(key);
         bool seen = false;
-        for (size_t sc = 0; sc < processed; ++sc) seen = seen || out.scenario_hashes[sc] == h;
-        if (!seen) ++out.finished_runs;
+        for (size_t sc = 0; sc < processed; ++sc) seen = seen || out_.scenario_hashes[sc] == h;
+        if (!seen) ++out_.finished_runs;
       }
-    out.summary.clear();
+    out_.summary.clear();
   }
-  out.finished = now_iso();
-  return out;
-}
+
+  const CompareConfig& cfg_;
+  const int nsol_;
+  const size_t nsc_;
+  CompareResult out_;
+  int my_rank_ = 0;
+  bool lead_ = true, progress_ = false;
+  std::vector<scenario::Params> params_;
+  std::unique_ptr<detail::Journal> journal_;
+  std::vector<Scene> scenes_;
+  std::vector<int> prep_units_;  // sc * nsol + so
+};
+
+}  // namespace
+
+CompareResult run_compare(const CompareConfig& cfg) { return Comparison(cfg).run(); }
 
 std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
   std::string s;

@@ -701,59 +701,9 @@ struct HoverPlanner::Search {
   // The same between a0 and (when given) b0: the leg from the last point to b0 is priced too.
   bool exact_between(const Vec3& a0, const Vec3* b0, const std::vector<int>& gts, const Pts& seed,
                      Pts& p) {
-    // Directions of the pool. Measured (paper's city, K = 10, 25 starts, los_only flights):
-    // 16 / 8 directions 88.4 s, 32 / 16: 88.2 s, 64 / 16: 88.1 s (the search alone: 88.6 s).
-    constexpr int kSectors = 32, kDirs = 16;
     const int m = static_cast<int>(gts.size());
     if (m == 0 || m > 16) return false;
-    const auto& u = hp.w_->params.uav;
-    const double z0 = u.z_min_m, z1 = u.z_max_m;
-    // The pool: for each GT and each altitude third, the candidate farthest from the GT in
-    // each of 32 horizontal sectors (the region's edge: the least flight to serve it); for
-    // each two GTs with common candidates, the extremes of that common set in 16 horizontal
-    // directions per third; the seed's points.
-    ++stamp_id;
-    std::vector<int> pool;
-    auto take = [&](int c) {
-      if (c >= 0 && stamp[c] != stamp_id) stamp[c] = stamp_id, pool.push_back(c);
-    };
-    auto third = [&](double z) {
-      return z1 > z0 ? std::min(2, static_cast<int>(3 * (z - z0) / (z1 - z0))) : 0;
-    };
-    constexpr double kPi = 3.14159265358979323846;
-    std::array<std::pair<double, double>, kDirs> dir;
-    for (int d = 0; d < kDirs; ++d) dir[d] = {std::cos(2 * kPi * d / kDirs), std::sin(2 * kPi * d / kDirs)};
-    for (int a = 0; a < m; ++a) {
-      const Vec3 g = hp.w_->city.gt(gts[a]);
-      std::array<std::pair<double, int>, 3 * kSectors> far;
-      far.fill({-1.0, -1});
-      for (int c : hp.by_gt_[gts[a]]) {
-        const Vec3& q = hp.pos_[c];
-        const double dx = q.x - g.x, dy = q.y - g.y, r2 = dx * dx + dy * dy;
-        const int sec = std::min(kSectors - 1, static_cast<int>((std::atan2(dy, dx) + kPi) /
-                                                                (2 * kPi) * kSectors));
-        auto& f = far[third(q.z) * kSectors + sec];
-        if (r2 > f.first) f = {r2, c};
-      }
-      for (const auto& f : far) take(f.second);
-      for (int b = a + 1; b < m; ++b) {
-        const Vec3 h = hp.w_->city.gt(gts[b]);
-        if (std::hypot(g.x - h.x, g.y - h.y) > 2 * hp.cov_->wake_range_m()) continue;  // no common point
-        const auto& both = serving({gts[a], gts[b]});
-        std::array<std::pair<double, int>, 3 * kDirs> ext;
-        ext.fill({-kInf, -1});
-        for (int c : both) {
-          const Vec3& q = hp.pos_[c];
-          for (int d = 0; d < kDirs; ++d) {
-            const double t = q.x * dir[d].first + q.y * dir[d].second;
-            auto& e = ext[third(q.z) * kDirs + d];
-            if (t > e.first) e = {t, c};
-          }
-        }
-        for (const auto& e : ext) take(e.second);
-      }
-    }
-    for (const auto& h : seed) take(h.candidate);
+    const std::vector<int> pool = exact_pool(gts, seed);
     const int n = static_cast<int>(pool.size());
     // Memory: (sets x pool) entries of 8 bytes and (pool x pool) of 4; refused above 2^25 and
     // 2^24 entries (256 and 64 MiB).
@@ -787,12 +737,87 @@ struct HoverPlanner::Search {
     std::vector<float> leg(static_cast<size_t>(n) * n);
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i)
-        leg[static_cast<size_t>(j) * n + i] = static_cast<float>(hp.leg_s(hp.pos_[pool[i]], hp.pos_[pool[j]]));
+        leg[static_cast<size_t>(j) * n + i] =
+            static_cast<float>(hp.leg_s(hp.pos_[pool[i]], hp.pos_[pool[j]]));
     const std::uint32_t full = (1u << m) - 1;
     const size_t sets = size_t{1} << m;
     std::vector<float> cost(sets * n, std::numeric_limits<float>::infinity());
     std::vector<std::uint16_t> from_set(sets * n, 0);
     std::vector<std::int16_t> from_pt(sets * n, -1);
+    fill_exact_table(a0, pool, mask, leg, hover, full, cost, from_set, from_pt);
+    return trace_exact_plan(b0, gts, pool, full, cost, from_set, from_pt, p);
+  }
+
+  // The pool of exact_between for the GTs `gts` (1 to 16 of them): candidate indices, each once.
+  std::vector<int> exact_pool(const std::vector<int>& gts, const Pts& seed) {
+    // Directions of the pool. Measured (paper's city, K = 10, 25 starts, los_only flights):
+    // 16 / 8 directions 88.4 s, 32 / 16: 88.2 s, 64 / 16: 88.1 s (the search alone: 88.6 s).
+    constexpr int kSectors = 32, kDirs = 16;
+    const int m = static_cast<int>(gts.size());
+    const auto& u = hp.w_->params.uav;
+    const double z0 = u.z_min_m, z1 = u.z_max_m;
+    // The pool: for each GT and each altitude third, the candidate farthest from the GT in
+    // each of 32 horizontal sectors (the region's edge: the least flight to serve it); for
+    // each two GTs with common candidates, the extremes of that common set in 16 horizontal
+    // directions per third; the seed's points.
+    ++stamp_id;
+    std::vector<int> pool;
+    auto take = [&](int c) {
+      if (c >= 0 && stamp[c] != stamp_id) stamp[c] = stamp_id, pool.push_back(c);
+    };
+    auto third = [&](double z) {
+      return z1 > z0 ? std::min(2, static_cast<int>(3 * (z - z0) / (z1 - z0))) : 0;
+    };
+    constexpr double kPi = 3.14159265358979323846;
+    std::array<std::pair<double, double>, kDirs> dir;
+    for (int d = 0; d < kDirs; ++d)
+      dir[d] = {std::cos(2 * kPi * d / kDirs), std::sin(2 * kPi * d / kDirs)};
+    for (int a = 0; a < m; ++a) {
+      const Vec3 g = hp.w_->city.gt(gts[a]);
+      std::array<std::pair<double, int>, 3 * kSectors> far;
+      far.fill({-1.0, -1});
+      for (int c : hp.by_gt_[gts[a]]) {
+        const Vec3& q = hp.pos_[c];
+        const double dx = q.x - g.x, dy = q.y - g.y, r2 = dx * dx + dy * dy;
+        const int sec = std::min(
+            kSectors - 1, static_cast<int>((std::atan2(dy, dx) + kPi) / (2 * kPi) * kSectors));
+        auto& f = far[third(q.z) * kSectors + sec];
+        if (r2 > f.first) f = {r2, c};
+      }
+      for (const auto& f : far) take(f.second);
+      for (int b = a + 1; b < m; ++b) {
+        const Vec3 h = hp.w_->city.gt(gts[b]);
+        if (std::hypot(g.x - h.x, g.y - h.y) > 2 * hp.cov_->wake_range_m())
+          continue;  // no common point
+        const auto& both = serving({gts[a], gts[b]});
+        std::array<std::pair<double, int>, 3 * kDirs> ext;
+        ext.fill({-kInf, -1});
+        for (int c : both) {
+          const Vec3& q = hp.pos_[c];
+          for (int d = 0; d < kDirs; ++d) {
+            const double t = q.x * dir[d].first + q.y * dir[d].second;
+            auto& e = ext[third(q.z) * kDirs + d];
+            if (t > e.first) e = {t, c};
+          }
+        }
+        for (const auto& e : ext) take(e.second);
+      }
+    }
+    for (const auto& h : seed) take(h.candidate);
+    return pool;
+  }
+
+  // The dynamic program of exact_between over (S, j), S a set of GTs (bit a = gts[a]) served by
+  // a plan from a0 ending at pool point j: cost[S * n + j] its least cost (+inf: none), reached
+  // from set from_set and point from_pt (-1: j is the plan's first point). mask: each pool
+  // point's GTs; leg: the flights between pool points; hover(i, sub): the hover time of the GTs
+  // sub at pool point i.
+  template <class Hover>
+  void fill_exact_table(const Vec3& a0, const std::vector<int>& pool,
+                        const std::vector<std::uint32_t>& mask, const std::vector<float>& leg,
+                        Hover& hover, std::uint32_t full, std::vector<float>& cost,
+                        std::vector<std::uint16_t>& from_set, std::vector<std::int16_t>& from_pt) {
+    const int n = static_cast<int>(pool.size());
     for (int j = 0; j < n; ++j) {
       const size_t at = static_cast<size_t>(mask[j]) * n + j;
       const float c = static_cast<float>(hp.leg_s(a0, hp.pos_[pool[j]]) + hover(j, mask[j]));
@@ -819,9 +844,22 @@ struct HoverPlanner::Search {
         const std::uint32_t T = S | fresh;
         const size_t at = static_cast<size_t>(T) * n + j;
         const float c = best + static_cast<float>(hover(j, fresh));
-        if (c < cost[at]) cost[at] = c, from_set[at] = static_cast<std::uint16_t>(S), from_pt[at] = static_cast<std::int16_t>(arg);
+        if (c < cost[at])
+          cost[at] = c, from_set[at] = static_cast<std::uint16_t>(S),
+          from_pt[at] = static_cast<std::int16_t>(arg);
       }
     }
+  }
+
+  // exact_between's plan from the table of fill_exact_table: the cheapest entry of the full set
+  // (with the leg to b0 when given), followed back to the first point. False (p untouched) when
+  // no entry is finite.
+  bool trace_exact_plan(const Vec3* b0, const std::vector<int>& gts, const std::vector<int>& pool,
+                        std::uint32_t full, std::vector<float>& cost,
+                        const std::vector<std::uint16_t>& from_set,
+                        const std::vector<std::int16_t>& from_pt, Pts& p) {
+    const int m = static_cast<int>(gts.size());
+    const int n = static_cast<int>(pool.size());
     float* last = &cost[static_cast<size_t>(full) * n];
     if (b0)
       for (int j = 0; j < n; ++j) last[j] += static_cast<float>(hp.leg_s(hp.pos_[pool[j]], *b0));
@@ -843,6 +881,8 @@ struct HoverPlanner::Search {
     p = std::move(out);
     return true;
   }
+
+  struct Run;  // plan()'s run on this search (defined before plan())
 };
 
 HoverPlan HoverPlanner::exact_plan(const LosStart& from, const std::vector<HoverPoint>& seed) const {
@@ -869,110 +909,117 @@ double HoverPlanner::step_cost_s(const Vec3& start, const std::vector<HoverPoint
   return t;
 }
 
-HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
-  return plan(LosStart{start, {}, 0}, ils_iterations);
-}
-
-HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
-  if (ils_iterations < 0) ils_iterations = o_.ils_iterations;
-  const Vec3& start = from.position;
-  Search s(*this, start);
-  for (size_t k = 0; k < from.served.size() && static_cast<int>(k) < k_; ++k)
-    if (from.served[k]) s.want[k / 64] &= ~(std::uint64_t{1} << (k % 64));
-  std::vector<HoverPoint> best = cover_;
-  HoverPlan out;
-  out.rounds = s.improve(best, o_.improve_rounds);
+// plan()'s run from a mission's state on its search: the best plan so far and its score, the
+// steps that improve it, and the best distinct plans scored.
+struct HoverPlanner::Search::Run {
+  using Score = std::pair<double, double>;
+  Search& s;
+  const HoverPlanner& hp;
+  const LosStart& from;
+  Pts best;
+  Score best_score{};
   // The best distinct plans scored (HoverOptions::alternatives), best first; two plans of the
   // same score and model cost count as one.
-  std::vector<std::pair<std::pair<double, double>, std::vector<HoverPoint>>> alts;
-  auto remember = [&](const std::pair<double, double>& sc, const std::vector<HoverPoint>& p) {
-    if (o_.alternatives <= 0 || p.empty()) return;
-    if (static_cast<int>(alts.size()) == o_.alternatives && !(sc < alts.back().first)) return;
+  std::vector<std::pair<Score, Pts>> alts;
+
+  Run(Search& search, const LosStart& f, Pts b)
+      : s(search), hp(search.hp), from(f), best(std::move(b)) {}
+
+  void remember(const Score& sc, const Pts& p) {
+    if (hp.o_.alternatives <= 0 || p.empty()) return;
+    if (static_cast<int>(alts.size()) == hp.o_.alternatives && !(sc < alts.back().first)) return;
     for (const auto& a : alts)
       if (std::abs(a.first.first - sc.first) < 1e-9 && std::abs(a.first.second - sc.second) < 1e-9)
         return;
     const auto at = std::upper_bound(alts.begin(), alts.end(), sc,
                                      [](const auto& v, const auto& e) { return v < e.first; });
     alts.insert(at, {sc, p});
-    if (static_cast<int>(alts.size()) > o_.alternatives) alts.pop_back();
-  };
+    if (static_cast<int>(alts.size()) > hp.o_.alternatives) alts.pop_back();
+  }
+
   // A plan's score: its model cost (flight / v_max + hover), or with ils_flown the los_only
   // flight of its route through the shared follower (whole steps, GTs woken en route, skipped
   // waypoints), GTs left unserved first; ties to the model cost.
-  auto score = [&](const std::vector<HoverPoint>& p) -> std::pair<double, double> {
+  Score score(const Pts& p) {
     const double model = s.total(p);
     std::pair<double, double> sc{model, model};
-    if (o_.ils_flown) {
+    if (hp.o_.ils_flown) {
       Route route;
       for (const auto& h : p) route.push_back({h.position, h.gts});
-      const auto f = fly_los_only(*w_, from, route, -1, cruise_);
-      const double flown = o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
-      sc = {1e9 * (k_ - f.served_count) + flown, model};
+      const auto f = fly_los_only(*hp.w_, from, route, -1, hp.cruise_);
+      const double flown = hp.o_.objective == Objective::kEnergy ? f.energy_j : f.mission_time_s;
+      sc = {1e9 * (hp.k_ - f.served_count) + flown, model};
     }
     remember(sc, p);
     return sc;
-  };
-  auto best_score = score(best);
-  // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
-  // about 3 ms, and a plan is ordered a few times per perturbation), by 2-opt + Or-opt from the
-  // current order beyond; the result is ordered with the full options at the end.
-  s.tour.exact_max_points = std::min(o_.tour.exact_max_points, 7);
-  // The perturbations: a pure function of the seed and the start.
-  util::Rng rng(util::hash_draw(o_.ils_seed, std::bit_cast<std::uint64_t>(start.x),
-                                std::bit_cast<std::uint64_t>(start.y),
-                                std::bit_cast<std::uint64_t>(start.z)));
-  for (int it = 0; it < ils_iterations && !best.empty(); ++it) {
-    std::vector<HoverPoint> p = best;
-    const int n = static_cast<int>(p.size());
-    const int r = 1 + static_cast<int>(rng.below(std::min(o_.ils_remove_max, n)));
-    const int at = static_cast<int>(rng.below(n - r + 1));
-    p.erase(p.begin() + at, p.begin() + at + r);
-    // The GTs that no kept point's candidate serves (and some candidate does).
-    Bits left(words_, 0);
-    for (int k = 0; k < k_; ++k)
-      if (!by_gt_[k].empty() && s.wanted(k)) left[k / 64] |= std::uint64_t{1} << (k % 64);
-    for (const auto& h : p)
-      for (int w = 0; w < words_; ++w) left[w] &= ~bits(h.candidate)[w];
-    s.recover(p, std::move(left));
-    s.improve(p, o_.improve_rounds);
-    const auto sc = score(p);
-    if (sc.first < best_score.first - 1e-9 ||
-        (sc.first <= best_score.first + 1e-9 && sc.second < best_score.second - 1e-9)) {
-      best_score = sc;
-      best = std::move(p);
-      ++out.ils_accepted;
+  }
+
+  // The iterated local search: `iterations` perturbations of the best plan (consecutive points
+  // removed, their GTs recovered, improved), each kept when it scores better (counted in
+  // accepted).
+  void perturb(int iterations, int& accepted) {
+    const Vec3& start = from.position;
+    // The perturbations: a pure function of the seed and the start.
+    util::Rng rng(util::hash_draw(hp.o_.ils_seed, std::bit_cast<std::uint64_t>(start.x),
+                                  std::bit_cast<std::uint64_t>(start.y),
+                                  std::bit_cast<std::uint64_t>(start.z)));
+    for (int it = 0; it < iterations && !best.empty(); ++it) {
+      std::vector<HoverPoint> p = best;
+      const int n = static_cast<int>(p.size());
+      const int r = 1 + static_cast<int>(rng.below(std::min(hp.o_.ils_remove_max, n)));
+      const int at = static_cast<int>(rng.below(n - r + 1));
+      p.erase(p.begin() + at, p.begin() + at + r);
+      // The GTs that no kept point's candidate serves (and some candidate does).
+      Bits left(hp.words_, 0);
+      for (int k = 0; k < hp.k_; ++k)
+        if (!hp.by_gt_[k].empty() && s.wanted(k)) left[k / 64] |= std::uint64_t{1} << (k % 64);
+      for (const auto& h : p)
+        for (int w = 0; w < hp.words_; ++w) left[w] &= ~hp.bits(h.candidate)[w];
+      s.recover(p, std::move(left));
+      s.improve(p, hp.o_.improve_rounds);
+      const auto sc = score(p);
+      if (sc.first < best_score.first - 1e-9 ||
+          (sc.first <= best_score.first + 1e-9 && sc.second < best_score.second - 1e-9)) {
+        best_score = sc;
+        best = std::move(p);
+        ++accepted;
+      }
     }
   }
-  if (out.ils_accepted > 0) {
+
+  // After accepted perturbations: the best plan improved with the full ordering options.
+  void order_fully() {
     // The full ordering; kept only if it scores no worse.
     auto full = best;
-    s.tour = o_.tour;
-    s.improve(full, o_.improve_rounds);
+    s.tour = hp.o_.tour;
+    s.improve(full, hp.o_.improve_rounds);
     if (score(full) <= best_score) best = std::move(full);
   }
-  // The exact search where few GTs are left (HoverOptions::exact_max_gts), the search's points
-  // in its pool; kept if it flies faster.
-  std::vector<int> wanted_gts;
-  for (int k = 0; k < k_; ++k)
-    if (s.wanted(k) && !by_gt_[k].empty()) wanted_gts.push_back(k);
-  if (!wanted_gts.empty() && static_cast<int>(wanted_gts.size()) <= o_.exact_max_gts) {
+
+  // The exact search for all of wanted_gts, the best plan's points in its pool; kept if it flies
+  // faster. gain: how much faster it flew.
+  void exact_all(const std::vector<int>& wanted_gts, double& gain) {
     std::vector<HoverPoint> ex;
     if (s.exact(wanted_gts, best, ex)) {
       const auto sc = score(ex);
-      out.exact_gain_s = best_score.first - sc.first;
+      gain = best_score.first - sc.first;
       if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(ex);
     }
   }
-  if (o_.exact_window_gts > 0 && static_cast<int>(wanted_gts.size()) > o_.exact_max_gts) {
-    // Windows: consecutive points with at most exact_window_gts GTs, re-planned exactly
-    // between the point before and the point after; kept when the flight is faster.
-    // Measured (paper's city, rician, 25 starts, K = 25 / 40, with replanning): windows of 5
-    // GTs 127.0 / 159.8 s, 6: 126.3 / 159.6, 7: 126.7 / 160.0, 6 twice over: 126.5 / 159.3
-    // (none: 127.0 / 161.2). One pass, windows of 6 in the ompl solver.
+
+  // Windows: consecutive points with at most exact_window_gts GTs, re-planned exactly
+  // between the point before and the point after; kept when the flight is faster (counted in
+  // accepted).
+  // Measured (paper's city, rician, 25 starts, K = 25 / 40, with replanning): windows of 5
+  // GTs 127.0 / 159.8 s, 6: 126.3 / 159.6, 7: 126.7 / 160.0, 6 twice over: 126.5 / 159.3
+  // (none: 127.0 / 161.2). One pass, windows of 6 in the ompl solver.
+  void exact_windows(int& accepted) {
+    const Vec3& start = from.position;
     for (size_t i = 0; i < best.size(); ++i) {
       size_t j = i;
       int count = 0;
-      while (j < best.size() && count + static_cast<int>(best[j].gts.size()) <= o_.exact_window_gts)
+      while (j < best.size() &&
+             count + static_cast<int>(best[j].gts.size()) <= hp.o_.exact_window_gts)
         count += static_cast<int>(best[j].gts.size()), ++j;
       if (j <= i + 1) continue;  // one point: relocate() has placed it
       std::vector<int> T;
@@ -988,20 +1035,57 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
       cand.insert(cand.begin() + i, mid.begin(), mid.end());
       s.reassign(cand);
       const auto sc = score(cand);
-      if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(cand), ++out.windows_accepted;
+      if (sc.first < best_score.first - 1e-9) best_score = sc, best = std::move(cand), ++accepted;
     }
   }
-  if (o_.step_positions && o_.objective == Objective::kTime && !best.empty()) {
-    // Whole-step placement (Search::step_positions), kept if it scores no worse.
+
+  // Whole-step placement (Search::step_positions), kept if it scores no worse.
+  void place_in_steps() {
     auto placed = best;
     s.step_positions(placed);
     if (score(placed) <= score(best)) best = std::move(placed);
   }
-  if (o_.alternatives > 0) {
+
+  // The alternatives (HoverOptions::alternatives), the best plan among them, best first.
+  void take_alternatives(std::vector<Pts>& out) {
     remember(score(best), best);
-    for (auto& a : alts) out.alternatives.push_back(std::move(a.second));
+    for (auto& a : alts) out.push_back(std::move(a.second));
   }
-  out.points = std::move(best);
+};
+
+HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
+  return plan(LosStart{start, {}, 0}, ils_iterations);
+}
+
+HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
+  if (ils_iterations < 0) ils_iterations = o_.ils_iterations;
+  const Vec3& start = from.position;
+  Search s(*this, start);
+  for (size_t k = 0; k < from.served.size() && static_cast<int>(k) < k_; ++k)
+    if (from.served[k]) s.want[k / 64] &= ~(std::uint64_t{1} << (k % 64));
+  Search::Run run(s, from, cover_);
+  HoverPlan out;
+  out.rounds = s.improve(run.best, o_.improve_rounds);
+  run.best_score = run.score(run.best);
+  // Inside the search the points are ordered exactly up to 7 (Held-Karp at 12 points costs
+  // about 3 ms, and a plan is ordered a few times per perturbation), by 2-opt + Or-opt from the
+  // current order beyond; the result is ordered with the full options at the end.
+  s.tour.exact_max_points = std::min(o_.tour.exact_max_points, 7);
+  run.perturb(ils_iterations, out.ils_accepted);
+  if (out.ils_accepted > 0) run.order_fully();
+  // The exact search where few GTs are left (HoverOptions::exact_max_gts), the search's points
+  // in its pool; kept if it flies faster.
+  std::vector<int> wanted_gts;
+  for (int k = 0; k < k_; ++k)
+    if (s.wanted(k) && !by_gt_[k].empty()) wanted_gts.push_back(k);
+  if (!wanted_gts.empty() && static_cast<int>(wanted_gts.size()) <= o_.exact_max_gts)
+    run.exact_all(wanted_gts, out.exact_gain_s);
+  if (o_.exact_window_gts > 0 && static_cast<int>(wanted_gts.size()) > o_.exact_max_gts)
+    run.exact_windows(out.windows_accepted);
+  if (o_.step_positions && o_.objective == Objective::kTime && !run.best.empty())
+    run.place_in_steps();
+  if (o_.alternatives > 0) run.take_alternatives(out.alternatives);
+  out.points = std::move(run.best);
   fill_totals(start, out);
   std::erase_if(out.uncovered, [&](int k) { return !s.wanted(k); });
   return out;
