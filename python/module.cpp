@@ -548,7 +548,7 @@ PYBIND11_MODULE(tdctm, m) {
       .def(py::init<std::optional<std::string>, std::optional<std::string>, py::dict, std::string>(),
            py::arg("scenario") = py::none(), py::arg("preset") = py::none(),
            py::arg("overrides") = py::dict(), py::arg("fading") = "rician",
-           "scenario: a TOML file (SPEC 9) or None for the paper's; preset: a city preset; "
+           "scenario: a TOML file (docs/model.md section 9) or None for the paper's; preset: a city preset; "
            "overrides: dotted keys (\"gts.count\": 10); fading: rician | los_only")
       .def("reset", &PyEnv::reset, py::arg("seed") = py::none(), py::arg("options") = py::none(),
            "Start realization `seed` (compare's realization of that index; default: the next one). "

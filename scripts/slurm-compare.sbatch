@@ -2,7 +2,7 @@
 # A Slurm batch script for a sweep over nodes (an example, not run on this machine).
 # Every rank is one tdctm process; ranks share the work units of `compare` (trainings and
 # plannings, then runs) dynamically, and rank 0 writes the output folder. The output folder and
-# DDPG's cache (out/cache by default) must be on a file system every node sees.
+# DDPG's cache ($XDG_CACHE_HOME/tdctm or ~/.cache/tdctm by default; set ddpg:cache_dir=DIR) must be on a file system every node sees.
 #
 #   sbatch scripts/slurm-compare.sbatch
 #

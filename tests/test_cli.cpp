@@ -20,6 +20,37 @@ TEST(Cli, VersionAndHelp) {
   EXPECT_NE(r.out.find("inspect"), std::string::npos);
 }
 
+// The solvers are found from the command: compare --help lists each with one line and names
+// the default list; `tdctm solvers NAME` shows that solver alone, its options grouped by kind
+// where the solver tags them; an unknown name exits 2 naming the known ones.
+TEST(Cli, SolversCanBeFound) {
+  auto r = run_tdctm("compare --help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* s : {"ddpg+path", "path-rule", "ompl+ipopt", "greedy", "default scan,aco"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+  r = run_tdctm("solvers ompl");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("ompl: ", 0), 0u) << r.out.substr(0, 200);
+  EXPECT_EQ(r.out.find("\naco: "), std::string::npos);
+  EXPECT_NE(r.out.find("OMPL plans only legs blocked by buildings"), std::string::npos);
+  r = run_tdctm("solvers ddpg");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const auto run = r.out.find("-- run:"), def = r.out.find("-- definition:"),
+             algo = r.out.find("-- algorithm");
+  ASSERT_NE(run, std::string::npos);
+  ASSERT_NE(def, std::string::npos);
+  ASSERT_NE(algo, std::string::npos);
+  EXPECT_LT(run, r.out.find("  episodes = "));
+  EXPECT_LT(r.out.find("  episodes = "), def);
+  EXPECT_LT(def, r.out.find("  state = "));
+  EXPECT_LT(r.out.find("  state = "), algo);
+  EXPECT_EQ(r.out.find("path_cover"), std::string::npos);  // ddpg+path's option, not ddpg's
+  r = run_tdctm("solvers nosuch");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no solver \"nosuch\"; known: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ddpg+path"), std::string::npos) << r.err;
+}
+
 TEST(Cli, CityJsonShape) {
   const auto r = run_tdctm("city --json --K 7");
   ASSERT_EQ(r.code, 0) << r.err;

@@ -230,7 +230,14 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   q.gts.count = 5;
   const env::World outside(q);
   auto s2 = solver({{"episodes", "1"}});
-  EXPECT_EQ(s2->prepare(outside, harness::Budget()).message.find("shipped"), std::string::npos);
+  const auto trained = s2->prepare(outside, harness::Budget());
+  EXPECT_EQ(trained.message.find("shipped"), std::string::npos);
+  // Why it trained, named before the training and kept with the run: the general actor's range.
+  const auto because = trained.extra.value("trained_because", std::string());
+  EXPECT_NE(because.find("general-" + scenario::world_class_hash(w.params) +
+                         "-0123abcd.actor: gts.count = 5, trained on [2, 4]"),
+            std::string::npos)
+      << because;
   // Asked for by name outside its ranges: refused with the reason, before any run.
   auto s3 = solver({{"checkpoint", file}});
   const auto why = s3->preflight(outside);

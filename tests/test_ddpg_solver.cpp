@@ -326,7 +326,7 @@ TEST(DdpgSolver, RefusesAnActorOfAnotherStateDefinition) {
   EXPECT_NE(r.err.find("another state or action definition"), std::string::npos) << r.err;
 }
 
-// profile=paper is SPEC 7 exactly; the default profile differs only in named options; an
+// profile=paper is docs/model.md section 7 exactly; the default profile differs only in named options; an
 // option given explicitly wins over its profile, wherever it stands in the list.
 TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   auto paper = harness::registry().create({"ddpg", {{"profile", "paper"}}});

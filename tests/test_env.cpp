@@ -24,7 +24,7 @@ scenario::Params los_only_params(int k) {
   return p;
 }
 
-// Hover time of one GT at distance d in los_only mode, by hand from SPEC 4 and 5.
+// Hover time of one GT at distance d in los_only mode, by hand from docs/model.md section 4 and 5.
 double hand_hover(double d) {
   const double pl = 20 * std::log10(d) + 20 * std::log10(2e9) +
                     20 * std::log10(4 * kPi / 299792458.0) + 0.1;
@@ -119,7 +119,7 @@ TEST(Env, BoundaryAndBuildingsCancelTheMove) {
 }
 
 // A step is one straight flight: a 50 m move whose landing point is clear but whose path
-// crosses a 20 m wide tower is cancelled (README: the SPEC checks only the landing point).
+// crosses a 20 m wide tower is cancelled (README: docs/model.md checks only the landing point).
 TEST(Env, AMoveThroughABuildingIsCancelled) {
   World w(los_only_params(1), city::City(1000.0, {{500, 400, 520, 600, 150}}, {{900, 900}}));
   env::Env e(w.p, w.city, w.model);

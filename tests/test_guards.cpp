@@ -1,4 +1,4 @@
-// NaN and infinity injected at each numerical guard of SPEC 5 and 6: the action boundary,
+// NaN and infinity injected at each numerical guard of docs/model.md section 5 and 6: the action boundary,
 // zero forcing with singular channels, the reward of extreme pheromone, a policy that returns
 // NaN inside a comparison, a diverged DDPG actor, and statistics of empty sets.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// DDPG (Lillicrap et al. 2016; Algorithm 1 of the paper, SPEC section 7) and its TD3 variant
+// DDPG (Lillicrap et al. 2016; Algorithm 1 of the paper, docs/model.md section 7) and its TD3 variant
 // (Fujimoto et al. 2018) on the hand-written network module in nn.hpp. No environment code: the
 // caller acts, stores transitions and calls update() once per environment step.
 #pragma once

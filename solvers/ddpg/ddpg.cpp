@@ -11,6 +11,7 @@
 //              baseline is solver path-rule (path_rule.cpp).
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -34,6 +35,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Where trained actors are kept for reuse, the same from any working directory: the user's
+// cache directory ($XDG_CACHE_HOME/tdctm, else $HOME/.cache/tdctm), else out/cache.
+std::string default_cache_dir() {
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/tdctm";
+  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/tdctm";
+  return "out/cache";
+}
+
 struct DdpgSolverOptions {
   ddpg::TrainOptions train;
   std::string variant = "ddpg";
@@ -43,7 +52,7 @@ struct DdpgSolverOptions {
   bool resume = false;     // continue from out/checkpoint.bin
   std::string checkpoint;  // an actor or checkpoint file to use instead of training
   std::string models_dir = TDCTM_SOURCE_DIR_STR "/results/models";
-  std::string cache_dir = "out/cache";
+  std::string cache_dir = default_cache_dir();
   bool progress = true;
 };
 
@@ -95,7 +104,7 @@ class Ddpg final : public Solver {
              "factor on the exploration noise of the pitch output (paper: 1)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
     set_.add("profile", &profile_, {"tdctm", "paper"},
-             "paper = Algorithm 1 exactly (SPEC 6-7); tdctm = the options that complete the "
+             "paper = Algorithm 1 exactly (docs/model.md sections 6-7); tdctm = the options that complete the "
              "mission (README); an option given explicitly overrides its profile value");
     set_.add("state", &state_, {"paper", "nearest", "gts"},
              "state: the paper's flags and position, or the M nearest unserved GTs as relative "
@@ -286,14 +295,52 @@ class Ddpg final : public Solver {
         std::cerr << "ddpg: resuming at episode " << trainer.episodes_done() << " from "
                   << o_.out << "/checkpoint.bin\n";
     } else if (o_.progress) {
-      std::cerr << "ddpg: no shipped or cached actor for world " << w.world_hash
-                << " with these options; training " << o_.train.episodes << " episodes\n";
+      std::cerr << "ddpg: training " << o_.train.episodes << " episodes for world " << w.world_hash
+                << ", since " << why_no_actor(w, id)
+                << ". The bar shows the time left; to fly without training, cap it with --budget "
+                   "SECONDS, choose a planner (greedy, aco, ompl), or give an actor with "
+                   "checkpoint=FILE\n";
     }
     // The demonstrator's planner lives as long as the training.
     std::unique_ptr<plan::Coverage> cov;
     std::unique_ptr<plan::HoverPlanner> hover;
     set_demonstrations(w, trainer, cov, hover);
-    return train(w, budget, trainer, key);
+    auto s = train(w, budget, trainer, key);
+    if (!o_.resume) s.extra["trained_because"] = why_no_actor(w, id);
+    return s;
+  }
+
+  // Why no actor could be flown without training: the options asked for a training, or no
+  // shipped or cached actor is of this world, and why each shipped general actor does not fit
+  // (its kind, its ranges or its definition).
+  std::string why_no_actor(const env::World& w, const nlohmann::json& id) const {
+    if (!training_options_default())
+      return "options that shape a training were given (only run and flight options keep the "
+             "shipped actors)";
+    std::string out = "no shipped or cached actor is of this world with this definition";
+    std::error_code ec;
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(o_.models_dir, ec))
+      if (e.path().filename().string().rfind("general-", 0) == 0 && e.path().extension() == ".actor")
+        files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) return out + ", and " + o_.models_dir + " holds no general actor";
+    for (const auto& f : files) {
+      std::string m;
+      try {
+        const auto h = load_actor_header(f);
+        if (kind_ == Kind::kNetwork && !planner_free(h))
+          m = "a path-assisted actor (solver ddpg+path flies it)";
+        if (m.empty() && kind_ == Kind::kPathAssisted && !h.value("path", false))
+          m = "a planner-free actor (solver ddpg flies it)";
+        if (m.empty() && h.contains("general")) m = ddpg::general_mismatch(h["general"], w.params);
+        if (m.empty()) m = ddpg::definition_mismatch(h, with_own_fields(id, h));
+      } catch (const std::runtime_error& e) {
+        m = e.what();
+      }
+      out += "; " + fs::path(f).filename().string() + ": " + (m.empty() ? "fits" : m);
+    }
+    return out;
   }
 
   // The actor to fly without training, in order: the given file, a shipped or cached actor of

@@ -1,7 +1,7 @@
-// What the learner sees and how it acts (SPEC 7, "profiles"): the state vector built from the
+// What the learner sees and how it acts (docs/model.md section 7, "profiles"): the state vector built from the
 // environment, the map from the actor's output u in [-1, 1]^3 to an action (v, phi, theta), and
 // the potential of the reward shaping. None of it changes the environment: the move, the
-// service, the violation and the mission time are SPEC 6's for every profile; only the
+// service, the violation and the mission time are docs/model.md section 6's for every profile; only the
 // learner's inputs, its action parameterisation and its training signal differ.
 #pragma once
 #include <string>
@@ -12,17 +12,17 @@
 namespace tdctm::ddpg {
 
 enum class StateKind {
-  kPaper,    // SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)]
+  kPaper,    // docs/model.md section 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)]
   kNearest,  // egocentric, fixed size: the M nearest unserved GTs and the UAV's own facts
   kGts,      // every GT by index: its vector from the UAV while unserved (zeros once served)
 };
 enum class ActionKind {
-  kPolar,      // SPEC 7: v = (u0+1)/2 v_max, phi = (u1+1)/2 pi, theta = (u2+1) pi
+  kPolar,      // docs/model.md section 7: v = (u0+1)/2 v_max, phi = (u1+1)/2 pi, theta = (u2+1) pi
   kCartesian,  // u read as a displacement (u0, u1, vertical_scale u2), length capped at one step
 };
 
 enum class RewardKind {
-  kPaper,  // SPEC 6: tanh(zeta_n / (2 K kappa_cov)), plus N_max - n when the last GT is served
+  kPaper,  // docs/model.md section 6: tanh(zeta_n / (2 K kappa_cov)), plus N_max - n when the last GT is served
   kTime,   // the mission's own cost: -delta_n / delta_ft (the step's duration in flight steps);
            // with gamma < 1 the return is a monotone function of the time left, so the optimum is
            // the fastest mission. Serving is rewarded only through the shaping (potential()).
@@ -68,7 +68,7 @@ struct LearnerOptions {
   bool los = false;
   // action=cartesian: a displacement that would leave the flight box (the area, z_min..z_max)
   // is cut back to the box's face (the landing point clamped into it, plan::step_toward), so a
-  // move along a face slides along it instead of being refused whole. SPEC 6 refuses a move
+  // move along a face slides along it instead of being refused whole. docs/model.md section 6 refuses a move
   // that leaves the box and the UAV stays put; a deterministic actor pressed on a face then
   // sees a state that no longer changes and repeats the move to N_max (measured: early
   // general actors, up to 197 refused moves in one mission). The environment and the cost of

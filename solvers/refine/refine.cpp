@@ -61,7 +61,7 @@ int point_violations(const env::World& w, const Vec3& q, const std::vector<int>&
   return bad;
 }
 
-// The SPEC 5.3 greedy groups of each point's GTs at the given points, with LoS gains (the
+// The docs/model.md section 5.3 greedy groups of each point's GTs at the given points, with LoS gains (the
 // surrogate's channel: every GT in range has LoS).
 std::vector<detail::Group> group_at(const env::World& w, const std::vector<Vec3>& points,
                                     const std::vector<std::vector<int>>& gts) {

@@ -1,6 +1,6 @@
 // Refinement of an ordered list of hover points. Given the start, the hover
 // points in flight order and the GTs each point must serve, moves the points continuously to
-// shorten the mission: flight time (straight legs at v_max) plus hover time (SPEC 5, los_only),
+// shorten the mission: flight time (straight legs at v_max) plus hover time (docs/model.md section 5, los_only),
 // while every GT keeps line of sight and an SNR margin over rho_th from its point.
 //
 // The problem (3 variables per point):
@@ -10,9 +10,9 @@
 // d_los = ChannelModel::los_range_m(): in los_only mode rho1 = snr_scale C_los / d^2, so the
 // disc is exactly the SNR constraint rho1 >= rho_th * margin on the line-of-sight side.
 //
-// Hover surrogate: the exact zero-forcing value of SPEC 5.4 (rho2 = K_g / trace((H H^H)^-1),
-// rows scaled by sqrt(P/sigma^2 gain), steering vectors of SPEC 4) with an *analytic* gradient
-// (d trace(G^-1) = -2 Re trace(H^H G^-2 dH)), for a grouping fixed during a solve: the SPEC 5.3
+// Hover surrogate: the exact zero-forcing value of docs/model.md section 5.4 (rho2 = K_g / trace((H H^H)^-1),
+// rows scaled by sqrt(P/sigma^2 gain), steering vectors of docs/model.md section 4) with an *analytic* gradient
+// (d trace(G^-1) = -2 Re trace(H^H G^-2 dH)), for a grouping fixed during a solve: the docs/model.md section 5.3
 // greedy grouping at the point where the solve starts (re-grouped at the solution, and solved
 // again, up to `rounds` times). Why not the single-user MRT rate N_t rho1: a ZF group
 // serves its K_g GTs at once, so the sum of single-user hovers overstates a group's hover by
@@ -22,7 +22,7 @@
 // that lost it gets a smaller disc in the next round.
 //
 // Reported costs are exact: flight from the true leg lengths, hover from channel::serve (the
-// SPEC 5.3 greedy grouping, channel::zf_group_snr per group) with the real LoS flags.
+// docs/model.md section 5.3 greedy grouping, channel::zf_group_snr per group) with the real LoS flags.
 #pragma once
 #include <string>
 #include <vector>
@@ -79,7 +79,7 @@ struct RefineOptions {
   std::string hover = "zf";
   // Solves at most this many times. After each solve and repair, a GT that lost LoS at its
   // point gets its disc shrunk to its distance from the repaired point (closer means a steeper,
-  // more often clear, line of sight), the GTs are re-grouped (SPEC 5.3) at the repaired points,
+  // more often clear, line of sight), the GTs are re-grouped (docs/model.md section 5.3) at the repaired points,
   // and the problem is solved again from there; stops early when nothing changed. The best
   // repaired route of all rounds is returned. 1 = solve, repair, done.
   int rounds = 4;
@@ -94,7 +94,7 @@ struct RefineOptions {
   std::string validate() const;  // empty = ok, else names the option, its value and the bound
 };
 
-// The exact cost of a route (SPEC 5 and 6, los_only).
+// The exact cost of a route (docs/model.md section 5 and 6, los_only).
 struct RouteCost {
   double length_m = 0;
   double flight_s = 0;          // sum of L / v_max

@@ -24,7 +24,7 @@ struct CompareArgs {
   bool no_trajectories = false, quiet = false, resume = false;
 };
 
-// Short names for sweeps, besides the dotted keys of SPEC section 9.
+// Short names for sweeps, besides the dotted keys of docs/model.md section 9.
 std::string sweep_key(const std::string& k) {
   static const std::map<std::string, std::string> alias = {
       {"K", "gts.count"},           {"N_t", "channel.antennas"},
@@ -172,8 +172,14 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
 void register_compare(CLI::App& app, const std::string& command_line) {
   auto a = std::make_shared<CompareArgs>();
   auto* sub = app.add_subcommand("compare", "Compare solvers on the same realizations");
+  std::string listed;
+  for (const auto& n : harness::registry().names())
+    listed += "\n    " + n + std::string(n.size() < 11 ? 11 - n.size() : 1, ' ') +
+              harness::registry().description(n);
   sub->add_option("--solvers", a->solvers,
-                  "Comma list of solvers, each with options: aco:ants=64:iterations=500,scan")
+                  "Comma list of solvers, each with options: aco:ants=64:iterations=500,scan "
+                  "(default " + a->solvers + "; `tdctm solvers NAME` shows a solver's options):" +
+                      listed)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   add_scenario_options(sub, a->s, true);
   sub->add_option("--sweep", a->sweep, "Sweep one parameter: N_t=4,8,12 or channel.antennas=4,8");
@@ -189,10 +195,20 @@ void register_compare(CLI::App& app, const std::string& command_line) {
 }
 
 void register_solvers(CLI::App& app) {
-  auto* sub = app.add_subcommand("solvers", "List the solvers and their options");
-  sub->callback([] {
+  auto* sub = app.add_subcommand(
+      "solvers", "List the solvers, or show the options of the solvers named (tdctm solvers ddpg)");
+  auto names = std::make_shared<std::vector<std::string>>();
+  sub->add_option("names", *names, "Solvers to show in full (default: every solver, in full)");
+  sub->callback([names] {
     const auto& r = harness::registry();
-    for (const auto& n : r.names()) {
+    for (const auto& n : *names)
+      if (!r.has(n)) {
+        std::string known;
+        for (const auto& k : r.names()) known += (known.empty() ? "" : ", ") + k;
+        throw UsageError("tdctm solvers: no solver \"" + n + "\"; known: " + known);
+      }
+    const auto shown = names->empty() ? r.names() : *names;
+    for (const auto& n : shown) {
       auto s = r.create({n, {}});
       std::cout << n << ": " << r.description(n) << "\n" << s->options().help() << "\n";
     }

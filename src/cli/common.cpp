@@ -9,7 +9,7 @@
 namespace tdctm::cli {
 
 void add_scenario_options(CLI::App* app, ScenarioArgs& a, bool k_list) {
-  app->add_option("--scenario", a.file, "Scenario file (TOML, SPEC section 9)");
+  app->add_option("--scenario", a.file, "Scenario file (TOML, docs/model.md section 9)");
   a.o_preset = app->add_option("--preset", a.preset,
                                "City preset: paper, suburban, urban, dense-urban, high-rise");
   a.o_K = app->add_option("--K", a.K,

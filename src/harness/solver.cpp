@@ -136,17 +136,32 @@ nlohmann::json OptionSet::to_json() const {
 
 std::string OptionSet::help() const {
   std::ostringstream os;
-  for (const auto& e : entries_) {
-    os << "  " << e.key << " = ";
-    std::visit([&](auto* p) { os << nlohmann::json(*p).dump(); }, e.ptr);
-    if (!e.allowed.empty()) {
-      os << "  {";
-      for (size_t i = 0; i < e.allowed.size(); ++i) os << (i ? "|" : "") << e.allowed[i];
-      os << "}";
-    } else if (!std::holds_alternative<bool*>(e.ptr) && !std::holds_alternative<std::string*>(e.ptr)) {
-      os << "  [" << fmt(e.lo) << ", " << fmt(e.hi) << "]";  // free text has no range
+  // Grouped by kind when a solver tags its options: what a run needs first (files, episodes,
+  // progress), then what defines a trained model, how it is flown, and the algorithm's knobs.
+  bool tagged = false;
+  for (const auto& e : entries_) tagged = tagged || e.kind != OptionKind::kAlgorithm;
+  static const std::pair<OptionKind, const char*> kGroups[] = {
+      {OptionKind::kRun, "run: files, budget, progress"},
+      {OptionKind::kDefinition, "definition: what the model sees and how it acts"},
+      {OptionKind::kFlight, "flight: how a trained model's observation is built when flown"},
+      {OptionKind::kAlgorithm, "algorithm"}};
+  for (const auto& [kind, title] : kGroups) {
+    bool header = false;
+    for (const auto& e : entries_) {
+      if (e.kind != kind) continue;
+      if (tagged && !header) os << "  -- " << title << "\n";
+      header = true;
+      os << "  " << e.key << " = ";
+      std::visit([&](auto* p) { os << nlohmann::json(*p).dump(); }, e.ptr);
+      if (!e.allowed.empty()) {
+        os << "  {";
+        for (size_t i = 0; i < e.allowed.size(); ++i) os << (i ? "|" : "") << e.allowed[i];
+        os << "}";
+      } else if (!std::holds_alternative<bool*>(e.ptr) && !std::holds_alternative<std::string*>(e.ptr)) {
+        os << "  [" << fmt(e.lo) << ", " << fmt(e.hi) << "]";  // free text has no range
+      }
+      os << "\n      " << e.help << "\n";
     }
-    os << "\n      " << e.help << "\n";
   }
   return os.str();
 }

@@ -13,7 +13,7 @@ struct Preset {
   const char* name;
   double alpha, beta, lambda, h_min, h_max;
 };
-// SPEC section 2: the paper's setting and the ITU-R P.1410 environments.
+// docs/model.md section 2: the paper's setting and the ITU-R P.1410 environments.
 constexpr Preset kPresets[] = {
     {"paper", 0.3, 144.0, 50.0, 10.0, 50.0},     {"suburban", 0.1, 750.0, 8.0, 0.0, 80.0},
     {"urban", 0.3, 500.0, 15.0, 0.0, 150.0},     {"dense-urban", 0.5, 300.0, 20.0, 0.0, 200.0},
@@ -65,7 +65,7 @@ void apply_preset(Params& p, const std::string& name) {
 }
 
 nlohmann::json to_json(const Params& p) {
-  nlohmann::ordered_json j;  // ordered: the canonical order of SPEC section 9
+  nlohmann::ordered_json j;  // ordered: the canonical order of docs/model.md section 9
   j["preset"] = p.preset;
   auto& c = j["city"];
   c["area_m"] = p.city.area_m;

@@ -1,4 +1,4 @@
-// The channel and the service of one step (SPEC sections 4 and 5): path loss, Rician fading
+// The channel and the service of one step (docs/model.md sections 4 and 5): path loss, Rician fading
 // drawn by a counter-based generator, broadcast wake-up, greedy zero-forcing groups, rates
 // and hover time. The model is immutable; the workspace holds every buffer of a step.
 #pragma once
@@ -14,7 +14,7 @@ namespace tdctm::channel {
 
 using cd = std::complex<double>;
 
-// Free-space path loss plus excess loss, in dB (SPEC 4).
+// Free-space path loss plus excess loss, in dB (docs/model.md section 4).
 double pathloss_db(double distance_m, double carrier_hz, double eta_db);
 
 class ChannelModel {
@@ -101,7 +101,7 @@ struct ServiceResult {
 
 // Serves the woken GTs (indices gts[0..count), with broadcast SNRs rho1[] and SNR gains
 // snr_gain[] = P/sigma^2 * 10^(-PL/10)) from q at step n:
-// groups them greedily by SPEC 5.3, zero-forces each group, and returns the groups and the
+// groups them greedily by docs/model.md section 5.3, zero-forces each group, and returns the groups and the
 // total hover time. Every woken GT is served (a lone GT always has a finite hover time).
 // file_bits[k] is GT k's file size D_k (indexed by GT, not by position in gts): zero-forcing
 // gives every member of a group the same rho2, so a group's hover time max_k D_k / R_k is its
@@ -117,7 +117,7 @@ ServiceResult serve(const ChannelModel& m, ServiceWorkspace& ws, const Vec3& q, 
 bool gram_cholesky(const cd* h, int k, int n_t, cd* gram);
 
 // rho2 of a zero-forcing group with channel rows H (k x N_t, row-major, already scaled by
-// sqrt(P/sigma^2)): K_g / trace((H H^H)^-1); 0 when H H^H is singular. (SPEC 5.4: the paper's
+// sqrt(P/sigma^2)): K_g / trace((H H^H)^-1); 0 when H H^H is singular. (docs/model.md section 5.4: the paper's
 // normalisation gives every stream rho2 = P xi^2 / sigma^2 = this.)
 double zf_group_snr(const cd* h, int k, int n_t, cd* gram, cd* linv);
 

@@ -1,4 +1,4 @@
-// The city of SPEC sections 2 and 3: buildings (closed boxes), ground terminals, and a fast
+// The city of docs/model.md sections 2 and 3: buildings (closed boxes), ground terminals, and a fast
 // line-of-sight query on a uniform 2D grid. Immutable once built; shared by all threads.
 #pragma once
 #include <cstdint>
@@ -19,7 +19,7 @@ bool segment_hits_box(const Vec3& a, const Vec3& b, const Building& box);
 
 class City {
  public:
-  // Buildings from the city seed, GTs from the GT seed (SPEC 2 and 3), or either from the
+  // Buildings from the city seed, GTs from the GT seed (docs/model.md section 2 and 3), or either from the
   // user's files (city.file, gts.file). Throws scenario::ScenarioError when GTs cannot be
   // placed outside the buildings, or a given GT stands on a footprint.
   explicit City(const scenario::Params& p);
@@ -49,7 +49,7 @@ class City {
   bool on_footprint(double x, double y) const;
 
  private:
-  void generate(const scenario::CityParams& c);  // the buildings of SPEC 2, from the city seed
+  void generate(const scenario::CityParams& c);  // the buildings of docs/model.md section 2, from the city seed
   void build_grid();
   template <class F>
   bool for_cells_along(const Vec3& a, const Vec3& b, F&& visit) const;

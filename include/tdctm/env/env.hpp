@@ -1,4 +1,4 @@
-// The mission MDP of SPEC section 6: reset(realization), step(action), the state vector, the
+// The mission MDP of docs/model.md section 6: reset(realization), step(action), the state vector, the
 // reward and the facts of each step; and a rollout that plays a policy to the end.
 // Model / workspace split: the Params, City and ChannelModel are shared read-only; an Env is
 // one thread's workspace, and a step allocates nothing.
@@ -19,7 +19,7 @@ struct Action {
   double v = 0, phi = 0, theta = 0;
 };
 
-// One realization of a scenario: the UAV's start and the fading seed (SPEC 3 and 8).
+// One realization of a scenario: the UAV's start and the fading seed (docs/model.md section 3 and 8).
 struct Realization {
   int index = 0;
   Vec3 start;
@@ -62,7 +62,7 @@ double propulsion_power_w(const scenario::EnergyParams& e, double v);
 double step_energy_j(const scenario::EnergyParams& e, double horizontal_m, double dz_m,
                      double flight_time_s, double hover_s);
 
-// The reward of SPEC 6 without the completion bonus: 2 / (1 + exp(-zeta / (K kappa_cov))) - 1,
+// The reward of docs/model.md section 6 without the completion bonus: 2 / (1 + exp(-zeta / (K kappa_cov))) - 1,
 // computed as tanh(zeta / (2 K kappa_cov)); finite (in [-1, 1]) for every zeta but NaN.
 double pheromone_reward(double zeta, int k, double kappa_cov);
 
@@ -89,7 +89,7 @@ class Env {
   // and ends the episode.
   const StepInfo& step(const Action& a);
 
-  // State of SPEC 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)], the last
+  // State of docs/model.md section 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)], the last
   // clamped to +-kZetaFeatureMax so that it stays a finite float whatever zeta does.
   std::span<const float> observation() const { return obs_; }
   int state_dim() const { return 2 * k_ + 4; }
@@ -113,9 +113,9 @@ class Env {
   // Whether q lies in the flight box and outside every building.
   bool admissible(const Vec3& q) const;
   // Whether the straight flight from `from` (admissible) to `to` is allowed: `to` is
-  // admissible and the closed segment between them meets no building box. (SPEC 6 checks only
+  // admissible and the closed segment between them meets no building box. (docs/model.md section 6 checks only
   // the landing point; a 50 m step can then jump across a 46 m wide building. README, "Model
-  // decisions beyond the SPEC".) Only where roofs reach the flight band does the segment part
+  // decisions beyond docs/model.md".) Only where roofs reach the flight band does the segment part
   // cost anything: City::los stops at once on a segment above the tallest roof.
   bool admissible_move(const Vec3& from, const Vec3& to) const;
 

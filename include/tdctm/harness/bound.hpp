@@ -1,5 +1,5 @@
 // A lower bound on the mission time of one realization: no policy, however it moves, finishes
-// that realization's mission sooner in the environment as simulated (SPEC 4 to 6, the scenario's
+// that realization's mission sooner in the environment as simulated (docs/model.md section 4 to 6, the scenario's
 // own fading mode and the realization's own fading draws).
 //
 // What it uses, and why each part holds (the proof; tests/test_bound.cpp checks each step):

@@ -1,7 +1,7 @@
 // Service regions: the UAV positions from which a GT wakes in the planners' los_only model.
 //
 // Region of GT k = { q in [0, D]^2 x [z_min, z_max] : rho1_k(q) >= rho_th * 10^(margin_db/10),
-// with rho1 of the los_only mode (LoS by City::los, path loss of SPEC 4), and q farther than
+// with rho1 of the los_only mode (LoS by City::los, path loss of docs/model.md section 4), and q farther than
 // clearance_m from every building }. With margin 0 and clearance 0 this is exactly what
 // `tdctm inspect` prints as "wakes".
 //

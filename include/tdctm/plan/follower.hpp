@@ -16,7 +16,7 @@ struct Waypoint {
 
 using Route = std::vector<Waypoint>;
 
-// Where action a takes the UAV from q (the environment's kinematics, SPEC 6; the move is not
+// Where action a takes the UAV from q (the environment's kinematics, docs/model.md section 6; the move is not
 // checked).
 Vec3 landing(const env::Env& e, const Vec3& q, const env::Action& a);
 

@@ -4,7 +4,7 @@
 // 1. Candidates: every candidate_stride-th node of the coverage grid in x and in y, on every
 //    layer, that serves at least one GT, with its GT set.
 // 2. Cover (start-independent): greedy set cover, most newly served GTs first, ties to the
-//    least hover time for them (SPEC 5 service in the los_only model: greedy zero-forcing
+//    least hover time for them (docs/model.md section 5 service in the los_only model: greedy zero-forcing
 //    groups of at most N_t GTs, one group after another, so a point serving more than N_t GTs
 //    pays for several groups).
 // 3. Plan (per start), rounds of: order the points with the tour builder (solve_tour: exact DP
@@ -161,7 +161,7 @@ class HoverPlanner {
   double landing_cost(const Vec3& from, const std::vector<int>& gts, const Vec3* next,
                       const Vec3& q) const;
 
-  // Hover time (s) to serve gts from q in the los_only model (SPEC 5: greedy ZF groups).
+  // Hover time (s) to serve gts from q in the los_only model (docs/model.md section 5: greedy ZF groups).
   double hover_time_s(const Vec3& q, const std::vector<int>& gts) const;
   // The speed the plan's route is to be flown at (v_max, or the energy objective's cruise).
   double cruise_mps() const { return cruise_; }
