@@ -13,7 +13,9 @@ nlohmann::json solver_library_versions() {
   int a = 0, b = 0, c = 0;
   nlopt::version(a, b, c);
   nlohmann::json j;
-  j["ompl"] = OMPL_VERSION;
+  // Debian's OMPL leaves OMPL_VERSION empty; its numeric parts are set.
+  j["ompl"] = std::to_string(OMPL_MAJOR_VERSION) + "." + std::to_string(OMPL_MINOR_VERSION) + "." +
+              std::to_string(OMPL_PATCH_VERSION);
   j["ceres"] = CERES_VERSION_STRING;
   j["ipopt"] = IPOPT_VERSION;
   j["nlopt"] = std::to_string(a) + "." + std::to_string(b) + "." + std::to_string(c);

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <regex>
 #include <sstream>
 
 #include "tdctm/harness/compare.hpp"
@@ -85,7 +86,7 @@ class Thrower final : public Solver {
   OptionSet& options() override { return set_; }
   Summary prepare(const env::World&, const Budget&) override { return {}; }
   Episode episode(const env::World& w, const env::Realization& r) const override {
-    if (r.index == 2) throw std::runtime_error("boom in realization 2");
+    if (r.index == 2) throw std::runtime_error("boom in realization 2\n  from a second line");
     Episode e;
     e.policy = plan::follow_route({});
     return e;
@@ -152,7 +153,8 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
     if (row[3] != "thrower") continue;
     if (row[4] == "2") {
       EXPECT_EQ(row[9], "failed");
-      EXPECT_EQ(row[10], "boom in realization 2");
+      // A multi-line error is one line in runs.csv.
+      EXPECT_EQ(row[10], "boom in realization 2 |   from a second line");
       EXPECT_EQ(row[11], "0");
       ++failed;
     } else {
@@ -167,6 +169,11 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
   ASSERT_EQ(s.size(), 1u + 2 * 3);
   for (const auto& row : s)
     if (row[3] == "thrower") EXPECT_EQ(row[6], "5");
+  // summary.md says why the thrower's run failed: its first failure, on one line.
+  const auto md = test::slurp(dir + "/j1/summary.md");
+  EXPECT_NE(md.find("| thrower | K=8 | 1 of 6 | realization 2: boom in realization 2   from a second line |"),
+            std::string::npos)
+      << md;
   // Every file is there.
   for (const char* f : {"runs.csv", "summary.csv", "summary.md", "results.sqlite", "meta.json",
                         "trajectories/K_8__scan.csv"})
@@ -175,6 +182,9 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
   EXPECT_EQ(meta["scenarios"].size(), 2u);
   EXPECT_EQ(meta["scenarios"][0]["solvers"][1]["options"]["iterations"], 30);
   EXPECT_FALSE(meta["git_commit"].get<std::string>().empty());
+  // Every library version is named (Debian's OMPL leaves OMPL_VERSION empty).
+  EXPECT_TRUE(std::regex_match(meta["libraries"]["ompl"].get<std::string>(), std::regex(R"(\d+\.\d+\.\d+)")))
+      << meta["libraries"];
 
   // results.sqlite holds the same runs as runs.csv.
   sqlite3* db = nullptr;

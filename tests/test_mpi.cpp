@@ -114,6 +114,10 @@ TEST(Mpi, EveryRankCountGivesTheFilesOfOneProcess) {
     expect_same_outputs(out, ref);
     const auto meta = nlohmann::json::parse(slurp(out + "/meta.json"));
     EXPECT_EQ(meta["mpi_ranks"], n);
+    // The command names the launcher when there was one.
+    const auto cmd = meta["command"].get<std::string>();
+    if (n > 1) EXPECT_EQ(cmd.rfind("mpirun -n " + std::to_string(n) + " ", 0), 0u) << cmd;
+    else EXPECT_EQ(cmd.find("mpirun"), std::string::npos) << cmd;
     for (const auto& rank : ranks_of(out)) EXPECT_LT(std::stoi(rank), n) << rank;
     if (n == 3) EXPECT_GE(ranks_of(out).size(), 2u) << "the runs went to one rank only";
     // One trained actor in the cache, whichever rank trained it.

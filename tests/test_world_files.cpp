@@ -162,7 +162,8 @@ TEST(WorldFiles, ScenarioReadsTheFilesRelativeToItsFolderAndChecksThem) {
   EXPECT_TRUE(has(error_of([&] {
                     const env::World bad(with_files("[gts]\nfile = \"" + on + "\"\n[city]\nfile = \"" + city + "\"\n"));
                   }),
-                  "line 2: GT at (150, 150) stands on a building's footprint (city.file)"));
+                  "line 2: GT at (150, 150) stands on the footprint of building 0 ([100, 200] x "
+                  "[100, 200], in city.file = \""));
   const auto over = write_file("wf_over.csv", "x0,y0,x1,y1,height\n0,0,10,10,5\n20,0,30,10,5\n5,5,25,8,5\n");
   EXPECT_TRUE(has(error_of([&] { with_files("[city]\nfile = \"" + over + "\"\n"); }),
                   "line 4: its footprint overlaps that of line 2"));

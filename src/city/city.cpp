@@ -59,11 +59,21 @@ City::City(const scenario::Params& p) : area_m_(p.city.area_m) {
   build_grid();
   if (!p.gts.file.empty()) {  // the user's GTs: outside every building, or refused
     for (const auto& g : p.gts.given) {
-      if (on_footprint(g.x, g.y))
+      if (on_footprint(g.x, g.y)) {
+        size_t b = 0;
+        while (b + 1 < buildings_.size() &&
+               !(g.x >= buildings_[b].x0 && g.x <= buildings_[b].x1 && g.y >= buildings_[b].y0 &&
+                 g.y <= buildings_[b].y1))
+          ++b;
+        const auto& f = buildings_[b];
         throw scenario::ScenarioError(
             "gts.file = \"" + p.gts.file + "\": " + g.where + ": GT at (" + shown(g.x) + ", " +
-            shown(g.y) + ") stands on a building's footprint" +
-            (c.file.empty() ? " (the buildings drawn from city.seed)" : " (city.file)"));
+            shown(g.y) + ") stands on the footprint of building " + std::to_string(b) + " ([" +
+            shown(f.x0) + ", " + shown(f.x1) + "] x [" + shown(f.y0) + ", " + shown(f.y1) + "]" +
+            (c.file.empty() ? ", drawn from city.seed = " + std::to_string(c.seed)
+                            : ", in city.file = \"" + c.file + "\"") +
+            ")");
+      }
       gts_.push_back({g.x, g.y});
     }
     return;

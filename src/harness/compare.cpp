@@ -578,6 +578,31 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
   if (!decided.empty())
     s += "\n| solver | where | what decided | reads the city map |\n| --- | --- | --- | --- |\n" +
          decided;
+  // Why runs failed: the first failure of each row that has one (its whole text is in
+  // runs.csv, on one line, and in results.sqlite).
+  std::string failures;
+  for (const auto& row : r.summary) {
+    if (row.successes == row.runs) continue;
+    for (const auto& x : r.runs) {
+      if (x.scenario != row.scenario || x.solver != row.solver || x.success()) continue;
+      std::string why = x.status == "failed"
+                            ? x.error
+                            : "not every GT served within N_max steps (" +
+                                  std::to_string(x.metrics.served) + " of " +
+                                  std::to_string(cfg.scenarios[row.scenario].gts.count) + ")";
+      std::string line;
+      for (char c : why) line += c == '\n' ? ' ' : c == '|' ? '/' : c;
+      if (line.size() > 300) line = line.substr(0, 297) + "...";
+      std::snprintf(buf, sizeof buf, "| %s | %s | %d of %d | realization %d: ",
+                    r.solvers[row.scenario][row.solver].spec.label().c_str(),
+                    cfg.scenario_labels[row.scenario].c_str(), row.runs - row.successes, row.runs,
+                    x.realization);
+      failures += buf + line + " |\n";
+      break;
+    }
+  }
+  if (!failures.empty())
+    s += "\n| solver | where | failed runs | first failure |\n| --- | --- | --- | --- |\n" + failures;
   return s;
 }
 

@@ -25,6 +25,22 @@ void write_atomic(const fs::path& path, const std::string& content) {
   util::write_file_atomic(path.string(), content);
 }
 
+// A multi-line text (a traceback, a solver's message) as one line: its lines joined by " | ".
+// The full text stays in results.sqlite and meta.json.
+std::string one_line(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '\r') continue;
+    if (s[i] == '\n') {
+      if (i + 1 < s.size()) out += " | ";
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
   std::string q = "\"";
@@ -61,7 +77,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
     os << csv_field(cfg.scenario_labels[x.scenario]) << ',' << r.scenario_hashes[x.scenario] << ','
        << p.gts.count << ',' << csv_field(sr.spec.label()) << ',' << x.realization << ','
        << num(x.start.x) << ',' << num(x.start.y) << ',' << num(x.start.z) << ',' << x.fading_seed
-       << ',' << x.status << ',' << csv_field(x.error) << ',' << (x.success() ? 1 : 0) << ','
+       << ',' << x.status << ',' << csv_field(one_line(x.error)) << ',' << (x.success() ? 1 : 0) << ','
        << num(x.metrics.mission_time_s) << ',' << x.metrics.steps << ','
        << num(x.metrics.flight_distance_m) << ',' << num(x.metrics.hover_time_s) << ','
        << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
@@ -248,7 +264,9 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   const fs::path dir(cfg.out_dir);
   fs::create_directories(dir);
   nlohmann::json meta = provenance();
-  meta["command"] = cfg.command_line;
+  // Under MPI every rank saw the same command; the launcher is named too.
+  meta["command"] = r.mpi_ranks > 1 ? "mpirun -n " + std::to_string(r.mpi_ranks) + " " + cfg.command_line
+                                    : cfg.command_line;
   meta["started"] = r.started;
   meta["finished"] = r.finished;
   meta["threads"] = r.threads;    // worker threads per rank
