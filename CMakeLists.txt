@@ -118,6 +118,13 @@ if(TDCTM_WITH_MPI)
 endif()
 target_link_libraries(tdctm PRIVATE tdctm_solvers tdctm_core CLI11::CLI11)
 
+# `cmake --install build`: the tdctm command, the shipped actors (found by an installed tdctm
+# when the source tree is not there) and the Python module (python/CMakeLists.txt).
+include(GNUInstallDirs)
+install(TARGETS tdctm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/results/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tdctm/models
+        FILES_MATCHING PATTERN "*.actor")
+
 if(TDCTM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -29,7 +29,9 @@ add_library(tdctm_solvers STATIC ${TDCTM_SOLVER_SOURCES} ${CMAKE_CURRENT_SOURCE_
             ${CMAKE_BINARY_DIR}/generated/registry_init.cpp)
 target_include_directories(tdctm_solvers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tdctm_solvers PUBLIC tdctm_core tdctm_ompl NLopt::nlopt_cxx Ceres::ceres PkgConfig::IPOPT)
-target_compile_definitions(tdctm_solvers PRIVATE TDCTM_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}")
+include(GNUInstallDirs)
+target_compile_definitions(tdctm_solvers PRIVATE TDCTM_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}"
+                           TDCTM_INSTALLED_MODELS_STR="${CMAKE_INSTALL_FULL_DATADIR}/tdctm/models")
 # OpenMP lets the network products of a DDPG update use ddpg:threads cores (fixed column
 # splits: results identical for any thread count). Off by default at run time (1 thread).
 find_package(OpenMP)

@@ -29,3 +29,8 @@ add_test(NAME Reproduce.Quick
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_quick.sh ${CMAKE_BINARY_DIR}/reproduce-quick)
 set_tests_properties(Reproduce.Quick PROPERTIES ENVIRONMENT "TDCTM_BIN=$<TARGET_FILE:tdctm>"
                      TIMEOUT 900 LABELS slow)
+
+# `cmake --install` into a staging root: the command, the shipped actors, the Python module.
+add_test(NAME Install.IntoAStagingRoot
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(Install.IntoAStagingRoot PROPERTIES TIMEOUT 120)

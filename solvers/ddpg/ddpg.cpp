@@ -43,6 +43,19 @@ std::string default_cache_dir() {
   return "out/cache";
 }
 
+#ifndef TDCTM_INSTALLED_MODELS_STR
+#define TDCTM_INSTALLED_MODELS_STR ""
+#endif
+// The shipped actors: results/models of the source tree this tdctm was built from, or, for an
+// installed tdctm whose source tree is gone, the installed copy (cmake --install).
+std::string default_models_dir() {
+  const std::string source = TDCTM_SOURCE_DIR_STR "/results/models";
+  std::error_code ec;
+  if (std::filesystem::is_directory(source, ec) || std::string(TDCTM_INSTALLED_MODELS_STR).empty())
+    return source;
+  return TDCTM_INSTALLED_MODELS_STR;
+}
+
 struct DdpgSolverOptions {
   ddpg::TrainOptions train;
   std::string variant = "ddpg";
@@ -51,7 +64,7 @@ struct DdpgSolverOptions {
   std::string out;         // training folder (train.csv, checkpoints); "" = none
   bool resume = false;     // continue from out/checkpoint.bin
   std::string checkpoint;  // an actor or checkpoint file to use instead of training
-  std::string models_dir = TDCTM_SOURCE_DIR_STR "/results/models";
+  std::string models_dir = default_models_dir();
   std::string cache_dir = default_cache_dir();
   bool progress = true;
 };
