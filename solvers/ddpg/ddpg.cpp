@@ -555,8 +555,15 @@ class Ddpg final : public Solver {
     s.extra["uses_city_map"] = capabilities().uses_city_map;
     const auto& l = o_.train.learner;
     if (kind_ == Kind::kNetwork) {
-      s.decided_by = "network alone (observation: GT vectors and service flags, own state; "
-                     "no planner, no map query)";
+      s.decided_by =
+          l.state == ddpg::StateKind::kPaper
+              ? "network alone (observation: the paper's state, each GT's wake and service flag, "
+                "the UAV's position and the pheromone; no planner, no map query)"
+          : l.state == ddpg::StateKind::kGts
+              ? "network alone (observation: every GT's vector and service flag, own state; no "
+                "planner, no map query)"
+              : "network alone (observation: the " + std::to_string(l.nearest) +
+                    " nearest unserved GTs' vectors, own state; no planner, no map query)";
     } else {
       std::string parts;
       auto add = [&](bool on, const std::string& what) {
