@@ -73,12 +73,15 @@ struct DdpgSolverOptions {
 // ddpg+path takes them, solver ddpg refuses them.
 constexpr const char* kPlannerFields[] = {"los", "path", "path_exact", "path_spots",
                                           "path_cover", "approach", "lookahead"};
-// Whether an actor file's header (or an identity) reads none of them.
-bool planner_free(const nlohmann::json& h) {
-  return !h.value("los", false) && !h.value("path", false) && !h.value("path_spots", false) &&
-         h.value("path_cover", 0) == 0 && !h.value("approach", false) &&
-         !h.value("lookahead", false) && h.value("path_exact", 0) == 0;
+// Those an actor file's header (or an identity) turns on, as "key=value, ..."; "" = none.
+std::string planner_fields(const nlohmann::json& h) {
+  std::string out;
+  for (const char* k : kPlannerFields)
+    if (h.contains(k) && h[k] != false && h[k] != 0)
+      out += (out.empty() ? "" : ", ") + std::string(k) + "=" + h[k].dump();
+  return out;
 }
+bool planner_free(const nlohmann::json& h) { return planner_fields(h).empty(); }
 
 class Ddpg final : public Solver {
  public:
@@ -237,9 +240,7 @@ class Ddpg final : public Solver {
         if (!set_.was_set(k)) set_.set(k, v, /*explicit_choice=*/false);
   }
   Capabilities capabilities() const override {
-    const auto& l = o_.train.learner;
-    const bool map = l.los || l.approach || l.path_spots || l.path_cover > 0;
-    return {true, true, map, false};
+    return {true, true, o_.train.learner.reads_city_map(), false};
   }
   OptionSet& options() override { return set_; }
   std::string validate_options() const override {
@@ -307,9 +308,11 @@ class Ddpg final : public Solver {
       if (o_.progress)
         std::cerr << "ddpg: resuming at episode " << trainer.episodes_done() << " from "
                   << o_.out << "/checkpoint.bin\n";
-    } else if (o_.progress) {
+    }
+    const std::string because = o_.resume ? "" : why_no_actor(w, id);
+    if (!o_.resume && o_.progress) {
       std::cerr << "ddpg: training " << o_.train.episodes << " episodes for world " << w.world_hash
-                << ", since " << why_no_actor(w, id)
+                << ", since " << because
                 << ". The bar shows the time left; to fly without training, cap it with --budget "
                    "SECONDS, choose a planner (greedy, aco, ompl), or give an actor with "
                    "checkpoint=FILE\n";
@@ -319,7 +322,7 @@ class Ddpg final : public Solver {
     std::unique_ptr<plan::HoverPlanner> hover;
     set_demonstrations(w, trainer, cov, hover);
     auto s = train(w, budget, trainer, key);
-    if (!o_.resume) s.extra["trained_because"] = why_no_actor(w, id);
+    if (!o_.resume) s.extra["trained_because"] = because;
     return s;
   }
 
@@ -331,21 +334,13 @@ class Ddpg final : public Solver {
       return "options that shape a training were given (only run and flight options keep the "
              "shipped actors)";
     std::string out = "no shipped or cached actor is of this world with this definition";
-    std::error_code ec;
-    std::vector<std::string> files;
-    for (const auto& e : fs::directory_iterator(o_.models_dir, ec))
-      if (e.path().filename().string().rfind("general-", 0) == 0 && e.path().extension() == ".actor")
-        files.push_back(e.path().string());
-    std::sort(files.begin(), files.end());
+    const auto files = shipped_files("general-");
     if (files.empty()) return out + ", and " + o_.models_dir + " holds no general actor";
     for (const auto& f : files) {
       std::string m;
       try {
         const auto h = load_actor_header(f);
-        if (kind_ == Kind::kNetwork && !planner_free(h))
-          m = "a path-assisted actor (solver ddpg+path flies it)";
-        if (m.empty() && kind_ == Kind::kPathAssisted && !h.value("path", false))
-          m = "a planner-free actor (solver ddpg flies it)";
+        m = shipped_kind_mismatch(h);
         if (m.empty() && h.contains("general")) m = ddpg::general_mismatch(h["general"], w.params);
         if (m.empty()) m = ddpg::definition_mismatch(h, with_own_fields(id, h));
       } catch (const std::runtime_error& e) {
@@ -542,13 +537,6 @@ class Ddpg final : public Solver {
              "), and solver ddpg decides by its network alone; fly it with solver ddpg+path";
     return "";
   }
-  static std::string planner_fields(const nlohmann::json& h) {
-    std::string out;
-    for (const char* k : kPlannerFields)
-      if (h.contains(k) && h[k] != false && h[k] != 0)
-        out += (out.empty() ? "" : ", ") + std::string(k) + "=" + h[k].dump();
-    return out;
-  }
   // The options as flown, what made the decisions, and whether the city map was read.
   void record_flown(Summary& s) const {
     s.extra["flown_options"] = set_.to_json();
@@ -636,18 +624,32 @@ class Ddpg final : public Solver {
   // loudly elsewhere). "" if none.
   template <class Accept>
   std::string first_shipped(const std::string& prefix, Accept accept) const {
-    std::error_code ec;
-    std::vector<std::string> found;
-    for (const auto& e : fs::directory_iterator(o_.models_dir, ec)) {
-      if (e.path().filename().string().rfind(prefix, 0) != 0 || e.path().extension() != ".actor")
-        continue;
+    for (const auto& f : shipped_files(prefix)) {
       try {
-        if (accept(load_actor_header(e.path().string()))) found.push_back(e.path().string());
+        if (accept(load_actor_header(f))) return f;
       } catch (const std::runtime_error&) {
       }
     }
+    return "";
+  }
+  // The actor files (*.actor) under models_dir whose names start with `prefix`, by name.
+  std::vector<std::string> shipped_files(const std::string& prefix) const {
+    std::error_code ec;
+    std::vector<std::string> found;
+    for (const auto& e : fs::directory_iterator(o_.models_dir, ec))
+      if (e.path().filename().string().rfind(prefix, 0) == 0 && e.path().extension() == ".actor")
+        found.push_back(e.path().string());
     std::sort(found.begin(), found.end());
-    return found.empty() ? "" : found.front();
+    return found;
+  }
+  // "" when a shipped general actor of header h is of this solver's kind (ddpg: planner-free;
+  // ddpg+path: its observation holds the path), else which solver flies it.
+  std::string shipped_kind_mismatch(const nlohmann::json& h) const {
+    if (kind_ == Kind::kNetwork && !planner_free(h))
+      return "a path-assisted actor (solver ddpg+path flies it)";
+    if (kind_ == Kind::kPathAssisted && !h.value("path", false))
+      return "a planner-free actor (solver ddpg flies it)";
+    return "";
   }
   // The shipped actor of this world with this state and action definition, or "".
   std::string shipped_for_world(const std::string& world_hash, const nlohmann::json& id) const {
@@ -661,9 +663,7 @@ class Ddpg final : public Solver {
   // (use(..., true)), which also checks that they give the file's state size.
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
-      // ddpg flies a planner-free actor, ddpg+path one whose observation holds the path.
-      const bool kind_fits = kind_ == Kind::kNetwork ? planner_free(h) : h.value("path", false);
-      return kind_fits && h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
+      return shipped_kind_mismatch(h).empty() && h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
              ddpg::definition_mismatch(h, with_own_fields(id, h)).empty();
     });
   }

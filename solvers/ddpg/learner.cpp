@@ -228,6 +228,12 @@ double Learner::frame_angle(const env::Env& e) const {
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
     return frame_toward(e, two[0], n > 1 ? &next : nullptr);
   }
+  const int nearest = nearest_unserved(e);
+  return nearest < 0 ? 0.0 : frame_toward(e, nearest);
+}
+
+int Learner::nearest_unserved(const env::Env& e) const {
+  const Vec3 q = e.position();
   double best = std::numeric_limits<double>::infinity();
   int nearest = -1;
   for (int k = 0; k < e.gt_count(); ++k) {
@@ -236,7 +242,7 @@ double Learner::frame_angle(const env::Env& e) const {
     const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
     if (d2 < best) best = d2, nearest = k;
   }
-  return nearest < 0 ? 0.0 : frame_toward(e, nearest);
+  return nearest;
 }
 
 Vec3 Learner::rule_target(const env::Env& e) const {
@@ -249,25 +255,20 @@ Vec3 Learner::rule_target(const env::Env& e) const {
     // As observe(): the next listed GT exists only when the state lists two or more.
     n = path_order(e, two, o_.lookahead ? std::min(2, o_.nearest) : 1, at, &covered);
   } else {
-    double best = std::numeric_limits<double>::infinity();
-    for (int k = 0; k < e.gt_count(); ++k) {
-      if (e.served(k)) continue;
-      const Vec3 g = e.city().gt(k);
-      const double d2 = (g.x - q.x) * (g.x - q.x) + (g.y - q.y) * (g.y - q.y);
-      if (d2 < best) best = d2, two[0] = k, n = 1;
-    }
+    two[0] = nearest_unserved(e);
+    n = two[0] >= 0 ? 1 : 0;
   }
   if (n == 0) return q;
   const Vec3 g = e.city().gt(two[0]);
-  Vec3 a = g;
+  const Vec3 above{g.x, g.y, q.z};
+  Vec3 a = above;
   if (covered) {
     a = o_.approach ? cover_approach(e, g, q, at[0]) : at[0];
   } else if (o_.approach) {
     const Vec3 next = n > 1 ? e.city().gt(two[1]) : Vec3{};
     a = approach_point(e, two[0], n > 1 ? &next : nullptr);
   }
-  if (!o_.approach && !covered) return {g.x, g.y, q.z};
-  return norm(a - q) >= 1.0 ? a : Vec3{g.x, g.y, q.z};
+  return norm(a - q) >= 1.0 ? a : above;
 }
 
 namespace {

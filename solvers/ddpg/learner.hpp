@@ -148,6 +148,8 @@ struct LearnerOptions {
 
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
+  // Whether the observation queries the city map (line of sight, approach points, spots).
+  bool reads_city_map() const { return los || approach || path_spots || path_cover > 0; }
 };
 
 const char* to_string(StateKind s);
@@ -270,6 +272,8 @@ class Learner {
   // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall),
   // then cos alpha, sin alpha with rotate.
   void write_own(const env::Env& e, float* o, double alpha) const;
+  // The unserved GT nearest to the UAV horizontally (ties: lower index), or -1.
+  int nearest_unserved(const env::Env& e) const;
   // The frame angle from q: toward the GT at g, or toward `approach` (when given) while that
   // is a metre or more away horizontally.
   static double heading_to(const Vec3& q, const Vec3& g, const Vec3* approach);

@@ -38,7 +38,7 @@ class PathRule final : public Solver {
              "approach points on the way to the next listed GT (least way through them)");
   }
   Capabilities capabilities() const override {
-    return {false, false, o_.approach || o_.path_spots || o_.path_cover > 0, false};
+    return {false, false, o_.reads_city_map(), false};
   }
   OptionSet& options() override { return set_; }
   std::string validate_options() const override {

@@ -102,16 +102,6 @@ void OptionSet::set(const std::string& key, const std::string& value, bool expli
   else **std::get_if<long*>(&e->ptr) = static_cast<long>(v);
 }
 
-const char* to_string(OptionKind k) {
-  switch (k) {
-    case OptionKind::kAlgorithm: return "algorithm";
-    case OptionKind::kDefinition: return "definition";
-    case OptionKind::kFlight: return "flight";
-    case OptionKind::kRun: return "run";
-  }
-  return "?";
-}
-
 void OptionSet::tag(std::initializer_list<const char*> keys, OptionKind k) {
   for (const char* key : keys) {
     auto it = std::find_if(entries_.begin(), entries_.end(), [&](const Entry& e) { return e.key == key; });

@@ -65,7 +65,6 @@ class OptionError : public std::runtime_error {
 // options a stored trained model must match (algorithm and definition), which only change how
 // a model is flown (flight), and which only run the work (run: files, progress, threads).
 enum class OptionKind { kAlgorithm, kDefinition, kFlight, kRun };
-const char* to_string(OptionKind k);
 
 // Binds option names to the fields of a solver's options struct, with ranges and help.
 class OptionSet {
