@@ -117,13 +117,18 @@ if(TDCTM_WITH_MPI)
   target_link_options(tdctm PRIVATE "LINKER:--no-as-needed" ${MPI_mpi_LIBRARY} "LINKER:--as-needed")
 endif()
 target_link_libraries(tdctm PRIVATE tdctm_solvers tdctm_core CLI11::CLI11)
+include(GNUInstallDirs)
+# Where `compare` and `report` find the drawing scripts: the source tree's, else the installed.
+target_compile_definitions(tdctm PRIVATE TDCTM_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}"
+                           TDCTM_INSTALLED_SCRIPTS_STR="${CMAKE_INSTALL_FULL_DATADIR}/tdctm/scripts")
 
 # `cmake --install build`: the tdctm command, the shipped actors (found by an installed tdctm
 # when the source tree is not there) and the Python module (python/CMakeLists.txt).
-include(GNUInstallDirs)
 install(TARGETS tdctm RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/results/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tdctm/models
         FILES_MATCHING PATTERN "*.actor")
+install(PROGRAMS ${CMAKE_SOURCE_DIR}/scripts/plot.py ${CMAKE_SOURCE_DIR}/scripts/report.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tdctm/scripts)
 
 if(TDCTM_BUILD_TESTS)
   enable_testing()

@@ -12,7 +12,10 @@
       share of training episodes completed and of GTs served against episodes and wall time,
       and the noise-free evaluation (success, GTs served) on the fixed held-out starts
 
-CITY.json is `tdctm city --json` of the same scenario (buildings and GTs).
+The trajectory figures draw the city of the scenario plotted: the one `tdctm compare` writes
+beside the paths (DIR/trajectories/LABEL.city.json), or CITY.json (`tdctm city --json` of the same
+scenario). With a single scenario the figures against K show the solvers side by side.
+`tdctm compare` runs this (and scripts/report.py) itself unless given --no-figures.
 """
 import argparse
 import csv
@@ -92,7 +95,13 @@ def finish_against_k(fig, ax, xs_are_k, scen, ylabel, title, meta, path_noext):
     ax.set_xlabel("number of GTs K" if xs_are_k else "scenario")
     if not xs_are_k:
         ax.set_xticks(range(len(scen)))
-        ax.set_xticklabels(scen, rotation=30, fontsize=7)
+        ax.set_xticklabels(scen, rotation=30 if len(scen) > 1 else 0, fontsize=7)
+    if len(scen) == 1:
+        # One scenario: the solvers' points are spread about it (see x_of); a margin so the
+        # axis reads as a category, not as a K range of a few tenths.
+        ax.set_xlim(-0.6, 0.6)
+        ax.set_xticks([0])
+        ax.set_xticklabels(scen, fontsize=8)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
@@ -109,15 +118,23 @@ def plot_compare(args):
     solvers = list(dict.fromkeys(r["solver"] for r in summary))
     scen = list(dict.fromkeys(r["scenario"] for r in summary))
 
-    # Mission time against K (or against the scenario label).
+    # Mission time against K (or against the scenario label). With a single scenario every
+    # solver gets its own slot about it, so that the points and their intervals do not overlap.
+    xs_are_k = len(scen) > 1 and all(s.startswith("K=") and "," not in s for s in scen)
+
+    def x_of(r, so=None):
+        if len(scen) == 1:
+            i = solvers.index(so) if so in solvers else 0
+            return (i - (len(solvers) - 1) / 2) * (0.8 / max(1, len(solvers)))
+        return int(r["K"]) if xs_are_k else scen.index(r["scenario"])
+
     fig, ax = plt.subplots(figsize=(6, 4))
-    xs_are_k = all(s.startswith("K=") and "," not in s for s in scen)
     for so in solvers:
         rows = [r for r in summary if r["solver"] == so]
         rows = [r for r in rows if not math.isnan(fnum(r["mission_time_mean_s"]))]
         if not rows:
             continue
-        x = [int(r["K"]) if xs_are_k else scen.index(r["scenario"]) for r in rows]
+        x = [x_of(r, so) for r in rows]
         y = [fnum(r["mission_time_mean_s"]) for r in rows]
         lo = [fnum(r["mission_time_ci_lo_s"]) for r in rows]
         hi = [fnum(r["mission_time_ci_hi_s"]) for r in rows]
@@ -129,10 +146,11 @@ def plot_compare(args):
         seen = {}
         for r in summary:
             seen.setdefault(r["scenario"], fnum(r["lower_bound_mean_s"]))
-        bx = [int(r["K"]) if xs_are_k else scen.index(r["scenario"])
-              for r in summary if r["solver"] == solvers[0]]
+        bx = [x_of(r) for r in summary if r["solver"] == solvers[0]]
         by = [seen[r["scenario"]] for r in summary if r["solver"] == solvers[0]]
-        if not all(math.isnan(v) for v in by):
+        if len(scen) == 1 and not math.isnan(by[0]):
+            ax.axhline(by[0], color="k", ls="--", lw=1, label="lower bound (no policy is faster)")
+        elif not all(math.isnan(v) for v in by):
             ax.plot(bx, by, "k--", lw=1, label="lower bound (no policy is faster)")
     # A solver without a single successful run has no point here: say so on the figure.
     never = [short(so, solvers) for so in solvers
@@ -150,7 +168,7 @@ def plot_compare(args):
             rows = [r for r in summary if r["solver"] == so and not math.isnan(fnum(r["energy_mean_j"]))]
             if not rows:
                 continue
-            x = [int(r["K"]) if xs_are_k else scen.index(r["scenario"]) for r in rows]
+            x = [x_of(r, so) for r in rows]
             ax.plot(x, [fnum(r["energy_mean_j"]) / 1000 for r in rows], marker="o", label=short(so, solvers))
         finish_against_k(fig, ax, xs_are_k, scen, "mean propulsion energy (kJ)",
                          "Mission energy (successful runs)", meta, os.path.join(d, "fig_energy"))
@@ -189,8 +207,8 @@ def plot_compare(args):
                 continue
             m = sum(f) / len(f)
             sd = math.sqrt(sum((v - m) ** 2 for v in f) / (len(f) - 1)) if len(f) > 1 else 0.0
-            k = next(r["K"] for r in summary if r["scenario"] == sc)
-            pts.append((int(k) if xs_are_k else scen.index(sc), m, 1.96 * sd / math.sqrt(len(f))))
+            row = next(r for r in summary if r["scenario"] == sc)
+            pts.append((x_of(row, so), m, 1.96 * sd / math.sqrt(len(f))))
         if pts:
             ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
                         marker="o", capsize=3, label=short(so, solvers))
@@ -198,12 +216,17 @@ def plot_compare(args):
     finish_against_k(fig, ax, xs_are_k, scen, "share of GTs served, mean (95 % CI)",
                      "GTs served within N_max steps (every run)", meta, os.path.join(d, "fig_served"))
 
-    if not args.city:
-        return
-    city = json.load(open(args.city))
     label = args.scenario or scen[-1]
+    if label not in scen:
+        raise SystemExit(f"plot.py: error: --scenario {label}: not in {d}/summary.csv (its scenarios: {', '.join(scen)})")
     tdir = os.path.join(d, "trajectories")
     safe = lambda s: "".join(c if c.isalnum() or c in "-_.+" else "_" for c in s)
+    city_path = args.city or os.path.join(tdir, safe(label) + ".city.json")
+    if not os.path.exists(city_path):
+        print(f"plot.py: no trajectory figures: no {city_path} (compare writes it with the "
+              "trajectories; give --city CITY.json from `tdctm city --json` for an older folder)")
+        return
+    city = json.load(open(city_path))
     fig, ax = plt.subplots(figsize=(7, 6.5))
     sm = draw_city(ax, city)
     fig.colorbar(sm, ax=ax, fraction=0.04, pad=0.14, label="building height (m)")
@@ -256,14 +279,15 @@ def plot_compare(args):
         ax.plot(x[0], y[0], "ko", ms=5)
     ax3.scatter([g[0] for g in gts], [g[1] for g in gts], [0] * len(gts), marker="^", c="tab:red")
     fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cm.viridis), ax=ax, fraction=0.04, label="mission time (s)")
-    ax.legend(fontsize=7, loc="upper right")
+    # Below the axes: inside, any corner may hold a GT or a path.
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, frameon=False)
     ax.set_title(f"Trajectories, {label}, realization {args.realization} (start: black dot)")
     fig.tight_layout(rect=(0, caption(fig, meta), 1, 1))
     save(fig, os.path.join(d, "fig_trajectories_2d"))
     ax3.set_xlabel("x (m)")
     ax3.set_ylabel("y (m)")
     ax3.set_zlabel("z (m)")
-    ax3.legend(fontsize=7)
+    ax3.legend(fontsize=7, loc="upper left", bbox_to_anchor=(0.0, 1.0))
     caption(fig3, meta)
     save(fig3, os.path.join(d, "fig_trajectories_3d"))
 

@@ -34,3 +34,9 @@ set_tests_properties(Reproduce.Quick PROPERTIES ENVIRONMENT "TDCTM_BIN=$<TARGET_
 add_test(NAME Install.IntoAStagingRoot
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(Install.IntoAStagingRoot PROPERTIES TIMEOUT 120)
+
+# The HTML report compare writes, opened in headless Chromium (console, DOM and a screenshot).
+add_test(NAME Report.OpensInHeadlessChromium
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_check.sh ${CMAKE_BINARY_DIR}/report-check)
+set_tests_properties(Report.OpensInHeadlessChromium PROPERTIES ENVIRONMENT "TDCTM_BIN=$<TARGET_FILE:tdctm>"
+                     TIMEOUT 300)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -49,6 +50,29 @@ TEST(Cli, SolversCanBeFound) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no solver \"nosuch\"; known: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ddpg+path"), std::string::npos) << r.err;
+}
+
+// compare draws nothing with --no-figures; `tdctm report DIR` then draws the figures and
+// the report of that folder, and refuses a folder compare did not write.
+TEST(Cli, ReportDrawsAFolderAgain) {
+  const auto dir = tdctm::test::temp_dir();
+  auto r = run_tdctm("compare --solvers greedy --K 4 --realizations 2 --quiet --no-figures --out " + dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/report.html"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/fig_mission_time.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir + "/trajectories/K_4.city.json"));
+  r = run_tdctm("report " + dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* f : {"report.html", "fig_mission_time.png", "fig_trajectories_2d.svg"})
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  std::ifstream in(dir + "/report.html");
+  std::stringstream page;
+  page << in.rdbuf();
+  EXPECT_NE(page.str().find("<table id='summary'>"), std::string::npos);
+  EXPECT_NE(page.str().find("Trajectories, K=4"), std::string::npos);
+  r = run_tdctm("report " + dir + "/nosuch");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no summary.csv here"), std::string::npos) << r.err;
 }
 
 TEST(Cli, CityJsonShape) {

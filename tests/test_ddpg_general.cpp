@@ -96,6 +96,24 @@ TEST(GeneralRanges, InsideAndOutsideEachNamedByKeyAndValue) {
   // A malformed header is a message, not a crash.
   EXPECT_NE(ddpg::general_mismatch(nlohmann::json::object(), base).find("malformed"),
             std::string::npos);
+  EXPECT_NE(ddpg::general_distance(nlohmann::json::object(), base).find("malformed"),
+            std::string::npos);
+  // The distance names every way a world of the class lies outside; the class check only
+  // what makes another class.
+  auto far = hr;
+  far.gts.count = 45;
+  EXPECT_EQ(ddpg::general_class_mismatch(r, far), "");
+  const auto d = ddpg::general_distance(r, far);
+  EXPECT_EQ(d.rfind("gts.count = 45, trained on [10, 40]; city generator of preset \"high-rise\"", 0), 0u) << d;
+  EXPECT_EQ(ddpg::general_distance(r, base), "");
+  EXPECT_NE(ddpg::general_class_mismatch(r, ch).find("another class of worlds"), std::string::npos);
+  // A city from a file, in the generator's terms: two 100 m x 100 m buildings in 1 km2.
+  file.city.buildings = {{100, 100, 200, 200, 40}, {300, 300, 400, 400, 60}};
+  EXPECT_NE(ddpg::general_distance(r, file).find("city.file = my_city.csv (built share 0.02, 2 "
+                                                 "buildings per km2, heights in [40, 60] m): "
+                                                 "trained on the generated cities of paper, urban"),
+            std::string::npos)
+      << ddpg::general_distance(r, file);
 }
 
 TEST(GeneralTraining, DrawsAFreshWorldPerEpisodeReproduciblyAndNamesItsRanges) {
@@ -225,26 +243,36 @@ TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {
   const auto real = env::make_realization(unseen.params, unseen.city, 0);
   const auto run = env::rollout(e, real, s->episode(unseen, real).policy);
   EXPECT_GT(run.trajectory.size(), 1u);
-  // Outside its ranges (K = 5): not used; the solver trains instead (one episode here).
+  // Outside its ranges (K = 5) but of its class of worlds: flown as it is, with no training,
+  // the distance to its ranges stated in the message and kept with the run.
   auto q = small();
   q.gts.count = 5;
   const env::World outside(q);
+  const auto near = solver({})->prepare(outside, harness::Budget());
+  EXPECT_EQ(near.iterations, 0);
+  EXPECT_NE(near.message.find("this scenario lies outside those ranges (gts.count = 5, trained on [2, 4])"),
+            std::string::npos)
+      << near.message;
+  EXPECT_EQ(near.extra.value("outside_ranges", std::string()), "gts.count = 5, trained on [2, 4]");
+  EXPECT_EQ(solver({{"checkpoint", file}})->preflight(outside), "");
+  // Another class of worlds (another speed limit): not used; the solver trains instead (one
+  // episode here).
+  auto c = small();
+  c.uav.max_speed_mps = 25;
+  const env::World other(c);
   auto s2 = solver({{"episodes", "1"}});
-  const auto trained = s2->prepare(outside, harness::Budget());
+  const auto trained = s2->prepare(other, harness::Budget());
   EXPECT_EQ(trained.message.find("shipped"), std::string::npos);
-  // Why it trained, named before the training and kept with the run: the general actor's range.
+  // Why it trained, named before the training and kept with the run: the general actor's class.
   const auto because = trained.extra.value("trained_because", std::string());
-  EXPECT_NE(because.find("general-" + scenario::world_class_hash(w.params) +
-                         "-0123abcd.actor: gts.count = 5, trained on [2, 4]"),
+  EXPECT_NE(because.find("general-" + scenario::world_class_hash(w.params) + "-0123abcd.actor: another class of worlds"),
             std::string::npos)
       << because;
-  // Asked for by name outside its ranges: refused with the reason, before any run.
+  // Asked for by name in another class: refused with the reason, before any run.
   auto s3 = solver({{"checkpoint", file}});
-  const auto why = s3->preflight(outside);
-  EXPECT_NE(why.find("outside the ranges it was trained on: gts.count = 5, trained on [2, 4]"),
-            std::string::npos)
-      << why;
-  EXPECT_THROW(s3->prepare(outside, harness::Budget()), std::runtime_error);
+  const auto why = s3->preflight(other);
+  EXPECT_NE(why.find("outside the ranges it was trained on: another class of worlds"), std::string::npos) << why;
+  EXPECT_THROW(s3->prepare(other, harness::Budget()), std::runtime_error);
   EXPECT_EQ(solver({{"checkpoint", file}})->preflight(unseen), "");
 }
 
@@ -343,4 +371,51 @@ TEST(GeneralActor, ShippedActorIsFlownWithTheDefinitionItWasTrainedWith) {
   }
   // The plain map neither turns the move nor cuts it back.
   EXPECT_GT(differs, 0);
+}
+
+// An actor given by name (checkpoint=FILE) brings its own state and action definition and
+// network width: no option needs repeating, and an explicit one that differs is refused.
+TEST(GeneralActor, AGivenActorBringsItsOwnDefinition) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  auto o = general_training(2);
+  o.learner.stay_inside = true;
+  o.learner.rotate = true;
+  o.learner.nearest = 3;
+  o.agent.hidden = {16, 16};
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), dir, false);
+  const auto file = dir + "/given.actor";
+  t.save_policy_actor(file);
+  auto p = small();
+  p.gts.seed = 4242;
+  const env::World unseen(p);
+  auto s = harness::registry().create({"ddpg", {{"checkpoint", file}, {"cache_dir", ""}, {"progress", "false"}}});
+  EXPECT_EQ(s->preflight(unseen), "");
+  const auto sum = s->prepare(unseen, harness::Budget());
+  EXPECT_EQ(sum.iterations, 0);
+  const auto flown = sum.extra.at("flown_options");
+  EXPECT_EQ(flown.at("rotate"), true);
+  EXPECT_EQ(flown.at("stay_inside"), true);
+  EXPECT_EQ(flown.at("nearest"), 3);
+  EXPECT_EQ(flown.at("hidden"), 16);
+  // The network's decisions are the file's: the same as the trainer's own actor.
+  auto real = env::make_realization(unseen.params, unseen.city, 0);
+  const auto policy = s->episode(unseen, real).policy;
+  const ddpg::Learner l(unseen.params, o.learner);
+  const auto actor = t.policy_actor();
+  ddpg::MlpWorkspace ws(actor, 1);
+  ddpg::Matrix x(actor.in_dim(), 1);
+  env::Env e(unseen.params, unseen.city, unseen.model);
+  e.reset(real);
+  l.observe(e, x.data());
+  const auto& u = ddpg::forward(actor, ws, x);
+  const auto got = policy(e), want = l.action(e, u.data());
+  EXPECT_DOUBLE_EQ(got.v, want.v);
+  EXPECT_DOUBLE_EQ(got.theta, want.theta);
+  // An explicit option against the file is named, with both values.
+  auto against = harness::registry().create(
+      {"ddpg", {{"checkpoint", file}, {"rotate", "false"}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto why = against->preflight(unseen);
+  EXPECT_NE(why.find("rotate is true in the file, false here"), std::string::npos) << why;
 }

@@ -301,18 +301,25 @@ TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptions
 
 // An actor file of another state or action definition is refused by name, before its bytes
 // are read into a network of another shape: in preflight (the CLI's exit 2), and in prepare.
+// A given actor file brings its own state and action definition; an option given explicitly
+// against it is refused by name, before any work.
 TEST(DdpgSolver, RefusesAnActorOfAnotherStateDefinition) {
   const auto dir = test::temp_dir();
   const env::World w(small());
   ddpg::Trainer t(w, quick(1), 1);  // the paper's state (2K + 4 = 10 inputs)
   t.run(harness::Budget(), dir, false);
   auto s = harness::registry().create(
-      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}}});  // state=nearest
+      {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}, {"state", "nearest"}}});
   const auto why = s->preflight(w);
   EXPECT_NE(why.find("another state or action definition"), std::string::npos) << why;
   EXPECT_NE(why.find("state is \"paper\" in the file, \"nearest\" here"), std::string::npos) << why;
   EXPECT_THROW(s->prepare(w, harness::Budget()), std::runtime_error);
-  // The same file with the options it was trained with is accepted.
+  // The same file alone is flown with its own definition (the paper's state, 64 wide), and
+  // with the options it was trained with as well.
+  auto own = harness::registry().create({"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}}});
+  EXPECT_EQ(own->preflight(w), "");
+  EXPECT_EQ(own->options().to_json()["state"], "paper");
+  EXPECT_EQ(own->options().to_json()["hidden"], 64);
   auto ok = harness::registry().create(
       {"ddpg", {{"checkpoint", dir + "/actor.bin"}, {"progress", "false"}, {"profile", "paper"},
                 {"hidden", "64"}}});
@@ -320,10 +327,11 @@ TEST(DdpgSolver, RefusesAnActorOfAnotherStateDefinition) {
   // Through the CLI: exit 2 with one error line.
   const auto sc = test::write_file(
       "small_learner.toml", "[city]\narea_m = 300.0\nbuildings_per_km2 = 20.0\n[gts]\ncount = 3\n");
-  const auto r = test::run_tdctm("compare --solvers ddpg:checkpoint=" + dir + "/actor.bin --scenario " +
-                                 sc + " --realizations 1 --out " + dir + "/cmp");
+  const auto r = test::run_tdctm("compare --solvers ddpg:checkpoint=" + dir + "/actor.bin:action=cartesian --scenario " +
+                                 sc + " --realizations 1 --no-figures --out " + dir + "/cmp");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("another state or action definition"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("action is \"polar\" in the file, \"cartesian\" here"), std::string::npos) << r.err;
 }
 
 // profile=paper is docs/model.md section 7 exactly; the default profile differs only in named options; an

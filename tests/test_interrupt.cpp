@@ -2,6 +2,7 @@
 // then --resume, against an uninterrupted run of the same command.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <regex>
@@ -156,6 +157,7 @@ std::vector<std::string> compare_args(const std::string& out, const std::string&
           "1",
           "--out",
           out,
+          "--no-figures",
           "--quiet"};
 }
 const std::string kSolvers = "scan,aco:iterations=3000";
@@ -223,7 +225,7 @@ TEST(CompareInterrupt, SigintThenResumeEqualsAnUninterruptedRun) {
   EXPECT_LT(kept, 32u);
 
   auto args = compare_args(out, kSolvers);
-  args[args.size() - 4] = "2";  // --jobs 2: results do not depend on it
+  *(std::find(args.begin(), args.end(), "--jobs") + 1) = "2";  // results do not depend on it
   const auto r = run_tdctm(shell_args(args) + " --resume");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(resumed_runs(r.err), static_cast<int>(kept)) << r.err;

@@ -28,7 +28,7 @@ const std::string kSolvers =
 // the trajectory file names) is then the same in every run, and each run folder has a fresh one.
 std::string compare_cmd(const std::string& out, int realizations) {
   return "compare --solvers " + kSolvers + ":cache_dir=cache --K 6 --realizations " +
-         std::to_string(realizations) + " --jobs 1 --out " + out + " --quiet";
+         std::to_string(realizations) + " --jobs 1 --no-figures --out " + out + " --quiet";
 }
 
 // tdctm in folder `dir` (created), alone (n = 0) or under mpirun -n n.
@@ -83,7 +83,7 @@ void expect_same_outputs(const std::string& got, const std::string& ref) {
         << f.path().filename();
     ++files;
   }
-  EXPECT_EQ(files, 4u);
+  EXPECT_EQ(files, 5u);  // four solvers' paths and the city they flew in
   const auto a = sqlite_runs(got + "/results.sqlite"), b = sqlite_runs(ref + "/results.sqlite");
   EXPECT_FALSE(b.empty());
   EXPECT_EQ(a, b);
@@ -188,7 +188,7 @@ TEST(Mpi, TheTrainingsOfASweepGoToDifferentRanks) {
   const auto dir = temp_dir();
   const std::string args =
       "compare --solvers ddpg:episodes=60:hidden=16:warmup=200:batch=32:models_dir=:progress=false:"
-      "cache_dir=cache --K 5,6 --realizations 3 --jobs 1 --quiet --out ";
+      "cache_dir=cache --K 5,6 --realizations 3 --jobs 1 --quiet --no-figures --out ";
   ASSERT_EQ(sh(in_dir(dir + "/ref", 0) + args + dir + "/ref/out 2>" + dir + "/ref.err"), 0)
       << slurp(dir + "/ref.err");
   ASSERT_EQ(sh(in_dir(dir + "/n2", 2) + args + dir + "/n2/out 2>" + dir + "/n2.err"), 0)

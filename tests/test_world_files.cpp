@@ -164,6 +164,13 @@ TEST(WorldFiles, ScenarioReadsTheFilesRelativeToItsFolderAndChecksThem) {
                   }),
                   "line 2: GT at (150, 150) stands on the footprint of building 0 ([100, 200] x "
                   "[100, 200], in city.file = \""));
+  // From the command line the message also names the scenario file both files came from.
+  const auto on_toml = write_file("wf_on.toml", "[gts]\nfile = \"" + on + "\"\n[city]\nfile = \"" + city + "\"\n");
+  const auto cli = run_tdctm("city --scenario " + on_toml);
+  EXPECT_EQ(cli.code, 2) << cli.err;
+  EXPECT_TRUE(has(cli.err, "tdctm: error: " + on_toml + ": gts.file = \"" + on + "\": line 2: GT at (150, 150) "
+                           "stands on the footprint of building 0"))
+      << cli.err;
   const auto over = write_file("wf_over.csv", "x0,y0,x1,y1,height\n0,0,10,10,5\n20,0,30,10,5\n5,5,25,8,5\n");
   EXPECT_TRUE(has(error_of([&] { with_files("[city]\nfile = \"" + over + "\"\n"); }),
                   "line 4: its footprint overlaps that of line 2"));

@@ -238,6 +238,34 @@ class Ddpg final : public Solver {
     if (kind_ == Kind::kPathAssisted)
       for (const auto& [k, v] : kPathProfile)
         if (!set_.was_set(k)) set_.set(k, v, /*explicit_choice=*/false);
+    if (!o_.checkpoint.empty()) adopt_definition(o_.checkpoint);
+  }
+  // A given actor file (checkpoint=FILE) brings its state and action definition and its
+  // network width: each of those options not given explicitly takes the file's value. An
+  // explicit one that differs, an unreadable file, or a file of the other solver's kind is
+  // refused by preflight, which names them.
+  void adopt_definition(const std::string& path) {
+    nlohmann::json h;
+    try {
+      h = load_actor_header(path);
+    } catch (const std::runtime_error&) {
+      return;
+    }
+    if (!kind_mismatch(h).empty()) return;
+    const auto& d = ddpg::identity_defaults();
+    std::vector<const char*> keys = {"state", "nearest", "stall", "action", "vertical_scale",
+                                     "stay_inside", "rotate"};
+    if (kind_ == Kind::kPathAssisted)
+      keys.insert(keys.end(), {"los", "path", "path_spots", "approach", "lookahead"});
+    for (const char* k : keys) {
+      if (set_.was_set(k)) continue;
+      const auto& v = h.contains(k) ? h[k] : d[k];
+      set_.set(k, v.is_string() ? v.get<std::string>() : v.dump(), /*explicit_choice=*/false);
+    }
+    // The hidden layers are one width (hidden=N); a file of another shape is refused later.
+    if (!set_.was_set("hidden") && h.contains("hidden") && h["hidden"].is_array() &&
+        !h["hidden"].empty() && h["hidden"][0].is_number_integer())
+      set_.set("hidden", h["hidden"][0].dump(), /*explicit_choice=*/false);
   }
   Capabilities capabilities() const override {
     return {true, true, o_.train.learner.reads_city_map(), false};
@@ -275,7 +303,7 @@ class Ddpg final : public Solver {
       const auto h = ddpg::parse_file_bytes(bytes, o_.checkpoint, full).first;
       if (const auto m = kind_mismatch(h); !m.empty()) return "checkpoint " + o_.checkpoint + ": " + m;
       if (h.contains("general")) {
-        if (const auto m = ddpg::general_mismatch(h["general"], w.params); !m.empty())
+        if (const auto m = general_refusal(h, w.params); !m.empty())
           return "checkpoint " + o_.checkpoint + ": a general actor, and this scenario lies outside "
                  "the ranges it was trained on: " + m;
       } else if (h.value("world_hash", std::string("?")) != w.world_hash)
@@ -284,7 +312,8 @@ class Ddpg final : public Solver {
                w.world_hash + " (another city, GT layout, channel or MDP)";
       if (const auto d = ddpg::definition_mismatch(h, definition_identity(w)); !d.empty())
         return "checkpoint " + o_.checkpoint + ": another state or action definition (" + d +
-               "); give the options it was trained with (its header: " + h.dump() + ")";
+               "); a file brings its own definition, so leave out the options given against it (its "
+               "header: " + h.dump() + ")";
     } catch (const std::runtime_error& e) {
       return e.what();
     }
@@ -341,7 +370,7 @@ class Ddpg final : public Solver {
       try {
         const auto h = load_actor_header(f);
         m = shipped_kind_mismatch(h);
-        if (m.empty() && h.contains("general")) m = ddpg::general_mismatch(h["general"], w.params);
+        if (m.empty() && h.contains("general")) m = general_refusal(h, w.params);
         if (m.empty()) m = ddpg::definition_mismatch(h, with_own_fields(id, h));
       } catch (const std::runtime_error& e) {
         m = e.what();
@@ -353,7 +382,7 @@ class Ddpg final : public Solver {
 
   // The actor to fly without training, in order: the given file, a shipped or cached actor of
   // this world and definition, then (with no training option given) a shipped actor of this
-  // world trained with other options, and a shipped general actor whose ranges hold it.
+  // world trained with other options, and a shipped general actor that may fly it (general_refusal).
   std::optional<Summary> find_actor(const env::World& w, ddpg::Trainer& trainer,
                                     const nlohmann::json& id, const std::string& key) {
     if (!o_.checkpoint.empty()) return use_actor(w, trainer, key, o_.checkpoint, "the given actor");
@@ -380,7 +409,7 @@ class Ddpg final : public Solver {
       }
       return r;
     }
-    // No actor of this world: a shipped general actor whose ranges hold it.
+    // No actor of this world: a shipped general actor that may fly it (general_refusal).
     if (const auto p = shipped_general(w.params, id); !p.empty())
       return use_actor(w, trainer, key, p, "shipped actor", /*own_definition=*/true);
     return std::nullopt;
@@ -396,7 +425,7 @@ class Ddpg final : public Solver {
     if (const auto m = kind_mismatch(header); !m.empty()) throw std::runtime_error(path + ": " + m);
     std::string world = w.world_hash;
     if (header.contains("general")) {
-      if (const auto m = ddpg::general_mismatch(header["general"], w.params); !m.empty())
+      if (const auto m = general_refusal(header, w.params); !m.empty())
         throw std::runtime_error(path + ": a general actor, and this scenario lies outside the "
                                  "ranges it was trained on: " + m);
       world = header.value("world_hash", std::string("?"));
@@ -425,8 +454,16 @@ class Ddpg final : public Solver {
     Summary s;
     s.progress_label = "episode_return";
     s.message = "using " + what + " " + path + " (world " + w.world_hash + ")";
-    if (header.contains("general"))
+    if (header.contains("general")) {
       s.message += "; a general actor: " + describe_ranges(header["general"]);
+      if (const auto d = ddpg::general_distance(header["general"], w.params); !d.empty()) {
+        s.message += "; this scenario lies outside those ranges (" + d + "), and the actor flies "
+                     "it as it is: its observation (the nearest unserved GTs, its own state) "
+                     "has the same size at any K and reads no map; ddpg:episodes=8000 trains "
+                     "one for this world instead";
+        s.extra["outside_ranges"] = d;
+      }
+    }
     // What is flown is this solver's options with the file's own definition: recorded as
     // the run's options (meta.json, SQLite), so they tell what decided; the message names
     // every option the file changed.
@@ -440,8 +477,10 @@ class Ddpg final : public Solver {
           own_fields += (own_fields.empty() ? "" : ", ") + k + "=" + v.dump();
       if (!own_fields.empty()) s.message += "; flown with its own " + own_fields;
     }
-    s.extra = {{"actor", path}, {"source", what}, {"trained_episodes", h.value("episode", -1)},
-               {"model_key", key}};
+    s.extra["actor"] = path;
+    s.extra["source"] = what;
+    s.extra["trained_episodes"] = h.value("episode", -1);
+    s.extra["model_key"] = key;
     record_flown(s);
     if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
     return s;
@@ -642,6 +681,15 @@ class Ddpg final : public Solver {
     std::sort(found.begin(), found.end());
     return found;
   }
+  // "" when the general actor of header h may fly world p: inside its ranges, or, for an
+  // actor of the planner-free kind flown by ddpg, anywhere in its class of worlds (same
+  // channel, UAV, MDP and area): its observation, the nearest unserved GTs and its own state,
+  // has the same size at any K and reads no map, so only the distance to the ranges is
+  // stated (use_actor). Else the reason.
+  std::string general_refusal(const nlohmann::json& h, const scenario::Params& p) const {
+    if (kind_ == Kind::kNetwork && planner_free(h)) return ddpg::general_class_mismatch(h["general"], p);
+    return ddpg::general_mismatch(h["general"], p);
+  }
   // "" when a shipped general actor of header h is of this solver's kind (ddpg: planner-free;
   // ddpg+path: its observation holds the path), else which solver flies it.
   std::string shipped_kind_mismatch(const nlohmann::json& h) const {
@@ -658,12 +706,12 @@ class Ddpg final : public Solver {
     });
   }
   // A shipped general actor (file "general-CLASS-*.actor") of this state and action kind
-  // (nearest, cartesian) and network width whose ranges hold the scenario, or "". Its details
+  // (nearest, cartesian) and network width that may fly the scenario (general_refusal), or "". Its details
   // (kOwnFields) may differ from this solver's options: it is flown with its own
   // (use(..., true)), which also checks that they give the file's state size.
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
-      return shipped_kind_mismatch(h).empty() && h.contains("general") && ddpg::general_mismatch(h["general"], p).empty() &&
+      return shipped_kind_mismatch(h).empty() && h.contains("general") && general_refusal(h, p).empty() &&
              ddpg::definition_mismatch(h, with_own_fields(id, h)).empty();
     });
   }

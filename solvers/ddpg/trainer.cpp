@@ -1,5 +1,6 @@
 #include "ddpg/trainer.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -200,44 +201,92 @@ nlohmann::json general_ranges(const GeneralOptions& g, const scenario::Params& b
           {"cities", cities}};
 }
 
-std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p) {
-  auto num = [](double v) {  // the shortest text that reads back as v
-    std::ostringstream o;
-    o.precision(15);
-    o << v;
-    return o.str();
-  };
+namespace {
+std::string shortest(double v) {  // the shortest text that reads back as v
+  std::ostringstream o;
+  o.precision(15);
+  o << v;
+  return o.str();
+}
+// Each way p lies outside the ranges (their class aside), in the order K, city, GT file sizes.
+std::vector<std::string> outside_ranges(const nlohmann::json& ranges, const scenario::Params& p) {
+  std::vector<std::string> out;
+  const int k = p.gts.count, lo = ranges.at("k_min"), hi = ranges.at("k_max");
+  if (k < lo || k > hi)
+    out.push_back("gts.count = " + std::to_string(k) + ", trained on [" + std::to_string(lo) +
+                  ", " + std::to_string(hi) + "]");
+  std::string names;
+  bool generator_trained = false;
+  for (const auto& c : ranges.at("cities")) {
+    names += (names.empty() ? "" : ", ") + c.at("preset").get<std::string>();
+    generator_trained = generator_trained ||
+                        (c.at("built_fraction") == p.city.built_fraction &&
+                         c.at("buildings_per_km2") == p.city.buildings_per_km2 &&
+                         c.at("height_scale_m") == p.city.height_scale_m &&
+                         c.at("height_min_m") == p.city.height_min_m &&
+                         c.at("height_max_m") == p.city.height_max_m &&
+                         c.at("layout") == scenario::to_string(p.city.layout));
+  }
+  if (!p.city.file.empty()) {
+    // The file's city in the generator's terms: built share of the area, buildings per km2,
+    // the range of heights.
+    double built = 0, hmin = 0, hmax = 0;
+    for (size_t i = 0; i < p.city.buildings.size(); ++i) {
+      const auto& b = p.city.buildings[i];
+      built += (b.x1 - b.x0) * (b.y1 - b.y0);
+      hmin = i ? std::min(hmin, b.h) : b.h;
+      hmax = i ? std::max(hmax, b.h) : b.h;
+    }
+    const double area = p.city.area_m * p.city.area_m;
+    out.push_back("city.file = " + p.city.file + " (built share " + shortest(std::round(built / area * 1000) / 1000) +
+                  ", " + shortest(std::round(p.city.buildings.size() / (area / 1e6) * 10) / 10) +
+                  " buildings per km2, heights in [" + shortest(hmin) + ", " + shortest(hmax) +
+                  "] m): trained on the generated cities of " + names);
+  } else if (!generator_trained) {
+    out.push_back("city generator of preset \"" + p.preset + "\" (built_fraction " +
+                  shortest(p.city.built_fraction) + ", buildings_per_km2 " +
+                  shortest(p.city.buildings_per_km2) + ", height_scale_m " +
+                  shortest(p.city.height_scale_m) + ", heights in [" + shortest(p.city.height_min_m) +
+                  ", " + shortest(p.city.height_max_m) + "] m, layout " +
+                  scenario::to_string(p.city.layout) + "): trained on the cities of " + names);
+  }
+  for (const auto& g : p.gts.given)
+    if (g.file_size_bits != 0 && g.file_size_bits != p.gts.file_size_bits) {
+      out.push_back("gts.file (" + g.where + "): a GT with its own file size; trained on " +
+                    shortest(p.gts.file_size_bits) + " bits for every GT");
+      break;
+    }
+  return out;
+}
+}  // namespace
+
+std::string general_class_mismatch(const nlohmann::json& ranges, const scenario::Params& p) {
   try {
     if (scenario::world_class_hash(p) != ranges.at("class").get<std::string>())
       return "another class of worlds: the channel, UAV, MDP, area or file size differ from "
              "those it was trained with (world class " + scenario::world_class_hash(p) +
              ", trained: " + ranges.at("class").get<std::string>() + ")";
-    const int k = p.gts.count, lo = ranges.at("k_min"), hi = ranges.at("k_max");
-    if (k < lo || k > hi)
-      return "gts.count = " + std::to_string(k) + ", trained on [" + std::to_string(lo) + ", " +
-             std::to_string(hi) + "]";
-    if (!p.city.file.empty())
-      return "city.file = " + p.city.file + ": trained on generated cities only";
-    for (const auto& g : p.gts.given)
-      if (g.file_size_bits != 0 && g.file_size_bits != p.gts.file_size_bits)
-        return "gts.file (" + g.where + "): a GT with its own file size; trained on " +
-               num(p.gts.file_size_bits) + " bits for every GT";
-    std::string names;
-    for (const auto& c : ranges.at("cities")) {
-      names += (names.empty() ? "" : ", ") + c.at("preset").get<std::string>();
-      if (c.at("built_fraction") == p.city.built_fraction &&
-          c.at("buildings_per_km2") == p.city.buildings_per_km2 &&
-          c.at("height_scale_m") == p.city.height_scale_m &&
-          c.at("height_min_m") == p.city.height_min_m &&
-          c.at("height_max_m") == p.city.height_max_m &&
-          c.at("layout") == scenario::to_string(p.city.layout))
-        return "";
-    }
-    return "city generator of preset \"" + p.preset + "\" (built_fraction " +
-           num(p.city.built_fraction) + ", buildings_per_km2 " + num(p.city.buildings_per_km2) +
-           ", height_scale_m " + num(p.city.height_scale_m) + ", heights in [" +
-           num(p.city.height_min_m) + ", " + num(p.city.height_max_m) + "] m, layout " +
-           scenario::to_string(p.city.layout) + "): trained on the cities of " + names;
+  } catch (const nlohmann::json::exception& e) {
+    return std::string("malformed ranges of a general actor: ") + e.what();
+  }
+  return "";
+}
+
+std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p) {
+  if (auto m = general_class_mismatch(ranges, p); !m.empty()) return m;
+  try {
+    const auto out = outside_ranges(ranges, p);
+    return out.empty() ? "" : out.front();
+  } catch (const nlohmann::json::exception& e) {
+    return std::string("malformed ranges of a general actor: ") + e.what();
+  }
+}
+
+std::string general_distance(const nlohmann::json& ranges, const scenario::Params& p) {
+  try {
+    std::string out;
+    for (const auto& m : outside_ranges(ranges, p)) out += (out.empty() ? "" : "; ") + m;
+    return out;
   } catch (const nlohmann::json::exception& e) {
     return std::string("malformed ranges of a general actor: ") + e.what();
   }

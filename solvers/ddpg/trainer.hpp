@@ -63,6 +63,13 @@ nlohmann::json general_ranges(const GeneralOptions& g, const scenario::Params& b
 // "" when the world of p lies inside the ranges; else what lies outside, naming the key, its
 // value and what the ranges allow.
 std::string general_mismatch(const nlohmann::json& ranges, const scenario::Params& p);
+// "" when the world of p is of the ranges' class of worlds (channel, UAV, MDP, area, default
+// file size); else how it differs. Inside the class, K, the city and the GT layout may differ.
+std::string general_class_mismatch(const nlohmann::json& ranges, const scenario::Params& p);
+// Every way the world of p lies outside the ranges, joined by "; " ("" = inside): K against
+// the range trained on, a city from a file (its built share, density and heights) or of
+// another generator against the cities trained on, GTs with their own file sizes.
+std::string general_distance(const nlohmann::json& ranges, const scenario::Params& p);
 
 struct TrainOptions {
   int episodes = 8000;         // M

@@ -21,7 +21,7 @@ struct CompareArgs {
   int jobs = 0;
   std::string out = "out/compare";
   double budget_s = 0;
-  bool no_trajectories = false, quiet = false, resume = false;
+  bool no_trajectories = false, no_figures = false, quiet = false, resume = false;
 };
 
 // Short names for sweeps, besides the dotted keys of docs/model.md section 9.
@@ -162,9 +162,17 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
   if (harness::mpi::rank() != 0) return;  // rank 0 gathered every result and writes them
   harness::write_outputs(cfg, res);
   std::cout << harness::summary_markdown(cfg, res);
-  if (!cfg.out_dir.empty())
-    std::cerr << "wrote " << cfg.out_dir << "/{runs.csv,summary.csv,summary.md,trajectories/,"
-              << "results.sqlite,meta.json}\n";
+  if (cfg.out_dir.empty()) return;
+  std::cerr << "wrote " << cfg.out_dir << "/{runs.csv,summary.csv,summary.md,"
+            << (cfg.write_trajectories ? "trajectories/," : "") << "results.sqlite,meta.json}\n";
+  if (a.no_figures) return;
+  // The results are written: a figure that cannot be drawn is said, and loses nothing.
+  if (std::string why; draw_figures(cfg.out_dir, &why))
+    std::cerr << "wrote " << cfg.out_dir << "/fig_*.{png,svg} and " << cfg.out_dir
+              << "/report.html (3D trajectories; opens offline)\n";
+  else
+    std::cerr << "tdctm compare: figures not drawn (" << why << "); the results are complete; "
+              << "`tdctm report " << cfg.out_dir << "` draws them, --no-figures skips them\n";
 }
 
 }  // namespace
@@ -186,7 +194,10 @@ void register_compare(CLI::App& app, const std::string& command_line) {
   sub->add_option("--jobs", a->jobs, "Threads (0 = every core); results do not depend on it");
   sub->add_option("--out", a->out, "Output folder (default out/compare)");
   sub->add_option("--budget", a->budget_s, "Wall-clock budget per solver preparation, s (0 = none)");
-  sub->add_flag("--no-trajectories", a->no_trajectories, "Skip trajectories/");
+  sub->add_flag("--no-trajectories", a->no_trajectories, "Skip trajectories/ (and the 3D views)");
+  sub->add_flag("--no-figures", a->no_figures,
+                "Skip the figures (fig_*.png, .svg) and report.html, which `tdctm report DIR` "
+                "draws later");
   sub->add_flag("--quiet", a->quiet, "No progress on stderr");
   sub->add_flag("--resume", a->resume,
                 "Continue an interrupted comparison in --out (same arguments): finished runs "

@@ -6,6 +6,8 @@
 #include <iostream>
 #include <sstream>
 
+#include "tdctm/city/city.hpp"
+
 namespace tdctm::cli {
 
 void add_scenario_options(CLI::App* app, ScenarioArgs& a, bool k_list) {
@@ -68,7 +70,19 @@ scenario::Overrides overrides_of(const ScenarioArgs& a) {
   return o;
 }
 
-scenario::Params load(const ScenarioArgs& a) { return scenario::load_scenario(a.file, overrides_of(a)); }
+scenario::Params load(const ScenarioArgs& a) {
+  auto p = scenario::load_scenario(a.file, overrides_of(a));
+  // The user's GTs against the map (a check the city makes when it is built): here, so that
+  // the message names the scenario file the two files came from.
+  if (!p.gts.file.empty()) {
+    try {
+      const city::City c(p);
+    } catch (const scenario::ScenarioError& e) {
+      throw scenario::ScenarioError((a.file.empty() ? std::string() : a.file + ": ") + e.what());
+    }
+  }
+  return p;
+}
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << '\n'; }
 

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "tdctm/city/city.hpp"
 #include "tdctm/harness/compare.hpp"
 #include "tdctm/util/atomic_file.hpp"
 #include "tdctm/version_info.hpp"
@@ -303,6 +304,21 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   write_atomic(dir / "summary.md", md);
   if (cfg.write_trajectories) {
     fs::create_directories(dir / "trajectories");
+    // Each scenario's city beside its paths (as `tdctm city --json` writes it), so that a
+    // figure or the report draws the world the runs flew in.
+    for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc) {
+      const city::City c(cfg.scenarios[sc]);
+      nlohmann::json j;
+      j["scenario"] = cfg.scenario_labels[sc];
+      j["scenario_hash"] = r.scenario_hashes[sc];
+      j["area_m"] = c.area_m();
+      auto& b = j["buildings"] = nlohmann::json::array();
+      for (const auto& x : c.buildings()) b.push_back({x.x0, x.y0, x.x1, x.y1, x.h});
+      auto& g = j["gts"] = nlohmann::json::array();
+      for (const auto& x : c.gts()) g.push_back({x.x, x.y});
+      write_atomic(dir / "trajectories" / (safe_name(cfg.scenario_labels[sc]) + ".city.json"),
+                   j.dump() + "\n");
+    }
     for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
       for (size_t so = 0; so < cfg.solvers.size(); ++so) {
         std::ostringstream os;
