@@ -546,22 +546,23 @@ class Ddpg final : public Solver {
 
   Episode episode(const env::World& w, const env::Realization&) const override {
     if (!actor_) throw std::runtime_error("ddpg: prepare() has not produced an actor");
+    // The mission's own learner (a copy: its planning tables are this mission's workspace).
     struct State {
       std::shared_ptr<const ddpg::Mlp> actor;
       ddpg::MlpWorkspace ws;
       ddpg::Matrix x;
-      std::shared_ptr<const ddpg::Learner> learner;
+      ddpg::Learner learner;
     };
     auto st = std::make_shared<State>(State{actor_, ddpg::MlpWorkspace(*actor_, 1),
-                                            ddpg::Matrix(actor_->in_dim(), 1), learner_});
+                                            ddpg::Matrix(actor_->in_dim(), 1), *learner_});
     Episode ep;
     // The actor sees the learner's state of the environment (ddpg: no planner, map or channel
     // query; ddpg+path: with the planning pieces its options name); its output is read by the
     // same action map as in training.
     ep.policy = [st](const env::Env& e) {
-      st->learner->observe(e, st->x.data());
+      st->learner.observe(e, st->x.data());
       const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
-      return st->learner->action(e, y.data());
+      return st->learner.action(e, y.data());
     };
     return ep;
   }

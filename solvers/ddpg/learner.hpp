@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tdctm/env/env.hpp"
+#include "tdctm/plan/gt_order.hpp"
 
 namespace tdctm::ddpg {
 
@@ -160,9 +161,10 @@ const char* to_string(PotentialKind p);
 // Features per listed GT in the kNearest state: dx/D, dy/D, horizontal distance/D, present
 // (and, with los, the line-of-sight flag; with approach, the vector to its approach point).
 inline constexpr int kNearestFeatures = 4;
-// Margin over rho_th (dB) of LearnerOptions::approach's positions: the planners' default
-// (plan::CoverageOptions::margin_db), where a GT wakes under Rician fading about 4 times in 5.
-inline constexpr double kApproachMarginDb = 1.0;
+// Margin over rho_th (dB) of LearnerOptions::approach's positions (plan/gt_order.hpp).
+using plan::kApproachMarginDb;
+static_assert(LearnerOptions::kMaxPathExact == plan::GtOrderOptions::kMaxExact);
+static_assert(LearnerOptions::kMaxPathCover == plan::GtOrderOptions::kMaxCover);
 
 class Learner {
  public:
@@ -177,8 +179,10 @@ class Learner {
   int nearest_features() const {
     return kNearestFeatures + (o_.los ? 1 : 0) + (o_.approach ? 3 : 0);
   }
-  // Writes the state of e into out (state_dim(K) floats). Allocates nothing; const, so one
-  // Learner serves every thread.
+  // Writes the state of e into out (state_dim(K) floats). Allocates nothing once its buffers
+  // have grown. A Learner keeps workspaces (the orders' tables, Prim's buffers): one per
+  // mission or training environment and thread; copy it for another thread (a copy starts
+  // with empty tables, and no answer depends on them).
   //   kNearest: for i = 0..M-1 the i-th nearest unserved GT by horizontal distance (ties:
   //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1 (with los: then 1 if the UAV sees
   //   it, else 0), or zeros when fewer than i + 1 GTs are unserved; then x/D, y/D,
@@ -203,7 +207,8 @@ class Learner {
   // (ties: lower index; with path, the path's first GT; 0 when every GT is served). 0 without
   // rotate.
   double frame_angle(const env::Env& e) const;
-  // The approach point of GT k from the UAV's position q in e: with R the line-of-sight range
+  // plan::approach_point (the planning piece): the approach point of GT k from the UAV's
+  // position q in e: with R the line-of-sight range
   // at which GT k's broadcast SNR in the los_only mode is rho_th with kApproachMarginDb to
   // spare, and r(z) = 0.95 sqrt(R^2 - (z - z_k)^2) its horizontal radius at altitude z, q itself
   // when q is within r(q.z) of the GT and sees it; else, of the candidates at z = q.z and at
@@ -217,7 +222,8 @@ class Learner {
   // The unserved GTs of e in the order of the open path of LearnerOptions::path from the UAV:
   // nearest neighbour (ties: lower index), then 2-opt (first improving reversal, scanning
   // segments in order, at most 100 passes). Writes the first min(m, unserved) GT indices to
-  // out and returns their count. Deterministic; per-thread buffers (no allocation once grown).
+  // out and returns their count. Deterministic; plan::GtOrders::order with this learner's
+  // options (no allocation once its tables have grown).
   // With path_exact >= the unserved count (> 1): the shortest open path from the UAV over them
   // instead (ties: the lower GT index first at each place). Legs are horizontal distances
   // between the UAV and the GTs, or with path_spots the distances between their spots.
@@ -267,8 +273,11 @@ class Learner {
   const LearnerOptions& options() const { return o_; }
 
  private:
-  mutable std::vector<double> mst_d_;  // Prim's distances (one Learner per thread for kTour)
+  mutable std::vector<double> mst_d_;  // Prim's distances
   mutable std::vector<int> mst_i_;
+  // The planning pieces of path, path_exact, path_cover and spots (plan/gt_order.hpp), with
+  // their tables.
+  mutable plan::GtOrders orders_;
   // x/D, y/D, (z - z_min)/(z_max - z_min), n/N_max, share unserved: 5 floats (6 with stall),
   // then cos alpha, sin alpha with rotate.
   void write_own(const env::Env& e, float* o, double alpha) const;

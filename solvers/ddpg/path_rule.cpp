@@ -60,7 +60,8 @@ class PathRule final : public Solver {
   Episode episode(const env::World&, const env::Realization&) const override {
     if (!learner_) throw std::runtime_error("path-rule: prepare() has not run");
     Episode ep;
-    ep.policy = [l = learner_](const env::Env& e) {
+    // The mission's own learner (a copy: its planning tables are this mission's workspace).
+    ep.policy = [l = std::make_shared<ddpg::Learner>(*learner_)](const env::Env& e) {
       return plan::step_toward(e, e.position(), l->rule_target(e));
     };
     return ep;

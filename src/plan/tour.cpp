@@ -222,6 +222,12 @@ CostMatrix CostMatrix::from_dense(const std::vector<double>& values) {
   return out;
 }
 
+void CostMatrix::reset(int num_points) {
+  if (num_points < 0) throw std::invalid_argument(out_of_range("num_points", num_points, ">= 0"));
+  size_ = num_points + 1;
+  data_.assign(static_cast<std::size_t>(size_) * size_, 0.0);
+}
+
 void CostMatrix::set(int i, int j, double cost) {
   if (i < 0 || i >= size_ || j < 0 || j >= size_) {
     std::ostringstream os;
@@ -281,50 +287,60 @@ std::vector<int> nearest_neighbour_order(const CostMatrix& cost) {
   return order;
 }
 
-std::vector<int> exact_order(const CostMatrix& cost) {
+void SubsetPaths::build(const CostMatrix& cost) {
   const int n = cost.num_points();
   if (n > kMaxExactPoints) {
     std::ostringstream os;
-    os << "exact_order: n = " << n << " exceeds kMaxExactPoints = " << kMaxExactPoints;
+    os << "SubsetPaths: n = " << n << " exceeds kMaxExactPoints = " << kMaxExactPoints;
     throw std::invalid_argument(os.str());
   }
-  if (n == 0) return {};
-  const std::size_t full = std::size_t{1} << n;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
-  // dp[mask * n + j]: shortest path from the start through exactly the points of `mask`,
-  // ending at point j (j in mask). parent: the point before j on that path.
-  std::vector<double> dp(full * n, kInf);
-  std::vector<std::uint8_t> parent(full * n, 0);
-  for (int j = 0; j < n; ++j) dp[(std::size_t{1} << j) * n + j] = cost(0, j + 1);
-  for (std::size_t mask = 1; mask < full; ++mask) {
+  n_ = n;
+  const std::size_t full = (std::size_t{1} << n) - 1;
+  h_.assign((full + 1) * static_cast<std::size_t>(n), 0.0);
+  next_.assign((full + 1) * static_cast<std::size_t>(n), -1);
+  // h[S][j] = min over k in S \ {j} of c(j, k) + h[S \ {j}][k]; S \ {j} < S, so it is done.
+  for (std::size_t S = 1; S <= full; ++S)
     for (int j = 0; j < n; ++j) {
-      if (!(mask >> j & 1)) continue;
-      const double base = dp[mask * n + j];
-      if (base == kInf) continue;
-      const double* row = cost.row(j + 1);
+      if (!(S >> j & 1)) continue;
+      const std::size_t rest = S & ~(std::size_t{1} << j);
+      if (rest == 0) continue;  // h = 0, no next
+      double best = std::numeric_limits<double>::infinity();
+      int pick = -1;
       for (int k = 0; k < n; ++k) {
-        if (mask >> k & 1) continue;
-        const std::size_t next = (mask | std::size_t{1} << k) * n + k;
-        const double v = base + row[k + 1];
-        if (v < dp[next]) {
-          dp[next] = v;
-          parent[next] = static_cast<std::uint8_t>(j);
-        }
+        if (!(rest >> k & 1)) continue;
+        const double v = cost(j + 1, k + 1) + h_[rest * n + k];
+        if (v < best) best = v, pick = k;
       }
+      h_[S * n + j] = best;
+      next_[S * n + j] = static_cast<signed char>(pick);
     }
+}
+
+void SubsetPaths::path(std::uint64_t subset, const double* from_start, std::vector<int>& order) const {
+  order.clear();
+  std::size_t S = subset;
+  int first = -1;
+  double best = 0;
+  for (int j = 0; j < n_; ++j) {
+    if (!(S >> j & 1)) continue;
+    const double v = from_start[j] + h_[S * n_ + j];
+    if (first < 0 || v < best) first = j, best = v;
   }
-  int last = 0;
-  for (int j = 1; j < n; ++j) {
-    if (dp[(full - 1) * n + j] < dp[(full - 1) * n + last]) last = j;
+  for (int at = first; at >= 0;) {
+    order.push_back(at);
+    const int k = next_[S * n_ + at];
+    S &= ~(std::size_t{1} << at);
+    at = k;
   }
-  std::vector<int> order(n);
-  std::size_t mask = full - 1;
-  for (int pos = n - 1; pos >= 0; --pos) {
-    order[pos] = last;
-    const int prev = parent[mask * n + last];
-    mask &= ~(std::size_t{1} << last);
-    last = prev;
-  }
+}
+
+std::vector<int> exact_order(const CostMatrix& cost) {
+  const int n = cost.num_points();
+  if (n == 0) return {};
+  SubsetPaths t;
+  t.build(cost);
+  std::vector<int> order;
+  t.path((std::uint64_t{1} << n) - 1, cost.row(0) + 1, order);
   return order;
 }
 
@@ -335,6 +351,9 @@ std::string LocalSearchOptions::validate() const {
     return out_of_range("LocalSearchOptions.or_opt_max_segment", or_opt_max_segment, ">= 1");
   }
   if (max_moves < 0) return out_of_range("LocalSearchOptions.max_moves", max_moves, ">= 0");
+  if (!(min_gain >= 0) || !std::isfinite(min_gain))
+    return out_of_range("LocalSearchOptions.min_gain", min_gain, "finite and >= 0");
+  if (max_sweeps < 0) return out_of_range("LocalSearchOptions.max_sweeps", max_sweeps, ">= 0");
   return {};
 }
 
@@ -351,8 +370,9 @@ LocalSearchResult local_search(const CostMatrix& cost, std::vector<int>& order,
 
   LocalSearchResult result;
   double current = open_path_cost(cost, order);
-  const double gain = min_gain(current);
-  while (result.moves < options.max_moves) {
+  const double gain = options.min_gain > 0 ? options.min_gain : min_gain(current);
+  for (int sweep = 0; result.moves < options.max_moves; ++sweep) {
+    if (options.max_sweeps > 0 && sweep == options.max_sweeps) break;
     int applied = 0;
     if (options.improvement == Improvement::kFirst) {
       if (options.two_opt) {

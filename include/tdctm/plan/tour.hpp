@@ -33,6 +33,9 @@ class CostMatrix {
   // relative 1e-9 (the stored matrix is then made exactly symmetric by averaging).
   static CostMatrix from_dense(const std::vector<double>& values_row_major);
 
+  // n points, all costs zero again, reusing the storage (for a matrix refilled per call).
+  void reset(int num_points);
+
   int num_points() const { return size_ - 1; }  // n
   int size() const { return size_; }            // n + 1
   double operator()(int i, int j) const { return data_[static_cast<std::size_t>(i) * size_ + j]; }
@@ -62,8 +65,30 @@ std::vector<int> nearest_neighbour_order(const CostMatrix& cost);
 // (about 42 MB at n = 18) and 2^n * n^2 steps.
 inline constexpr int kMaxExactPoints = 18;
 
-// An optimal open path by Held-Karp dynamic programming over (visited set, last point).
-// Throws std::invalid_argument if n > kMaxExactPoints. Ties: deterministic.
+// Shortest open paths over every subset of a set of points, from any start (Held-Karp by
+// suffixes): h[S][j] is the shortest path that starts at point j and visits every point of S
+// (j in S). It does not depend on the start, so one table answers the shortest path from any
+// start over any subset of its points: a caller whose set only shrinks (the unserved GTs of a
+// mission) builds it once. 2^n n^2 steps and 2^n n (8 + 1) bytes to build.
+class SubsetPaths {
+ public:
+  // The table over the points of `cost` (the start's row is not read). Throws
+  // std::invalid_argument if n > kMaxExactPoints.
+  void build(const CostMatrix& cost);
+  int num_points() const { return n_; }
+  // The shortest open path from a start over the points of `subset` (bit k = point k, at
+  // least one), from_start[k] the cost from the start to point k (read for k in subset):
+  // the points in order. Ties: the lower point index at each place.
+  void path(std::uint64_t subset, const double* from_start, std::vector<int>& order) const;
+
+ private:
+  int n_ = 0;
+  std::vector<double> h_;           // h_[S * n + j]
+  std::vector<signed char> next_;   // the point after j on that path, -1 at its end
+};
+
+// An optimal open path over every point (SubsetPaths over the full set). Throws
+// std::invalid_argument if n > kMaxExactPoints. Ties: the lower point index at each place.
 std::vector<int> exact_order(const CostMatrix& cost);
 
 enum class Improvement {
@@ -83,6 +108,12 @@ struct LocalSearchOptions {
   // Cap on applied improving moves per call: bounds the work (each move costs O(n) to apply,
   // a sweep O(n^2)) when a start is very poor. Reaching it leaves a valid, improved tour.
   int max_moves = 100000;
+  // Least gain of an accepted move (same unit as the costs); 0 = 1e-10 (1 + |cost|), relative
+  // to the order's cost. Rounding noise never makes the search cycle either way.
+  double min_gain = 0;
+  // Cap on sweeps over the neighbourhood (0 = none): with kFirst, each sweep applies every
+  // improving move it meets in scanning order.
+  int max_sweeps = 0;
 
   std::string validate() const;  // empty = ok, else names the option, its value and range
 };
