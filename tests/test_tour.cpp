@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -126,6 +127,38 @@ TEST(Exact, EqualsBruteForceOnManyRandomInstances) {
   }
 }
 
+// One table answers every start and every subset of its points: each answer equals the
+// exact order of that subset's own matrix, from that start.
+TEST(SubsetPaths, EverySubsetFromAnyStartEqualsItsOwnExactOrder) {
+  util::Rng rng(7);
+  const int n = 7;
+  const CostMatrix c = random_points(rng, n);
+  SubsetPaths t;
+  t.build(c);
+  ASSERT_EQ(t.num_points(), n);
+  std::vector<int> order;
+  for (std::uint64_t S = 1; S < (std::uint64_t{1} << n); S += 5) {
+    std::vector<int> members;
+    for (int k = 0; k < n; ++k)
+      if (S >> k & 1) members.push_back(k);
+    const int m = static_cast<int>(members.size());
+    std::vector<double> from(n, 0.0);
+    for (int k : members) from[k] = rng.uniform(1, 500);  // a start of its own
+    CostMatrix sub(m);
+    for (int i = 0; i < m; ++i) {
+      sub.set(0, i + 1, from[members[i]]);
+      for (int j = i + 1; j < m; ++j) sub.set(i + 1, j + 1, c(members[i] + 1, members[j] + 1));
+    }
+    t.path(S, from.data(), order);
+    ASSERT_EQ(static_cast<int>(order.size()), m);
+    std::vector<int> as_sub;
+    for (int k : order) as_sub.push_back(static_cast<int>(std::find(members.begin(), members.end(), k) - members.begin()));
+    ASSERT_TRUE(is_permutation_of(as_sub, m));
+    EXPECT_NEAR(open_path_cost(sub, as_sub), brute_force(sub), kTol) << "subset " << S;
+  }
+  EXPECT_THROW(t.build(random_points(rng, kMaxExactPoints + 1)), std::invalid_argument);
+}
+
 TEST(Exact, RejectsTooManyPoints) {
   util::Rng rng(1);
   EXPECT_THROW(exact_order(random_points(rng, kMaxExactPoints + 1)), std::invalid_argument);
@@ -228,6 +261,26 @@ TEST(LocalSearch, MoveCapAndBadInput) {
   EXPECT_EQ(r.moves, 3);
   EXPECT_FALSE(r.converged);
   EXPECT_LT(r.cost, open_path_cost(c, start));
+
+  // A sweep cap and an absolute least gain: one first-improvement sweep of 2-opt applies every
+  // move it meets and stops; with no gain large enough, nothing moves.
+  LocalSearchOptions one;
+  one.or_opt = false;
+  one.max_sweeps = 1;
+  std::vector<int> swept = start;
+  const auto r1 = local_search(c, swept, one);
+  EXPECT_GT(r1.moves, 0);
+  EXPECT_FALSE(r1.converged);
+  one.max_sweeps = 0;
+  one.min_gain = 1e9;
+  swept = start;
+  EXPECT_EQ(local_search(c, swept, one).moves, 0);
+  EXPECT_EQ(swept, start);
+  one.min_gain = -1;
+  EXPECT_NE(one.validate().find("min_gain = -1"), std::string::npos);
+  one.min_gain = 0;
+  one.max_sweeps = -2;
+  EXPECT_NE(one.validate().find("max_sweeps = -2"), std::string::npos);
 
   std::vector<int> bad = {0, 1};
   EXPECT_THROW(local_search(c, bad), std::invalid_argument);
