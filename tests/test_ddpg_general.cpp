@@ -108,7 +108,7 @@ TEST(GeneralRanges, InsideAndOutsideEachNamedByKeyAndValue) {
   EXPECT_EQ(ddpg::general_distance(r, base), "");
   EXPECT_NE(ddpg::general_class_mismatch(r, ch).find("another class of worlds"), std::string::npos);
   // A city from a file, in the generator's terms: two 100 m x 100 m buildings in 1 km2.
-  file.city.buildings = {{100, 100, 200, 200, 40}, {300, 300, 400, 400, 60}};
+  file.city.buildings = {{100, 100, 200, 200, 40, ""}, {300, 300, 400, 400, 60, ""}};
   EXPECT_NE(ddpg::general_distance(r, file).find("city.file = my_city.csv (built share 0.02, 2 "
                                                  "buildings per km2, heights in [40, 60] m): "
                                                  "trained on the generated cities of paper, urban"),
@@ -154,42 +154,13 @@ TEST(GeneralTraining, DrawsAFreshWorldPerEpisodeReproduciblyAndNamesItsRanges) {
   o.general.k_max = 6;
   EXPECT_THROW(ddpg::Trainer(w, o, 1), std::invalid_argument);
   o = general_training(1);
-  o.learner.state = ddpg::StateKind::kGts;
+  o.learner.state = ddpg::StateKind::kPaper;
+  o.learner.action = ddpg::ActionKind::kPolar;
+  o.learner.stall = 0;
   EXPECT_THROW(ddpg::Trainer(w, o, 1), std::invalid_argument);
   o = general_training(1);
   o.general.cities = {"nowhere"};
   EXPECT_THROW(ddpg::Trainer(w, o, 1), std::exception);
-}
-
-// Demonstrations in a general training: each demonstrated episode's policy is made for the
-// world that episode flies (its own drawn K and city), for the first `demos` episodes only.
-TEST(GeneralTraining, DemonstrationsAreMadeForEachEpisodesOwnWorld) {
-  const env::World w(small());
-  auto o = general_training(6);
-  o.demos = 4;
-  o.eval_realizations = 0;
-  ddpg::Trainer t(w, o, 5);
-  std::vector<int> ks;
-  std::vector<std::string> hashes;
-  t.set_demonstrator([&](const env::World& world, const env::Realization&) {
-    ks.push_back(world.params.gts.count);
-    hashes.push_back(world.world_hash);
-    return plan::follow_route({}, world.params.uav.z_max_m);
-  });
-  t.run(harness::Budget(), "", false);
-  ASSERT_EQ(ks.size(), 4u);
-  for (int i = 0; i < 4; ++i) EXPECT_EQ(ks[i], t.log()[i].gts) << i;
-  EXPECT_EQ(std::set<std::string>(hashes.begin(), hashes.end()).size(), 4u) << "one world each";
-  for (const auto& h : hashes) EXPECT_NE(h, w.world_hash);
-  // Through the solver: the hover planner of each drawn world demonstrates.
-  const auto dir = test::temp_dir();
-  auto s = harness::registry().create(
-      {"ddpg", {{"general", "true"}, {"k_min", "2"}, {"k_max", "4"}, {"demos", "2"},
-                {"episodes", "3"}, {"eval_realizations", "0"}, {"warmup", "100"}, {"batch", "16"},
-                {"cache_dir", ""}, {"models_dir", dir + "/none"}, {"progress", "false"},
-                {"out", dir + "/train"}}});
-  const auto sum = s->prepare(w, harness::Budget());
-  EXPECT_EQ(sum.iterations, 3) << sum.message;
 }
 
 TEST(GeneralTraining, ResumeEqualsAnUninterruptedRun) {

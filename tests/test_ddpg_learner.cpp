@@ -265,32 +265,6 @@ TEST(Learner, CartesianActionFliesTheDisplacementCappedAtOneStep) {
   EXPECT_TRUE(std::isfinite(a0.phi) && std::isfinite(a0.theta));
 }
 
-// output_of inverts action(): how a demonstration's action is stored as an actor output.
-TEST(Learner, OutputOfInvertsTheActionMap) {
-  const auto p = los_only(1);
-  for (auto kind : {ddpg::ActionKind::kPolar, ddpg::ActionKind::kCartesian}) {
-    auto o = ddpg::LearnerOptions{};
-    o.action = kind;
-    const ddpg::Learner l(p, o);
-    for (const auto& u : std::vector<std::array<float, 3>>{
-             {0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}, {0.6f, 0.6f, 0.0f}, {-0.7f, 0.2f, 0.9f}}) {  // inside the unit ball: no cap
-      float back[3];
-      l.output_of(l.action(u.data()), back);
-      for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], u[i], 1e-5) << ddpg::to_string(kind) << " " << i;
-    }
-  }
-  // A demonstration's full step straight up in the Cartesian map: dz reach is half a step, so
-  // its output clips at u2 = 1 (the executed action is the clipped one).
-  auto o = ddpg::LearnerOptions{};
-  o.action = ddpg::ActionKind::kCartesian;
-  const ddpg::Learner l(p, o);
-  float u[3];
-  l.output_of({20.0, 0.0, 1.0}, u);
-  EXPECT_NEAR(u[0], 0.0f, 1e-6);
-  EXPECT_NEAR(u[1], 0.0f, 1e-6);
-  EXPECT_EQ(u[2], 1.0f);
-}
-
 TEST(Learner, PotentialRisesTowardTheNearestAndNeverFallsOnAService) {
   auto w = four_gts();
   env::Env e(w.p, w.city, w.model);
@@ -376,7 +350,7 @@ TEST(Learner, OptionsOutOfRangeAreRefusedByName) {
 
 // rotate: the listed GTs are written in the frame turned toward the nearest unserved GT (it lies
 // on +x), cos and sin of the turn are appended, and u = (1, 0, 0) flies one full step straight
-// at the nearest GT whatever its direction; output_of inverts the map in that frame.
+// at the nearest GT whatever its direction.
 TEST(Learner, RotateTurnsTheStateAndTheActionTowardTheNearestGt) {
   // GTs north-west (nearest, 100 m) and east (300 m) of the UAV at (500, 500, 100).
   const auto p = los_only(2);
@@ -418,13 +392,6 @@ TEST(Learner, RotateTurnsTheStateAndTheActionTowardTheNearestGt) {
   EXPECT_NEAR(e.position().x, 500 - 50 / std::sqrt(2.0), 1e-6);
   EXPECT_NEAR(e.position().y, 500 + 50 / std::sqrt(2.0), 1e-6);
   EXPECT_NEAR(e.position().z, 100, 1e-9);
-  // output_of inverts it in the frame of the state it was chosen in.
-  e.reset({0, {500, 500, 100}, 1});
-  for (const auto& u : std::vector<std::array<float, 3>>{{0.3f, -0.4f, 0.2f}, {-0.5f, 0.1f, -0.6f}}) {
-    float back[3];
-    l.output_of(e, l.action(e, u.data()), back);
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(back[i], u[i], 1e-5) << i;
-  }
   // Only with the nearest state and the Cartesian map.
   o.action = ddpg::ActionKind::kPolar;
   std::string err;
@@ -475,7 +442,7 @@ TEST(Learner, PathListsTheGtsInTheOrderOfAShortOpenPathAndTurnsTowardItsFirst) {
   EXPECT_EQ(order[1], 2);
   EXPECT_EQ(order[2], 3);
   // Only with the nearest state.
-  o.state = ddpg::StateKind::kGts;
+  o.state = ddpg::StateKind::kPaper;
   o.rotate = false;
   std::string err;
   EXPECT_FALSE(o.is_valid(&err));
@@ -574,40 +541,6 @@ TEST(Learner, PathExactIsTheShortestOpenPathAndKeepsItsFirstGtWhileTheUavFliesTo
   o.path = false;
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("path_exact > 0 needs path = true"), std::string::npos) << err;
-}
-
-TEST(Learner, PathSpotsPricesTheLegsBetweenTheSpotsThatServeTheGts) {
-  // The UAV at (500, 500, z_max); GT 0 100 m east behind a wall (x in [570, 590], the whole
-  // area's depth, 300 m tall: GT 0 is seen only from x > 590), GT 1 120 m west in the open.
-  // Between GT positions the path starts at GT 0 (100 < 120 m, the leg between them shared);
-  // between spots at GT 1, whose spots surround the UAV, where GT 0's nearest is past the wall.
-  auto p = los_only(2);
-  const World w(p, city::City(1000.0, {{570, 0, 590, 1000, 300}}, {{600, 500}, {380, 500}}));
-  env::Env e(w.p, w.city, w.model);
-  e.reset({0, {500, 500, w.p.uav.z_max_m}, 1});
-  auto o = nearest(2);
-  o.path = true;
-  const ddpg::Learner centres(w.p, o);
-  o.path_spots = true;
-  const ddpg::Learner spots(w.p, o);
-  o.path_exact = 2;
-  const ddpg::Learner spots_exact(w.p, o);
-  std::array<int, 2> order{};
-  // Alternated on one thread: neither learner's memo answers for the other.
-  for (int round = 0; round < 2; ++round) {
-    ASSERT_EQ(centres.path_order(e, order.data(), 2), 2);
-    EXPECT_EQ(order[0], 0) << round;
-    ASSERT_EQ(spots.path_order(e, order.data(), 2), 2);
-    EXPECT_EQ(order[0], 1) << round;
-    ASSERT_EQ(spots_exact.path_order(e, order.data(), 2), 2);
-    EXPECT_EQ(order[0], 1) << round;
-  }
-  // Only with path.
-  o.path = false;
-  o.path_exact = 0;
-  std::string err;
-  EXPECT_FALSE(o.is_valid(&err));
-  EXPECT_NE(err.find("path_spots = true needs path = true"), std::string::npos) << err;
 }
 
 TEST(Learner, PathCoverIsTheShortestTourOverSpotsThatServeEveryGt) {
@@ -850,7 +783,10 @@ TEST(Learner, ApproachPointIsTheNearestSpotInRangeThatSeesTheGt) {
   e.reset({0, a, 1});
   EXPECT_NEAR(lr.frame_angle(e), std::atan2(g.y - a.y, g.x - a.x), 1e-12);
   // Only with the nearest state.
-  o.state = ddpg::StateKind::kGts;
+  o.state = ddpg::StateKind::kPaper;
+  o.rotate = false;
+  o.path = false;
+  o.lookahead = false;
   std::string err;
   EXPECT_FALSE(o.is_valid(&err));
   EXPECT_NE(err.find("approach = true needs state=nearest"), std::string::npos) << err;

@@ -346,8 +346,6 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   EXPECT_EQ(j["actor_lr"], 1e-4);
   EXPECT_EQ(j["envs"], 1);
   EXPECT_EQ(j["shaping"], 0.0);
-  EXPECT_EQ(j["noise_min"], 0.0);
-  EXPECT_EQ(j["pitch_noise"], 1.0);
   EXPECT_EQ(j["noise"], 0.6);
   EXPECT_EQ(j["noise_decay"], 0.999);
   EXPECT_EQ(j["episodes"], 8000);
@@ -378,59 +376,30 @@ TEST(DdpgSolver, ProfilesSetTheirOptionsAndExplicitOptionsWin) {
   // The paper profile's training identity is the one files had before profiles existed.
   const env::World w(small());
   const auto id = ddpg::Trainer(w, ddpg::TrainOptions{}, 1).identity();
-  for (const char* k : {"state", "action", "shaping", "noise_min", "envs", "pitch_noise", "nearest",
-                        "stall", "los", "general"})
+  for (const char* k : {"state", "action", "shaping", "envs", "nearest", "stall", "los", "general"})
     EXPECT_FALSE(id.contains(k)) << k;
 }
 
-// n-step returns: R = r_t + g r_{t+1} + g^2 r_{t+2} with s_{t+3}; at the end of the episode the
-// pending transitions get the rewards left, terminal after a completed mission, bootstrapping
-// with g^m after a truncation (the replay's done column holds 1 - g^(m-1)).
-TEST(NStepQueue, StoresNStepReturnsAndFlushesAtTheEnd) {
-  for (bool success : {true, false}) {
-    ddpg::AgentOptions o;
-    o.state_dim = 1;
-    o.action_dim = 1;
-    o.hidden = {4};
-    o.replay_capacity = 16;
-    o.warmup = 8;
-    o.gamma = 0.5f;
-    ddpg::DdpgAgent agent(o);
-    ddpg::NStepQueue q(3, 1, 1, 0.5f);
-    for (int t = 0; t < 5; ++t) {
-      const float s = float(t), a = 0.1f * t, r = float(t + 1), next = float(t + 1);
-      q.push(&s, &a, r, &next, t == 4, t == 4 && success, agent);
-      EXPECT_EQ(agent.replay().size(), t < 2 ? 0 : t < 4 ? t - 1 : 5) << t;
-    }
-    EXPECT_EQ(q.pending(), 0);
-    const auto& rp = agent.replay();
-    const float want_r[5] = {1 + 0.5f * 2 + 0.25f * 3, 2 + 0.5f * 3 + 0.25f * 4,
-                             3 + 0.5f * 4 + 0.25f * 5, 4 + 0.5f * 5, 5};
-    const float want_next[5] = {3, 4, 5, 5, 5};
-    const float want_done[5] = {0.75f, 0.75f, success ? 1 : 0.75f, success ? 1 : 0.5f, success ? 1 : 0};
-    for (int i = 0; i < 5; ++i) {
-      EXPECT_FLOAT_EQ(rp.states()(0, i), float(i));
-      EXPECT_FLOAT_EQ(rp.actions()(0, i), 0.1f * i);
-      EXPECT_FLOAT_EQ(rp.rewards()(0, i), want_r[i]) << i;
-      EXPECT_FLOAT_EQ(rp.next_states()(0, i), want_next[i]) << i;
-      EXPECT_FLOAT_EQ(rp.dones()(0, i), want_done[i]) << i << " success " << success;
-    }
+// Each transition is stored as it comes: done = 1 only for a completed mission (no
+// bootstrap); a time-limit end bootstraps (done = 0).
+TEST(DdpgTrainer, StoresEachTransitionTerminalOnlyWhenTheMissionIsComplete) {
+  const env::World w(small());
+  auto o = quick(3);
+  o.eval_every = 0;
+  o.agent.replay_capacity = 200000;
+  o.agent.warmup = 100000;  // no update: the replay holds exactly the episodes' transitions
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), "", false);
+  const auto& rp = t.agent().replay();
+  int steps = 0, successes = 0;
+  for (const auto& e : t.log()) steps += e.steps, successes += e.success;
+  ASSERT_EQ(static_cast<int>(rp.size()), steps);
+  int dones = 0;
+  for (int i = 0; i < steps; ++i) {
+    EXPECT_TRUE(rp.dones()(0, i) == 0.0f || rp.dones()(0, i) == 1.0f) << i;
+    dones += rp.dones()(0, i) == 1.0f;
   }
-  // n = 1 stores each transition as it comes, done = 1 only for a completed mission.
-  ddpg::AgentOptions o;
-  o.state_dim = 1;
-  o.action_dim = 1;
-  o.hidden = {4};
-  o.replay_capacity = 4;
-  o.warmup = 2;
-  ddpg::DdpgAgent agent(o);
-  ddpg::NStepQueue q(1, 1, 1, 0.99f);
-  const float s = 0, a = 0, next = 1;
-  q.push(&s, &a, 2.0f, &next, false, false, agent);
-  q.push(&s, &a, 3.0f, &next, true, true, agent);
-  EXPECT_EQ(agent.replay().dones()(0, 0), 0.0f);
-  EXPECT_EQ(agent.replay().dones()(0, 1), 1.0f);
-  EXPECT_EQ(agent.replay().rewards()(0, 1), 3.0f);
+  EXPECT_EQ(dones, successes);
 }
 
 // keep_best: the deployed actor is the one of the evaluation with the most missions completed,
@@ -481,21 +450,16 @@ TEST(DdpgTrainer, KeepBestDeploysTheBestEvaluationsActorAndSurvivesAResume) {
   EXPECT_TRUE(last.policy_actor().params() == last.agent().actor().params());
 }
 
-// The exploration schedule: std x decay^episode, floored at noise_min (0 = the paper's).
-TEST(DdpgTrainer, NoiseScheduleDecaysPerEpisodeDownToTheFloor) {
+// The exploration schedule: std x decay^episode.
+TEST(DdpgTrainer, NoiseScheduleDecaysPerEpisode) {
   const env::World w(small());
   auto o = quick(5);
   o.eval_every = 0;
   o.noise_std = 0.6;
   o.noise_decay = 0.5;
-  o.noise_min = 0.1;
   ddpg::Trainer t(w, o, 1);
   t.run(harness::Budget(), "", false);
-  const double want[5] = {0.6, 0.3, 0.15, 0.1, 0.1};
+  const double want[5] = {0.6, 0.3, 0.15, 0.075, 0.0375};
   ASSERT_EQ(t.log().size(), 5u);
   for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(t.log()[i].noise_std, want[i]) << i;
-  o.noise_min = 0;
-  ddpg::Trainer p(w, o, 1);
-  p.run(harness::Budget(), "", false);
-  EXPECT_DOUBLE_EQ(p.log()[4].noise_std, 0.6 * 0.0625);
 }

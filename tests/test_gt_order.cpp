@@ -51,8 +51,7 @@ TEST(GtOrders, AnswersDoNotDependOnWhatWasAskedBefore) {
   env::Env ea(a.params, a.city, a.model), eb(b.params, b.city, b.model);
   ea.reset(env::make_realization(a.params, a.city, 0));
   eb.reset(env::make_realization(b.params, b.city, 1));
-  const std::vector<plan::GtOrderOptions> choices = {{0, false, 0}, {14, false, 0}, {14, false, 10},
-                                                     {6, true, 0}};
+  const std::vector<plan::GtOrderOptions> choices = {{0, 0}, {14, 0}, {14, 10}, {6, 8}};
   plan::GtOrders shared;
   int steps = 0, covered = 0, exact = 0;
   for (int n = 0; n < 400 && !(ea.done() && eb.done()); ++n) {

@@ -130,7 +130,7 @@ TEST(LearnedRows, ShippedPathActorRecordsTheDefinitionInItsHeader) {
   EXPECT_NE(sum.message.find(std::filesystem::path(file).filename().string()), std::string::npos)
       << sum.message;
   const auto flown = sum.extra.at("flown_options");
-  for (const char* k : {"nearest", "stall", "los", "rotate", "path", "path_spots", "approach",
+  for (const char* k : {"nearest", "stall", "los", "rotate", "path", "approach",
                         "lookahead", "stay_inside", "vertical_scale"}) {
     if (header.contains(k))
       EXPECT_EQ(flown.at(k), header.at(k)) << k;

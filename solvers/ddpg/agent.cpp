@@ -402,14 +402,6 @@ void DdpgAgent::store(const float* state, const float* action, float reward,
   replay_.store(state, action, reward, next_state, done);
 }
 
-void DdpgAgent::store_n_step(const float* state, const float* action, float reward,
-                             const float* next_state, bool terminal, int m) {
-  // y = r + gamma (1 - done) Q': done = 1 - gamma^(m-1) gives gamma^m; m = 1 gives done = 0.
-  const float done =
-      terminal ? 1.0f : 1.0f - static_cast<float>(std::pow(double(options_.gamma), m - 1));
-  replay_.store(state, action, reward, next_state, done);
-}
-
 bool DdpgAgent::ready() const { return replay_.size() > options_.warmup; }
 
 bool DdpgAgent::update() {

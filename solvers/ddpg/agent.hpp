@@ -103,11 +103,6 @@ class DdpgAgent {
   // target does not bootstrap; a time-limit truncation is NOT done.
   void store(const float* state, const float* action, float reward, const float* next_state,
              bool done);
-  // An m-step transition (n-step returns): reward = r_t + gamma r_{t+1} + ... + gamma^(m-1)
-  // r_{t+m-1}, next_state = s_{t+m}; its target is reward + gamma^m Q'(s_{t+m}, mu'(s_{t+m})),
-  // or reward alone when `terminal` (the mission was completed within the m steps).
-  void store_n_step(const float* state, const float* action, float reward,
-                    const float* next_state, bool terminal, int m);
   // True once the buffer holds more than options().warmup transitions.
   bool ready() const;
   // If ready(): samples a batch, takes one critic step (both critics for TD3) towards

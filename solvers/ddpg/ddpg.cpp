@@ -20,9 +20,6 @@
 
 #include "ddpg/trainer.hpp"
 #include "tdctm/harness/solver.hpp"
-#include "tdctm/plan/coverage.hpp"
-#include "tdctm/plan/follower.hpp"
-#include "tdctm/plan/hover.hpp"
 #include "tdctm/util/hash.hpp"
 
 #ifndef TDCTM_SOURCE_DIR_STR
@@ -73,6 +70,8 @@ struct DdpgSolverOptions {
 // ddpg+path takes them, solver ddpg refuses them.
 constexpr const char* kPlannerFields[] = {"los", "path", "path_exact", "path_spots",
                                           "path_cover", "approach", "lookahead"};
+// (path_spots is no option any more; a file that used it is named here and refused by its
+// definition.)
 // Those an actor file's header (or an identity) turns on, as "key=value, ..."; "" = none.
 std::string planner_fields(const nlohmann::json& h) {
   std::string out;
@@ -116,19 +115,17 @@ class Ddpg final : public Solver {
              "environments stepped together; one update per joint step (paper: 1)");
     set_.add("final_init", &final_init_, 0, 1,
              "last layers start uniform in +-this (DDPG's 3e-3; 0 = fan-in like the others)");
-    set_.add("pitch_noise", &pitch_noise_, 0, 10,
-             "factor on the exploration noise of the pitch output (paper: 1)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
     set_.add("profile", &profile_, {"tdctm", "paper"},
              "paper = Algorithm 1 exactly (docs/model.md sections 6-7); tdctm = the options that complete the "
              "mission (README); an option given explicitly overrides its profile value");
-    set_.add("state", &state_, {"paper", "nearest", "gts"},
+    set_.add("state", &state_, {"paper", "nearest"},
              "state: the paper's flags and position, or the M nearest unserved GTs as relative "
-             "vectors with the UAV's own facts (fixed size), or every GT's vector by index");
+             "vectors with the UAV's own facts (fixed size)");
     set_.add("nearest", &t.learner.nearest, 1, ddpg::LearnerOptions::kMaxNearest,
              "state=nearest: how many unserved GTs the state lists");
     set_.add("stall", &t.learner.stall, 0, 100000,
-             "state=nearest|gts: add min(1, steps since the last service / stall) to the state "
+             "state=nearest: add min(1, steps since the last service / stall) to the state "
              "(0 = off)");
     set_.add("action", &action_, {"polar", "cartesian"},
              "actor output read as (v, pitch, heading) (paper) or as a displacement (dx, dy, dz)");
@@ -148,10 +145,6 @@ class Ddpg final : public Solver {
     set_.add("path_exact", &t.learner.path_exact, 0, ddpg::LearnerOptions::kMaxPathExact,
              "path: the shortest open path (exact, Held-Karp) while at most this many GTs are "
              "unserved, instead of nearest neighbour + 2-opt (0 = off; docs/general.md)");
-    set_.add("path_spots", &t.learner.path_spots,
-             "path: the path's legs priced between the spots that serve the GTs (fixed per "
-             "world, in their wake ranges, seeing them on the city map) instead of between the "
-             "GTs (docs/general.md)");
     set_.add("path_cover", &t.learner.path_cover, 0, ddpg::LearnerOptions::kMaxPathCover,
              "path: while at most this many GTs are unserved, list them in the order of the "
              "shortest tour over spots that serve them (one spot may serve several), and with "
@@ -165,7 +158,8 @@ class Ddpg final : public Solver {
              "one (least way through it) instead of the nearest");
     } else {
       for (const char* k : kPlannerFields)
-        set_.refuse(k, "it makes each decision read a planner's output or the city map, and "
+        if (std::string(k) != "path_spots")
+          set_.refuse(k, "it makes each decision read a planner's output or the city map, and "
                        "solver ddpg decides by its network alone; that is solver ddpg+path "
                        "(rule baseline: path-rule)");
     }
@@ -173,16 +167,11 @@ class Ddpg final : public Solver {
              "action=cartesian: vertical reach per step as a share of a full step");
     set_.add("shaping", &t.learner.shaping, 0, 1e6,
              "weight of the potential-based shaping term (see potential; paper: 0)");
-    set_.add("noise_min", &t.noise_min, 0, 10, "floor of the exploration noise std (paper: 0)");
     set_.add("potential", &potential_, {"nearest", "tour"},
              "shaping potential: GTs left and the way to the nearest, or the spanning tree of "
              "the UAV and the GTs left (an estimate of the flight left)");
-    set_.add("n_step", &t.n_step, 1, 1000, "steps per stored return (n-step returns; paper: 1)");
     set_.add("keep_best", &t.keep_best,
              "deploy the actor of the best evaluation on the trainer's own starts (paper: the last)");
-    set_.add("demos", &t.demos, 0, 100000000,
-             "first training episodes flown by the hover-point planner's route as demonstrations "
-             "(training only; paper: 0)");
     set_.add("general", &t.general.on,
              "train over a class of worlds (a fresh city, K and GT layout per episode) and use "
              "the actor for any scenario inside those ranges (state=nearest)");
@@ -201,7 +190,7 @@ class Ddpg final : public Solver {
               "vertical_scale", "general", "k_min", "k_max", "cities"},
              OptionKind::kDefinition);
     if (kind_ == Kind::kPathAssisted) {
-      set_.tag({"los", "path", "path_spots", "approach", "lookahead"}, OptionKind::kDefinition);
+      set_.tag({"los", "path", "approach", "lookahead"}, OptionKind::kDefinition);
       set_.tag({"path_exact", "path_cover"}, OptionKind::kFlight);
     }
     set_.tag({"episodes", "out", "resume", "checkpoint", "models_dir", "cache_dir", "progress",
@@ -222,8 +211,7 @@ class Ddpg final : public Solver {
         {"reward", "paper", "time"},       {"shaping", "0", "1"},
         {"potential", "nearest", "tour"},  {"critic_lr", "0.001", "0.0003"},
         {"envs", "1", "4"},                {"gamma", "0.99", "0.99"},
-        {"pitch_noise", "1", "1"},         {"noise_min", "0", "0"},
-        {"n_step", "1", "1"},              {"demos", "0", "0"},              {"keep_best", "false", "false"},
+        {"keep_best", "false", "false"},
         {"eval_realizations", "5", "25"},
     };
     const bool paper = profile_ == "paper";
@@ -256,7 +244,7 @@ class Ddpg final : public Solver {
     std::vector<const char*> keys = {"state", "nearest", "stall", "action", "vertical_scale",
                                      "stay_inside", "rotate"};
     if (kind_ == Kind::kPathAssisted)
-      keys.insert(keys.end(), {"los", "path", "path_spots", "approach", "lookahead"});
+      keys.insert(keys.end(), {"los", "path", "approach", "lookahead"});
     for (const char* k : keys) {
       if (set_.was_set(k)) continue;
       const auto& v = h.contains(k) ? h[k] : d[k];
@@ -346,10 +334,6 @@ class Ddpg final : public Solver {
                    "SECONDS, choose a planner (greedy, aco, ompl), or give an actor with "
                    "checkpoint=FILE\n";
     }
-    // The demonstrator's planner lives as long as the training.
-    std::unique_ptr<plan::Coverage> cov;
-    std::unique_ptr<plan::HoverPlanner> hover;
-    set_demonstrations(w, trainer, cov, hover);
     auto s = train(w, budget, trainer, key);
     if (!o_.resume) s.extra["trained_because"] = because;
     return s;
@@ -486,34 +470,6 @@ class Ddpg final : public Solver {
     return s;
   }
 
-  // Demonstrations: the coverage regions and hover points of the shared planner (plan/,
-  // los_only), flown through the shared follower. They exist during training only.
-  void set_demonstrations(const env::World& w, ddpg::Trainer& trainer,
-                          std::unique_ptr<plan::Coverage>& cov,
-                          std::unique_ptr<plan::HoverPlanner>& hover) const {
-    if (o_.train.demos <= 0 || trainer.episodes_done() >= o_.train.demos) return;
-    if (!o_.train.general.on) {
-      cov = std::make_unique<plan::Coverage>(w);
-      hover = std::make_unique<plan::HoverPlanner>(w, *cov);
-    }
-    // A general training's episode flies its own drawn world (hover is null then): its
-    // regions and planner are built for that episode (about the plan's own time again) and
-    // dropped with it.
-    trainer.set_demonstrator([h = hover.get()](const env::World& world, const env::Realization& r) {
-      std::unique_ptr<plan::Coverage> c;
-      std::unique_ptr<plan::HoverPlanner> own;
-      const plan::HoverPlanner* planner = h;
-      if (!h) {
-        c = std::make_unique<plan::Coverage>(world);
-        own = std::make_unique<plan::HoverPlanner>(world, *c);
-        planner = own.get();
-      }
-      plan::Route route;
-      for (const auto& p : planner->plan(r.start).points) route.push_back({p.position, p.gts});
-      return plan::follow_route(std::move(route), world.params.uav.z_max_m);
-    });
-  }
-
   // Trains within the budget, caches a finished actor, and says what was done.
   Summary train(const env::World& w, const Budget& budget, ddpg::Trainer& trainer,
                 const std::string& key) {
@@ -587,9 +543,6 @@ class Ddpg final : public Solver {
           l.state == ddpg::StateKind::kPaper
               ? "network alone (observation: the paper's state, each GT's wake and service flag, "
                 "the UAV's position and the pheromone; no planner, no map query)"
-          : l.state == ddpg::StateKind::kGts
-              ? "network alone (observation: every GT's vector and service flag, own state; no "
-                "planner, no map query)"
               : "network alone (observation: the " + std::to_string(l.nearest) +
                     " nearest unserved GTs' vectors, own state; no planner, no map query)";
     } else {
@@ -600,7 +553,6 @@ class Ddpg final : public Solver {
       add(l.path, "the order of a path over the unserved GTs (nearest neighbour + 2-opt" +
                       std::string(l.path_exact > 0 ? ", Held-Karp while <= " + std::to_string(l.path_exact) + " unserved" : "") + ")");
       add(l.path_cover > 0, "the shortest spot tour while <= " + std::to_string(l.path_cover) + " unserved");
-      add(l.path_spots, "legs priced between spots");
       add(l.approach, "approach points seen on the city map");
       add(l.los, "line-of-sight flags from the city map");
       s.decided_by = "network reading planner output each step: " + (parts.empty() ? "none" : parts);
@@ -618,22 +570,13 @@ class Ddpg final : public Solver {
     a.replay_capacity = replay_;
     a.warmup = warmup_;
     a.final_layer_init = final_init_;
-    a.noise_scale.clear();
     t.learner = learner_options();
     t.general.cities = split_cities();
-    // pitch_noise scales the noise of the vertical output: the pitch (polar) or dz (cartesian).
-    if (pitch_noise_ != 1.0) {
-      a.noise_scale = {1.0f, 1.0f, 1.0f};
-      a.noise_scale[t.learner.action == ddpg::ActionKind::kCartesian ? 2 : 1] =
-          static_cast<float>(pitch_noise_);
-    }
     return t;
   }
   ddpg::LearnerOptions learner_options() const {
     auto l = o_.train.learner;
-    l.state = state_ == "nearest" ? ddpg::StateKind::kNearest
-              : state_ == "gts"   ? ddpg::StateKind::kGts
-                                  : ddpg::StateKind::kPaper;
+    l.state = state_ == "nearest" ? ddpg::StateKind::kNearest : ddpg::StateKind::kPaper;
     // The paper's state has no stall feature: the profile's stall value lapses with it (an
     // explicit stall=N with state=paper is refused by LearnerOptions::is_valid).
     if (l.state == ddpg::StateKind::kPaper && !set_.was_set("stall")) l.stall = 0;
@@ -719,7 +662,7 @@ class Ddpg final : public Solver {
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.
   static constexpr const char* kOwnFields[] = {"nearest",  "stall",       "los",        "rotate",
-                                               "path",     "path_exact",  "path_spots", "path_cover",
+                                               "path",     "path_exact",  "path_cover",
                                                "approach", "lookahead",   "stay_inside", "vertical_scale"};
   // `id` with the details (and so the state size) of the file header `h`.
   static nlohmann::json with_own_fields(nlohmann::json id, const nlohmann::json& h) {
@@ -745,7 +688,6 @@ class Ddpg final : public Solver {
     l.rotate = h.value("rotate", d["rotate"].get<bool>());
     l.path = h.value("path", d["path"].get<bool>());
     l.path_exact = h.value("path_exact", d["path_exact"].get<int>());
-    l.path_spots = h.value("path_spots", d["path_spots"].get<bool>());
     l.path_cover = h.value("path_cover", d["path_cover"].get<int>());
     l.approach = h.value("approach", d["approach"].get<bool>());
     l.lookahead = h.value("lookahead", d["lookahead"].get<bool>());
@@ -792,7 +734,7 @@ class Ddpg final : public Solver {
   std::string profile_ = "tdctm", state_ = "nearest", action_ = "cartesian", reward_ = "paper",
               potential_ = "nearest", cities_ = "paper+urban";
   std::shared_ptr<const ddpg::Learner> learner_;
-  double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3, pitch_noise_ = 1.0;
+  double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3;
   OptionSet set_;
   std::shared_ptr<const ddpg::Mlp> actor_;
 };

@@ -16,7 +16,7 @@
 namespace tdctm::ddpg {
 
 const char* to_string(StateKind s) {
-  return s == StateKind::kPaper ? "paper" : s == StateKind::kNearest ? "nearest" : "gts";
+  return s == StateKind::kPaper ? "paper" : "nearest";
 }
 const char* to_string(ActionKind a) { return a == ActionKind::kPolar ? "polar" : "cartesian"; }
 const char* to_string(RewardKind r) { return r == RewardKind::kPaper ? "paper" : "time"; }
@@ -35,8 +35,8 @@ bool LearnerOptions::is_valid(std::string* error) const {
   if (stall < 0 || stall > 100000)
     return fail("stall = " + std::to_string(stall) + ", allowed: [0, 100000] (0 = off)");
   if (stall > 0 && state == StateKind::kPaper)
-    return fail("stall = " + std::to_string(stall) + " needs state=nearest or state=gts (the "
-                "paper's state has no such feature)");
+    return fail("stall = " + std::to_string(stall) + " needs state=nearest (the paper's state "
+                "has no such feature)");
   if (stay_inside && action != ActionKind::kCartesian)
     return fail("stay_inside = true needs action=cartesian");
   if (rotate && (state != StateKind::kNearest || action != ActionKind::kCartesian))
@@ -47,7 +47,6 @@ bool LearnerOptions::is_valid(std::string* error) const {
     return fail("path_exact = " + std::to_string(path_exact) + ", allowed: [0, " +
                 std::to_string(kMaxPathExact) + "] (0 = off)");
   if (path_exact > 0 && !path) return fail("path_exact > 0 needs path = true");
-  if (path_spots && !path) return fail("path_spots = true needs path = true");
   if (path_cover < 0 || path_cover > kMaxPathCover)
     return fail("path_cover = " + std::to_string(path_cover) + ", allowed: [0, " +
                 std::to_string(kMaxPathCover) + "] (0 = off)");
@@ -79,7 +78,6 @@ int Learner::state_dim(int k) const {
     case StateKind::kPaper: return 2 * k + 4;
     case StateKind::kNearest:
       return nearest_features() * o_.nearest + 5 + (o_.stall > 0) + (o_.rotate ? 2 : 0);
-    case StateKind::kGts: return 3 * k + 5 + (o_.stall > 0);
   }
   return 0;
 }
@@ -93,20 +91,6 @@ void Learner::observe(const env::Env& e, float* out) const {
   const double D = p_->city.area_m;
   const Vec3 q = e.position();
   float* o = out;
-  if (o_.state == StateKind::kGts) {
-    for (int k = 0; k < e.gt_count(); ++k, o += 3) {
-      if (e.served(k)) {
-        o[0] = o[1] = o[2] = 0.0f;
-        continue;
-      }
-      const Vec3 g = e.city().gt(k);
-      o[0] = static_cast<float>((g.x - q.x) / D);
-      o[1] = static_cast<float>((g.y - q.y) / D);
-      o[2] = 1.0f;
-    }
-    write_own(e, o, 0.0);
-    return;
-  }
   const int m = o_.nearest;
   // With path, the first M GTs of path_order; else the M nearest unserved GTs by squared
   // horizontal distance, kept sorted by insertion (M is small: O(K M) with no allocation; ties
@@ -267,7 +251,6 @@ std::vector<Vec3> Learner::spots(const env::Env& e, int k) const { return orders
 int Learner::path_order(const env::Env& e, int* out, int m, Vec3* spot_of, bool* covered) const {
   plan::GtOrderOptions o;
   o.exact = o_.path_exact;
-  o.spot_legs = o_.path_spots;
   o.cover = o_.path_cover;
   return orders_.order(e, o, out, m, spot_of, covered);
 }
@@ -316,28 +299,6 @@ env::Action Learner::action(const env::Env& e, const float* u) const {
   if (!o_.stay_inside || a.v == 0) return a;
   const Vec3 q = e.position();
   return plan::step_toward(e, q, plan::landing(e, q, a));
-}
-
-void Learner::output_of(const env::Action& a, float* u) const {
-  const double vmax = p_->uav.max_speed_mps;
-  auto clip = [](double x) { return static_cast<float>(std::clamp(x, -1.0, 1.0)); };
-  const double theta = a.theta - 2 * std::numbers::pi * std::floor(a.theta / (2 * std::numbers::pi));
-  if (o_.action == ActionKind::kPolar) {
-    u[0] = clip(2 * a.v / vmax - 1);
-    u[1] = clip(2 * a.phi / std::numbers::pi - 1);
-    u[2] = clip((theta > 0 ? theta : 2 * std::numbers::pi) / std::numbers::pi - 1);
-    return;
-  }
-  const double f = std::clamp(a.v / vmax, 0.0, 1.0);  // share of a full step
-  u[0] = clip(f * std::sin(a.phi) * std::cos(theta));
-  u[1] = clip(f * std::sin(a.phi) * std::sin(theta));
-  u[2] = clip(f * std::cos(a.phi) / o_.vertical_scale);
-}
-
-void Learner::output_of(const env::Env& e, const env::Action& a, float* u) const {
-  env::Action b = a;
-  b.theta -= frame_angle(e);  // output_of takes theta modulo 2 pi
-  output_of(b, u);
 }
 
 double Learner::potential(const env::Env& e) const {

@@ -15,7 +15,6 @@ namespace tdctm::ddpg {
 enum class StateKind {
   kPaper,    // docs/model.md section 6: [b_1..b_K, c_1..c_K, x/D, y/D, z/z_max, zeta/(K kappa_cov)]
   kNearest,  // egocentric, fixed size: the M nearest unserved GTs and the UAV's own facts
-  kGts,      // every GT by index: its vector from the UAV while unserved (zeros once served)
 };
 enum class ActionKind {
   kPolar,      // docs/model.md section 7: v = (u0+1)/2 v_max, phi = (u1+1)/2 pi, theta = (u2+1) pi
@@ -51,7 +50,7 @@ struct LearnerOptions {
   double shaping = 0;
   RewardKind reward = RewardKind::kPaper;
   PotentialKind potential = PotentialKind::kNearest;
-  // state=nearest|gts: when > 0, one more feature, min(1, steps since the last service / stall):
+  // state=nearest: when > 0, one more feature, min(1, steps since the last service / stall):
   // how long the UAV has gone without waking a GT. A deterministic policy that circles near a
   // GT it cannot wake sees an almost periodic state (only n/N_max creeps); this feature lets it
   // tell a fresh approach from a stall and act differently. 0 = off (the state of the paper
@@ -102,20 +101,12 @@ struct LearnerOptions {
   // UAV, and holds every subset of its set, so it is built once per mission, when path_exact
   // GTs are left. 0 = off; at most kMaxPathExact.
   int path_exact = 0;
-  // path: the path's legs priced between the spots that serve the GTs instead of between the
-  // GTs: the least 3D distance from a spot of one to a spot of the other (from the UAV, to a
-  // spot of the GT), the spots fixed per world (at z_max and mid-altitude, the point above
-  // the GT and 24 around it in its wake range, that see it on the city map). Where one GT is
-  // served from near another's spot, the order over GT positions misleads (measured: issue
-  // 17's actor at the paper's K = 10 went 9, 4, 7, 8 where the per-world actor and ompl go 9,
-  // 7, 4, 8: GT 7 is served from beside GT 9). false = off.
-  bool path_spots = false;
   static constexpr int kMaxPathExact = 14;
   // path: while at most this many GTs are unserved (and at least one), the path is a tour over
   // spots instead of GTs: the least 3D flight from the UAV through a sequence of spots that
   // together serve every unserved GT (each spot serves every unserved GT in whose approach
   // range, r(z) of approach_point, it lies and which it sees on the city map; the spots are
-  // path_spots' fixed per-world set of every unserved GT), exact by dynamic programming over
+  // fixed per-world set of every unserved GT, plan::GtOrders::spots), exact by dynamic programming over
   // (GTs served, last spot). The GTs are listed in the order the tour first serves them (those
   // one spot serves together, consecutively, lower index first), and with approach each listed
   // GT's approach point is the spot that serves it (the UAV's own position when it is in the
@@ -125,7 +116,7 @@ struct LearnerOptions {
   // far pair where ompl starts). The table (2^n P^2 operations, P <= 50 n spots) depends only
   // on the unserved GTs, not on the UAV, so it is built when the set changes (from path_cover
   // GTs left: docs/general.md: 17 to 34 ms per mission at path_cover = 10, against a few
-  // ms with path_exact alone). Takes precedence over path_exact and path_spots. 0 = off; at
+  // ms with path_exact alone). Takes precedence over path_exact. 0 = off; at
   // most kMaxPathCover.
   int path_cover = 0;
   static constexpr int kMaxPathCover = 12;
@@ -150,7 +141,7 @@ struct LearnerOptions {
   static constexpr int kMaxNearest = 64;
   bool is_valid(std::string* error) const;
   // Whether the observation queries the city map (line of sight, approach points, spots).
-  bool reads_city_map() const { return los || approach || path_spots || path_cover > 0; }
+  bool reads_city_map() const { return los || approach || path_cover > 0; }
 };
 
 const char* to_string(StateKind s);
@@ -172,8 +163,7 @@ class Learner {
   Learner(const scenario::Params& p, const LearnerOptions& o);
 
   // Length of the state vector for K GTs: 2K + 4 (kPaper), 4M + 5 (kNearest; one more per GT
-  // with los, three more with approach), 3K + 5 (kGts), plus 1 with stall > 0, plus 2 with
-  // rotate.
+  // with los, three more with approach), plus 1 with stall > 0, plus 2 with rotate.
   int state_dim(int k) const;
   // Floats per listed GT of the kNearest state.
   int nearest_features() const {
@@ -187,22 +177,14 @@ class Learner {
   //   lower index), as (x_k - x)/D, (y_k - y)/D, d_k/D, 1 (with los: then 1 if the UAV sees
   //   it, else 0), or zeros when fewer than i + 1 GTs are unserved; then x/D, y/D,
   //   (z - z_min)/(z_max - z_min), n/N_max and the share of GTs still unserved; with stall > 0, min(1, (n - last service step) / stall).
-  //   kGts: for k = 1..K, (x_k - x)/D, (y_k - y)/D, 1 while GT k is unserved, three zeros once
-  //   it is served; then the same five own facts. The network sees the whole layout, so it can
-  //   plan the order; the size grows with K and the network belongs to one layout. A UAV that knows where its GTs are (the paper's UAV does: it plans
-  //   for them) knows all of it; no map, planner or channel query enters.
+  //   A UAV that knows where its GTs are (the paper's UAV does: it plans for them) knows all
+  //   of it; no map, planner or channel query enters.
   void observe(const env::Env& e, float* out) const;
   // The action of the actor's output u (3 floats in [-1, 1]).
   env::Action action(const float* u) const;
   // The same from the UAV's state in e: with rotate, turned from the nearest-GT frame into the
   // world's; with stay_inside, cut back into the flight box.
   env::Action action(const env::Env& e, const float* u) const;
-  // The output u (clipped to [-1, 1]) whose action is closest to a (the inverse of action()
-  // where a is reachable): how a demonstration's action is stored as if the actor had chosen
-  // it.
-  void output_of(const env::Action& a, float* u) const;
-  // The same for the UAV's state in e (with rotate, in the nearest-GT frame of e).
-  void output_of(const env::Env& e, const env::Action& a, float* u) const;
   // With rotate: the angle alpha of the nearest unserved GT's horizontal vector from the UAV
   // (ties: lower index; with path, the path's first GT; 0 when every GT is served). 0 without
   // rotate.
@@ -226,7 +208,7 @@ class Learner {
   // options (no allocation once its tables have grown).
   // With path_exact >= the unserved count (> 1): the shortest open path from the UAV over them
   // instead (ties: the lower GT index first at each place). Legs are horizontal distances
-  // between the UAV and the GTs, or with path_spots the distances between their spots.
+  // between the UAV and the GTs.
   // With path_cover >= the unserved count: the GTs in the order of the spot tour (see
   // LearnerOptions::path_cover), and, when spot_of is given, spot_of[i] = the spot that serves
   // out[i]. *covered (when given) says whether the spot tour made the order.
@@ -239,7 +221,7 @@ class Learner {
   // altitude (the UAV is in its range and sees it, so closing in is what is left). The UAV's
   // own position when every GT is served.
   Vec3 rule_target(const env::Env& e) const;
-  // The fixed spots of GT k in e's world that path_spots and path_cover price and tour (at z_max
+  // The fixed spots of GT k in e's world that path_cover tours (at z_max
   // and mid-altitude, the point above the GT and 8 at r / 2 and 16 at r around it, r the
   // approach radius, inside the area and seeing the GT on the city map; the point above at
   // z_max when none does).

@@ -29,8 +29,6 @@ class PathRule final : public Solver {
     set_.add("path_cover", &l.path_cover, 0, ddpg::LearnerOptions::kMaxPathCover,
              "while at most this many GTs are unserved, the order and the spots of the shortest "
              "tour over spots that serve them (0 = off); as ddpg+path");
-    set_.add("path_spots", &l.path_spots,
-             "the path's legs priced between the spots that serve the GTs; as ddpg+path");
     set_.add("approach", &l.approach,
              "fly to the first listed GT's approach point (a spot in its wake range that sees it "
              "on the city map) before the GT itself; false = straight at the GT");

@@ -30,8 +30,7 @@ class ReplayBuffer {
   void store(const float* state, const float* action, float reward, const float* next_state,
              bool done);
   // The same with the done column given as a number in [0, 1]: the target bootstraps with
-  // gamma (1 - done) Q'(s', mu'(s')). 1 - gamma^(m-1) makes that gamma^m for an m-step return
-  // (DdpgAgent::store_n_step).
+  // gamma (1 - done) Q'(s', mu'(s')).
   void store(const float* state, const float* action, float reward, const float* next_state,
              float done);
 

@@ -112,46 +112,13 @@ void write_file_atomic(const std::string& path, const std::string& content) {
   util::write_file_atomic(path, content);
 }
 
-NStepQueue::NStepQueue(int n, Index state_dim, Index action_dim, float gamma)
-    : n_(n), sd_(state_dim), ad_(action_dim), gamma_(gamma),
-      s_(static_cast<size_t>(n * state_dim)), a_(static_cast<size_t>(n * action_dim)), r_(n) {
-  if (n < 1) throw std::invalid_argument("n_step must be >= 1");
-}
-
-void NStepQueue::emit_oldest(const float* next, bool terminal, DdpgAgent& agent) {
-  float ret = 0, disc = 1;
-  for (int i = 0; i < count_; ++i) {
-    ret += disc * r_[(head_ + i) % n_];
-    disc *= gamma_;
-  }
-  agent.store_n_step(&s_[static_cast<size_t>(head_ * sd_)], &a_[static_cast<size_t>(head_ * ad_)],
-                     ret, next, terminal, count_);
-  head_ = (head_ + 1) % n_;
-  --count_;
-}
-
-void NStepQueue::push(const float* s, const float* a, float r, const float* next,
-                      bool episode_over, bool success, DdpgAgent& agent) {
-  const int slot = (head_ + count_) % n_;
-  std::copy(s, s + sd_, &s_[static_cast<size_t>(slot * sd_)]);
-  std::copy(a, a + ad_, &a_[static_cast<size_t>(slot * ad_)]);
-  r_[slot] = r;
-  ++count_;
-  if (episode_over) {
-    while (count_ > 0) emit_oldest(next, success, agent);
-    head_ = 0;
-  } else if (count_ == n_) {
-    emit_oldest(next, false, agent);
-  }
-}
-
 const nlohmann::json& identity_defaults() {
-  static const nlohmann::json d = {{"envs", 1},         {"pitch_noise", 1.0},
+  static const nlohmann::json d = {{"envs", 1},
                                    {"state", "paper"},   {"nearest", 8},
                                    {"action", "polar"},  {"vertical_scale", 0.5},
-                                   {"shaping", 0.0},     {"noise_min", 0.0},
-                                   {"reward", "paper"},  {"n_step", 1},
-                                   {"demos", 0},         {"potential", "nearest"},
+                                   {"shaping", 0.0},
+                                   {"reward", "paper"},
+                                   {"potential", "nearest"},
                                    {"keep_best", false}, {"stall", 0},
                                    {"los", false},
                                    {"stay_inside", false},
@@ -171,8 +138,8 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "approach", "lookahead", "action",
-                        "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
+  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "path_spots", "approach",
+                        "lookahead", "action", "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
     if (a != b)
@@ -313,7 +280,6 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
   if (o_.envs < 1) throw std::invalid_argument("envs must be >= 1");
   for (int i = 1; i < o_.envs; ++i) more_envs_.emplace_back(world.params, world.city, world.model);
   for (int i = 0; i < o_.envs; ++i)
-    queues_.emplace_back(o_.n_step, o_.agent.state_dim, 3, o_.agent.gamma);
   if (o_.general.on) {
     const auto& g = o_.general;
     if (o_.learner.state != StateKind::kNearest)
@@ -394,17 +360,13 @@ nlohmann::json Trainer::identity() const {
   put_if("rotate", l.rotate);
   put_if("path", l.path);
   put_if("path_exact", l.path_exact);
-  put_if("path_spots", l.path_spots);
   put_if("path_cover", l.path_cover);
   put_if("approach", l.approach);
   put_if("lookahead", l.lookahead);
   put_if("action", to_string(l.action));
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
-  put_if("noise_min", o_.noise_min);
   put_if("reward", to_string(l.reward));
-  put_if("n_step", o_.n_step);
-  put_if("demos", o_.demos);
   if (o_.keep_best) {
     // What the choice depends on: how often and on how many starts it evaluates.
     id["keep_best"] = true;
@@ -429,16 +391,6 @@ void Trainer::check_finite_action(const float* u, const char* phase) const {
                            "rates; the last checkpoint is from before)");
 }
 
-void Trainer::choose(const env::Env& e, const float* s, double noise, env::Policy* demo,
-                     float* u_out) {
-  if (!demo || !*demo) {
-    agent_->act_explore(s, static_cast<float>(noise), u_out);
-    return;
-  }
-  learner_.output_of(e, (*demo)(e), u_out);
-  agent_->add_noise(static_cast<float>(noise), u_out);
-}
-
 void Trainer::episode() {
   const auto real = start_episode(env_, 0, episode_);
   env_.reset(real);
@@ -451,18 +403,16 @@ void Trainer::episode() {
   int updates = 0;
   learner_.observe(env_, s_.data());
   double phi = learner_.potential(env_);
-  env::Policy demo;
-  if (episode_ < o_.demos && demonstrator_) demo = demonstrator_(slot_world(0), real);
   while (!env_.done()) {
-    choose(env_, s_.data(), noise, &demo, u_.data());
+    agent_->act_explore(s_.data(), static_cast<float>(noise), u_.data());
     check_finite_action(u_.data(), "training");
     const auto& info = env_.step(learner_.action(env_, u_.data()));
     learner_.observe(env_, s2_.data());
     const double phi2 = learner_.potential(env_);
     const double r = learner_.train_reward(info, phi, phi2, gamma);
     phi = phi2;
-    queues_[0].push(s_.data(), u_.data(), static_cast<float>(r), s2_.data(), info.done,
-                    info.success, *agent_);
+    // Terminal (no bootstrap) only when the mission is complete; a time-limit end bootstraps.
+    agent_->store(s_.data(), u_.data(), static_cast<float>(r), s2_.data(), info.success);
     if (agent_->update()) {
       loss_sum += agent_->last_critic_loss();
       ++updates;
@@ -488,7 +438,6 @@ void Trainer::round(int n) {
     EpisodeLog row;
     std::vector<float> s;
     double noise, phi = 0, loss_sum = 0;
-    env::Policy demo;
     int updates = 0;
     bool stepped = false;  // took part in the current joint step
   };
@@ -500,7 +449,6 @@ void Trainer::round(int n) {
     const auto real = start_episode(*e, i, episode_ + i);
     e->reset(real);
     Slot sl{e, {}, {}, noise_at(episode_ + i)};
-    if (episode_ + i < o_.demos && demonstrator_) sl.demo = demonstrator_(slot_world(i), real);
     sl.row.episode = episode_ + i;
     sl.row.noise_std = sl.noise;
     sl.s.resize(o_.agent.state_dim);
@@ -515,15 +463,14 @@ void Trainer::round(int n) {
     for (auto& sl : slots) {
       sl.stepped = !sl.env->done();
       if (!sl.stepped) continue;
-      choose(*sl.env, sl.s.data(), sl.noise, &sl.demo, u_.data());
+      agent_->act_explore(sl.s.data(), static_cast<float>(sl.noise), u_.data());
       check_finite_action(u_.data(), "training");
       const auto& info = sl.env->step(learner_.action(*sl.env, u_.data()));
       learner_.observe(*sl.env, s2_.data());
       const double phi2 = learner_.potential(*sl.env);
       const double r = learner_.train_reward(info, sl.phi, phi2, gamma);
       sl.phi = phi2;
-      queues_[&sl - slots.data()].push(sl.s.data(), u_.data(), static_cast<float>(r), s2_.data(),
-                                       info.done, info.success, *agent_);
+      agent_->store(sl.s.data(), u_.data(), static_cast<float>(r), s2_.data(), info.success);
       sl.row.reward += info.reward;
       std::copy(s2_.begin(), s2_.end(), sl.s.begin());
       any = true;

@@ -20,31 +20,6 @@
 
 namespace tdctm::ddpg {
 
-// Turns an episode's one-step transitions into n-step ones as they complete (n-step returns,
-// beyond the paper, which has n = 1): once n rewards are pending, the oldest transition is
-// stored with R = r_t + gamma r_{t+1} + ... + gamma^(n-1) r_{t+n-1} and s_{t+n}; when the
-// episode ends, every pending one is stored with the rewards left (m < n) and the last state,
-// terminal if the mission was completed (no bootstrap) and bootstrapping with gamma^m after a
-// time-limit truncation. With n = 1 it stores exactly what the one-step loop stored. Buffers
-// are allocated once.
-class NStepQueue {
- public:
-  NStepQueue(int n, Index state_dim, Index action_dim, float gamma);
-  // A transition (s, a, r, s') of the current episode; episode_over: s' ends the episode
-  // (success: the mission is complete). Stores into agent what it completes.
-  void push(const float* s, const float* a, float r, const float* next, bool episode_over,
-            bool success, DdpgAgent& agent);
-  int pending() const { return count_; }
-
- private:
-  void emit_oldest(const float* next, bool terminal, DdpgAgent& agent);
-  int n_;
-  Index sd_, ad_;
-  float gamma_;
-  std::vector<float> s_, a_, r_;  // ring of n entries
-  int head_ = 0, count_ = 0;
-};
-
 // Training over a class of worlds instead of one: every episode flies a freshly
 // drawn world: a city generator among `cities` (preset names), a city seed, K uniform in
 // [k_min, k_max] and a GT seed, all drawn from the training seed, with the scenario's channel,
@@ -75,9 +50,6 @@ struct TrainOptions {
   int episodes = 8000;         // M
   double noise_std = 0.6;      // exploration std on u (variance 0.36)
   double noise_decay = 0.999;  // per episode
-  // Floor of the exploration std (beyond the paper, which has 0): 0.6 x 0.999^n is 0.03 by
-  // episode 3 000, after which the replay fills with near-greedy play.
-  double noise_min = 0;
   int eval_every = 100;        // episodes between evaluations without noise (0 = never)
   int eval_realizations = 5;   // fixed evaluation starts
   int checkpoint_every = 200;  // episodes between checkpoints (needs a folder)
@@ -85,14 +57,6 @@ struct TrainOptions {
   // run side by side; each joint step stores N transitions and makes one update, so updates
   // per transition fall to 1/N (as with vectorised environments in Stable-Baselines3).
   int envs = 1;
-  // Steps per stored return (n-step returns; paper: 1). The completion of the mission reaches
-  // the state n steps before it in one update instead of n.
-  int n_step = 1;
-  // Demonstrations (beyond the paper; after DDPGfD, Vecerik et al. 2017): the first `demos`
-  // training episodes are flown by the demonstrator (Trainer::set_demonstrator), its actions
-  // stored as the actor's output with the episode's exploration noise, and the updates run as
-  // usual. Training only: the trained actor acts alone.
-  int demos = 0;
   // Keep the actor of the best evaluation (most evaluation missions completed, then the shortest
   // mean mission time; beyond the paper, which keeps the last), as Stable-Baselines3's
   // EvalCallback keeps its best model. The evaluation starts are the trainer's own, disjoint
@@ -146,11 +110,6 @@ class Trainer {
   // Throws std::runtime_error for a truncated, corrupted, foreign or mismatched file.
   void load_checkpoint(const std::string& path);
 
-  // A fresh demonstrating policy per realization of a world (each with its own progress state),
-  // used for the first options.demos episodes. The world is the training's own, or with
-  // general.on the episode's drawn world.
-  using Demonstrator = std::function<env::Policy(const env::World&, const env::Realization&)>;
-  void set_demonstrator(Demonstrator d) { demonstrator_ = std::move(d); }
   DdpgAgent& agent() { return *agent_; }
   // The actor to deploy: the best evaluation's if keep_best and one was taken, else the last.
   Mlp policy_actor() const;
@@ -172,7 +131,7 @@ class Trainer {
   void round(int n);  // n episodes side by side (envs > 1)
   void evaluate();
   double noise_at(int episode) const {
-    return std::max(o_.noise_min, o_.noise_std * std::pow(o_.noise_decay, episode));
+    return o_.noise_std * std::pow(o_.noise_decay, episode);
   }
   // Numerical guard: a diverged actor stops training with a clear error, not a NaN step.
   void check_finite_action(const float* u, const char* phase) const;
@@ -191,20 +150,11 @@ class Trainer {
   std::unique_ptr<DdpgAgent> agent_;
   env::Env env_;
   std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
-  std::vector<NStepQueue> queues_;   // one per environment
   std::vector<std::unique_ptr<env::World>> slot_worlds_;  // general.on: each slot's world
   std::vector<std::unique_ptr<env::World>> eval_worlds_;  // general.on: built at the first evaluation
-  Demonstrator demonstrator_;
   Vector best_params_;
   int best_episode_ = -1;
   double best_success_ = -1, best_time_s_ = 0;
-  // The actor's noisy output for state s, or (episode < demos) the demonstration's action
-  // as an output with the same noise; u_out gets 3 floats.
-  void choose(const env::Env& e, const float* s, double noise, env::Policy* demo, float* u_out);
-  // The world environment slot `slot` flies this episode (start_episode sets it).
-  const env::World& slot_world(int slot) const {
-    return o_.general.on ? *slot_worlds_[static_cast<size_t>(slot)] : world_;
-  }
   int episode_ = 0;
   std::vector<EpisodeLog> log_;
   std::vector<EvalLog> evals_;
@@ -220,7 +170,8 @@ nlohmann::json load_actor_file(const std::string& path, DdpgAgent& agent);
 // "" when a file with this identity header holds a network of the state and action definition
 // that `mine` (a Trainer::identity()) asks for; else what differs (state, nearest, action,
 // state_dim, hidden), so that an actor of another definition is refused by name before its
-// bytes are read into a network of another shape. path_exact, path_spots and path_cover are not
+// bytes are read into a network of another shape (path_spots, no option any more, is
+// compared so that a file trained with it is refused). path_exact and path_cover are not
 // compared: they say how the same quantity (the open path's order) is computed, so an actor of
 // `path` may be flown with other values (docs/general.md: the shipped path actors, trained with 2-opt
 // paths, fly faster with exact ones); a shipped general actor is still flown with its header's.

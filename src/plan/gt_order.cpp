@@ -84,20 +84,15 @@ Table& cached_table(std::array<Table, N>& tables, int& replace, const Holds& hol
   return t;
 }
 
-double dist3(const Vec3& a, const Vec3& b) {
-  return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y) + (a.z - b.z) * (a.z - b.z));
-}
-
-// The spots of every GT of one world (GtOrders::spots), and the legs between two GTs' spots,
-// priced lazily per pair. `key` names the world by its data: the buildings (their count and a
-// weighted sum of their coordinates), what the spots' radii and altitudes depend on (the
-// channel's line-of-sight range, the flight band) and every GT's position.
+// The spots of every GT of one world (GtOrders::spots). `key` names the world by its data:
+// the buildings (their count and a weighted sum of their coordinates), what the spots' radii
+// and altitudes depend on (the channel's line-of-sight range, the flight band) and every GT's
+// position.
 struct SpotTable {
   std::vector<double> key;
   std::uint64_t serial = 0;  // unique per build in its workspace (>= 1): names the world
   int k = 0;
   std::vector<std::vector<Vec3>> spots;
-  std::vector<double> pair;
 
   static void key_of(const env::Env& e, std::vector<double>& key) {
     double fingerprint = 0;
@@ -111,7 +106,6 @@ struct SpotTable {
   void build(const env::Env& e, std::uint64_t id) {
     serial = id;
     k = e.gt_count();
-    pair.assign(static_cast<size_t>(k) * k, std::numeric_limits<double>::quiet_NaN());
     spots.assign(k, {});
     const auto& p = e.params();
     const double D = p.city.area_m;
@@ -136,26 +130,10 @@ struct SpotTable {
       if (out.empty()) out.push_back({g.x, g.y, p.uav.z_max_m});
     }
   }
-  // Least 3D distance from q to a spot of GT i.
-  double from(const Vec3& q, int i) const {
-    double best = std::numeric_limits<double>::infinity();
-    for (const Vec3& s : spots[i]) best = std::min(best, dist3(q, s));
-    return best;
-  }
-  double between(int i, int j) {
-    double& v = pair[static_cast<size_t>(i) * k + j];
-    if (std::isnan(v)) {
-      v = std::numeric_limits<double>::infinity();
-      for (const Vec3& a : spots[i])
-        for (const Vec3& b : spots[j]) v = std::min(v, dist3(a, b));
-      pair[static_cast<size_t>(j) * k + i] = v;
-    }
-    return v;
-  }
 };
 
-// A SubsetPaths table over a set of GTs: set_key holds the leg metric (0 for GT positions,
-// else the spot table's serial), then each GT's (index, x, y), ascending by index.
+// A SubsetPaths table over a set of GTs: set_key holds the leg metric (0: horizontal legs
+// between GTs), then each GT's (index, x, y), ascending by index.
 struct PathTable {
   std::vector<double> set_key;
   SubsetPaths paths;
@@ -352,10 +330,8 @@ struct GtOrders::Impl {
   int path(const env::Env& e, const GtOrderOptions& o, int* out, int m) {
     const Vec3 q = e.position();
     idx.clear();
-    SpotTable* spots = o.spot_legs ? &spot_table(e) : nullptr;
-    // Then the leg metric (0 for GT positions, else the spot table's serial, which names its
-    // world): tables of the exact path are kept per unserved set and metric.
-    key.assign({q.x, q.y, q.z, spots ? static_cast<double>(spots->serial) : 0.0});
+    // The UAV's position, then a 0 (the metric: horizontal legs between GTs) and the GTs.
+    key.assign({q.x, q.y, q.z, 0.0});
     for (int k = 0; k < e.gt_count(); ++k)
       if (!e.served(k)) {
         idx.push_back(k);
@@ -375,9 +351,7 @@ struct GtOrders::Impl {
     for (int i = 0; i <= n; ++i)
       for (int j = i + 1; j <= n; ++j) {
         const Vec3 a = at(i), b = at(j);
-        cost.set(i, j, !spots   ? std::hypot(a.x - b.x, a.y - b.y)
-                       : i == 0 ? spots->from(q, idx[j - 1])
-                                : spots->between(idx[i - 1], idx[j - 1]));
+        cost.set(i, j, std::hypot(a.x - b.x, a.y - b.y));
       }
     if (n > 1 && n <= o.exact) {
       exact_path(n);

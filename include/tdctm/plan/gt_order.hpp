@@ -4,10 +4,10 @@
 //   - approach points: where near a GT, in its line-of-sight wake range, the map gives sight
 //     of it;
 //   - spots: fixed points per world from which each GT can be served;
-//   - orders of the unserved GTs: a short open path from the UAV (nearest neighbour and
-//     2-opt, or the shortest by SubsetPaths while few are left), or the least tour over spots
-//     that together serve them all (dynamic programming over the GTs served and the last
-//     spot).
+//   - orders of the unserved GTs: a short open path from the UAV over the GTs (horizontal
+//     legs; nearest neighbour and 2-opt, or the shortest by SubsetPaths while few are left),
+//     or the least tour over spots that together serve them all (dynamic programming over
+//     the GTs served and the last spot).
 // GtOrders keeps the tables these build between calls (a spot table per world, path and tour
 // tables per set of unserved GTs), keyed by the world's data and the set, so that an answer
 // never depends on what was asked before. It is a workspace: one per mission (or training
@@ -45,9 +45,6 @@ struct GtOrderOptions {
   // The shortest open path (exact) while at most this many GTs are unserved (and two or
   // more), else nearest neighbour + 2-opt. 0 = never exact; at most kMaxExact.
   int exact = 0;
-  // Legs priced between the GTs' spots (the least 3D distance from a spot of one to a spot of
-  // the other; from the UAV, to a spot of the GT) instead of horizontally between the GTs.
-  bool spot_legs = false;
   // The spot tour while at most this many GTs are unserved (and one or more); 0 = never. At
   // most kMaxCover.
   int cover = 0;
