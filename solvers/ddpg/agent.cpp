@@ -15,6 +15,7 @@
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
+#include "tdctm/util/binary.hpp"
 #include "tdctm/util/hash.hpp"
 
 namespace tdctm::ddpg {
@@ -22,11 +23,8 @@ namespace tdctm::ddpg {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
-// Binary format helpers. Files are little-endian, as written by this machine; a byte-order mark
+// The network streams: util/binary.hpp's little-endian fields and checksum. A byte-order mark
 // makes a file from a big-endian machine fail loudly instead of loading garbage.
-
-static_assert(std::endian::native == std::endian::little,
-              "checkpoint format assumes little-endian");
 
 constexpr std::uint32_t kFormatVersion = 1;
 constexpr std::uint32_t kByteOrderMark = 0x01020304u;
@@ -36,62 +34,14 @@ constexpr char kActorMagic[16] = {'t', 'd', 'c', 't', 'm', '.', 'd', 'd',
                                   'p', 'g', '.', 'a', 'c', 't', 'o', 'r'};
 constexpr std::uint64_t kMaxHiddenLayers = 64;
 
-std::uint64_t fnv1a64(const char* data, std::size_t n, std::uint64_t h = util::kFnvOffset) {
-  return util::fnv1a(data, n, h);
+using Writer = util::ByteWriter;
+using Reader = util::ByteReader;
+
+void write_rng(Writer& w, const util::Rng& r) {
+  w.u64(r.seed());
+  w.u64(r.stream());
+  w.u64(r.counter());
 }
-
-class Writer {
- public:
-  explicit Writer(std::string& out) : out_(out) {}
-  template <class T>
-  void pod(const T& v) {
-    out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  void u64(std::uint64_t v) { pod(v); }
-  void i64(std::int64_t v) { pod(v); }
-  void floats(const float* p, Index n) {
-    out_.append(reinterpret_cast<const char*>(p), static_cast<std::size_t>(n) * sizeof(float));
-  }
-  void rng(const util::Rng& r) {
-    u64(r.seed());
-    u64(r.stream());
-    u64(r.counter());
-  }
-
- private:
-  std::string& out_;
-};
-
-class Reader {
- public:
-  Reader(const std::string& data, const char* what) : data_(data), what_(what) {}
-  template <class T>
-  T pod() {
-    T v;
-    need(sizeof(T));
-    std::memcpy(&v, data_.data() + pos_, sizeof(T));
-    pos_ += sizeof(T);
-    return v;
-  }
-  std::uint64_t u64() { return pod<std::uint64_t>(); }
-  std::int64_t i64() { return pod<std::int64_t>(); }
-  void floats(float* p, Index n) {
-    const std::size_t bytes = static_cast<std::size_t>(n) * sizeof(float);
-    need(bytes);
-    std::memcpy(p, data_.data() + pos_, bytes);
-    pos_ += bytes;
-  }
-  std::size_t remaining() const { return data_.size() - pos_; }
-
- private:
-  void need(std::size_t n) const {
-    if (data_.size() - pos_ < n)
-      throw std::runtime_error(std::string(what_) + ": payload shorter than its contents");
-  }
-  const std::string& data_;
-  const char* what_;
-  std::size_t pos_ = 0;
-};
 
 // Reads exactly n bytes or throws a "truncated" error naming what was being read.
 void read_exact(std::istream& in, char* dst, std::size_t n, const char* what, const char* part) {
@@ -135,15 +85,14 @@ void write_file(std::ostream& out, const char (&magic)[16], const std::vector<st
                 const std::string& payload, const char* what) {
   std::string buf;
   buf.reserve(64 + dims.size() * 8 + payload.size());
-  buf.append(magic, 16);
   Writer w(buf);
+  w.bytes({magic, 16});
   w.pod(kFormatVersion);
   w.pod(kByteOrderMark);
   for (std::uint64_t d : dims) w.u64(d);
   w.u64(payload.size());
-  buf += payload;
-  const std::uint64_t sum = fnv1a64(buf.data(), buf.size());
-  w.u64(sum);
+  w.bytes(payload);
+  w.seal();
   out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
   if (!out) throw std::runtime_error(std::string(what) + ": write failed");
 }
@@ -208,7 +157,7 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
     std::memcpy(&stored, buf, 8);
   }
   const std::uint64_t computed =
-      fnv1a64(payload.data(), payload.size(), fnv1a64(head.data(), head.size()));
+      util::fnv1a(payload.data(), payload.size(), util::fnv1a(head.data(), head.size()));
   if (stored != computed) {
     std::ostringstream msg;
     msg << what << ": checksum mismatch (stored " << std::hex << stored << ", computed " << computed
@@ -484,8 +433,8 @@ void DdpgAgent::save(std::ostream& out) const {
   w.i64(actor_updates_);
   w.pod(last_critic_loss_);
   w.pod(last_actor_loss_);
-  w.rng(rng_);
-  w.rng(explore_rng_);
+  write_rng(w, rng_);
+  write_rng(w, explore_rng_);
   auto net = [&](const Mlp& m) { w.floats(m.params().data(), m.num_params()); };
   auto opt = [&](const Adam& a) {
     w.i64(a.step_count());

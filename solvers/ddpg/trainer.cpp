@@ -14,6 +14,7 @@
 #include "tdctm/scenario/params.hpp"
 #include "tdctm/util/atomic_file.hpp"
 #include "tdctm/util/rng.hpp"
+#include "tdctm/util/binary.hpp"
 #include "tdctm/util/hash.hpp"
 
 namespace tdctm::ddpg {
@@ -24,23 +25,20 @@ constexpr char kCheckpointMagic[8] = {'T', 'D', 'C', 'T', 'M', 'C', 'K', 'P'};
 constexpr char kActorMagic[8] = {'T', 'D', 'C', 'T', 'M', 'A', 'C', 'T'};
 constexpr std::uint32_t kFormatVersion = 1;
 
-using util::fnv1a;
-
-template <class T>
-void put(std::string& out, T v) {
-  out.append(reinterpret_cast<const char*>(&v), sizeof v);
-}
 
 // magic | version u32 | header length u64 | header JSON | blob length u64 | blob | FNV-1a u64
+// (util/binary.hpp's fields and seal)
 std::string pack(const char (&magic)[8], const nlohmann::json& header, const std::string& blob) {
-  std::string out(magic, 8);
-  put(out, kFormatVersion);
+  std::string out;
+  util::ByteWriter w(out);
+  w.bytes({magic, 8});
+  w.pod(kFormatVersion);
   const std::string h = header.dump();
-  put<std::uint64_t>(out, h.size());
-  out += h;
-  put<std::uint64_t>(out, blob.size());
-  out += blob;
-  put(out, fnv1a(out.data(), out.size()));
+  w.u64(h.size());
+  w.bytes(h);
+  w.u64(blob.size());
+  w.bytes(blob);
+  w.seal();
   return out;
 }
 
@@ -54,31 +52,25 @@ std::pair<nlohmann::json, std::string> unpack_bytes(const std::string& d, const 
     throw std::runtime_error(where + "not a tdctm " + kind +
                              (other ? " (it is the other kind of tdctm file)" : " file"));
   }
-  std::uint32_t ver;
-  std::memcpy(&ver, d.data() + 8, 4);
+  util::ByteReader r(std::string_view(d).substr(0, d.size() - 8), path);
+  r.bytes(8);
+  const auto ver = r.pod<std::uint32_t>();
   if (ver != kFormatVersion)
     throw std::runtime_error(where + "format version " + std::to_string(ver) +
                              ", this tdctm reads version " + std::to_string(kFormatVersion));
-  std::uint64_t stored;
-  std::memcpy(&stored, d.data() + d.size() - 8, 8);
-  if (fnv1a(d.data(), d.size() - 8) != stored)
+  if (!util::sealed(d))
     throw std::runtime_error(where + "checksum mismatch: the file is truncated or corrupted");
-  size_t pos = 12;
-  std::uint64_t hl, bl;
-  std::memcpy(&hl, d.data() + pos, 8);
-  pos += 8;
-  if (hl > d.size() - pos - 16) throw std::runtime_error(where + "corrupted header length");
+  const std::uint64_t hl = r.u64();
+  if (hl > r.remaining() - 8) throw std::runtime_error(where + "corrupted header length");
   nlohmann::json header;
   try {
-    header = nlohmann::json::parse(d.substr(pos, hl));
+    header = nlohmann::json::parse(r.bytes(hl));
   } catch (const std::exception&) {
     throw std::runtime_error(where + "corrupted header");
   }
-  pos += hl;
-  std::memcpy(&bl, d.data() + pos, 8);
-  pos += 8;
-  if (bl != d.size() - pos - 8) throw std::runtime_error(where + "corrupted payload length");
-  return {header, d.substr(pos, bl)};
+  const std::uint64_t bl = r.u64();
+  if (bl != r.remaining()) throw std::runtime_error(where + "corrupted payload length");
+  return {header, std::string(r.bytes(bl))};
 }
 
 std::pair<nlohmann::json, std::string> unpack(const std::string& path, const char (&magic)[8],
