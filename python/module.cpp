@@ -534,6 +534,8 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
     d["act_s"] = x.act_s;
     d["decision_us"] = x.decision_us;
     d["rank"] = x.rank;
+    d["belief"] = x.scenario < static_cast<int>(r.belief_labels.size()) ? r.belief_labels[x.scenario] : "truth";
+    d["belief_hash"] = x.scenario < static_cast<int>(r.belief_hashes.size()) ? r.belief_hashes[x.scenario] : "truth";
     rows.append(d);
   }
   return rows;

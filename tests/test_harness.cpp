@@ -117,9 +117,9 @@ std::vector<std::vector<std::string>> read_csv(const std::string& path) {
   return test::read_csv_rows(path);
 }
 
-// runs.csv without its wall-clock columns (prepare_s, plan_s, act_s, decision_us).
+// runs.csv without its wall-clock columns (prepare_s, plan_s, act_s, decision_us) and rank.
 std::vector<std::vector<std::string>> deterministic_part(std::vector<std::vector<std::string>> r) {
-  for (auto& row : r) row.resize(row.size() - 5);  // the wall-clock columns and the rank
+  for (auto& row : r) row.erase(row.begin() + 22, row.begin() + 27);
   return r;
 }
 }  // namespace
@@ -142,8 +142,10 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
   const auto a = read_csv(dir + "/j1/runs.csv"), b = read_csv(dir + "/j2/runs.csv");
   // Header + scenarios x solvers x realizations rows.
   ASSERT_EQ(a.size(), 1u + 2 * 3 * 6);
-  EXPECT_EQ(a[0].size(), 27u);
-  EXPECT_EQ(a[0].back(), "rank");
+  EXPECT_EQ(a[0].size(), 29u);
+  EXPECT_EQ(a[0][26], "rank");
+  EXPECT_EQ(a[0].back(), "belief_hash");
+  EXPECT_EQ(a[1][27], "truth");  // what the solvers were told
   EXPECT_EQ(a[0][0], "scenario");
   EXPECT_EQ(a[0][12], "mission_time_s");
   EXPECT_EQ(deterministic_part(a), deterministic_part(b));

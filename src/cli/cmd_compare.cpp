@@ -7,6 +7,7 @@
 #include <toml.hpp>
 
 #include "common.hpp"
+#include "tdctm/env/belief.hpp"
 #include "tdctm/harness/compare.hpp"
 #include "tdctm/harness/mpi.hpp"
 
@@ -123,7 +124,11 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
     }
   // Each solver checks what it would load against each scenario, before any work.
   for (const auto& p : cfg.scenarios) {
-    const env::World w(p);
+    // In the world the solvers are told (docs/model.md section 10), as they will prepare.
+    const env::World truth(p);
+    std::unique_ptr<env::World> told;
+    if (!p.belief.is_truth()) told = std::make_unique<env::World>(env::believed_params(p, truth.city));
+    const env::World& w = told ? *told : truth;
     for (const auto& spec : cfg.solvers)
       if (auto err = harness::registry().create(spec)->preflight(w); !err.empty())
         throw UsageError("solver " + spec.label() + ": " + err);

@@ -89,6 +89,26 @@ void Env::reset(const Realization& r, std::span<const unsigned char> served, int
   write_observation();
 }
 
+void Env::follow(const Env& truth) {
+  if (truth.k_ != k_)
+    throw std::invalid_argument("Env::follow: " + std::to_string(truth.k_) + " GTs in the truth, " +
+                                std::to_string(k_) + " here");
+  real_ = truth.real_;
+  q_ = truth.q_;
+  n_ = truth.n_;
+  zeta_ = truth.zeta_;
+  done_ = truth.done_;
+  served_count_ = truth.served_count_;
+  last_service_n_ = truth.last_service_n_;
+  served_ = truth.served_;
+  broadcast_ = truth.broadcast_;
+  woken_ = truth.woken_;
+  info_ = truth.info_;
+  info_.woken = std::span<const int>(woken_.data(), std::min(woken_.size(), truth.info_.woken.size()));
+  metrics_ = truth.metrics_;
+  write_observation();
+}
+
 void Env::write_observation() {
   for (int k = 0; k < k_; ++k) {
     obs_[k] = broadcast_[k];

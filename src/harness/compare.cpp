@@ -1,5 +1,7 @@
 #include "tdctm/harness/compare.hpp"
 
+#include "tdctm/env/belief.hpp"
+
 #include "tdctm/harness/bound.hpp"
 
 #include <algorithm>
@@ -70,14 +72,25 @@ class ProgressBar {
   std::mutex m_;
 };
 
-void run_one(const env::World& w, const Solver& solver, env::Env& e, RunRecord& rec) {
+// One run: the solver makes its policy in the world it was told (`told`), and the run is
+// flown and scored in the truth `w` (env e). When the two differ, the policy is given an
+// environment of the told world that follows what the UAV observes in the truth
+// (Env::follow): its position, the step, which GTs woke and were served; never the truth's
+// buildings or GT positions.
+void run_one(const env::World& w, const env::World& told, const Solver& solver, env::Env& e,
+             RunRecord& rec) {
   const auto real = env::make_realization(w.params, w.city, rec.realization);
   rec.start = real.start;
   rec.fading_seed = real.fading_seed;
   e.reset(real);  // a failure before the first step reports this episode's zeros
+  std::unique_ptr<env::Env> seen;
+  if (&told != &w) {
+    seen = std::make_unique<env::Env>(told.params, told.city, told.model);
+    seen->follow(e);
+  }
   try {
     const auto t0 = Clock::now();
-    Episode ep = solver.episode(w, real);
+    Episode ep = solver.episode(told, real);
     rec.plan_s = seconds_since(t0);
     if (ep.plan_s > 0) rec.plan_s = ep.plan_s;
     long decisions = 0;
@@ -85,7 +98,8 @@ void run_one(const env::World& w, const Solver& solver, env::Env& e, RunRecord& 
     const auto t1 = Clock::now();
     auto timed = [&](const env::Env& x) {
       const auto a = Clock::now();
-      const env::Action act = ep.policy(x);
+      if (seen) seen->follow(x);
+      const env::Action act = ep.policy(seen ? *seen : x);
       decide_s += seconds_since(a);
       ++decisions;
       // Numerical guard: a policy's NaN never reaches the environment unnoticed.
@@ -197,7 +211,9 @@ class Comparison {
 
  private:
   struct Scene {
-    std::unique_ptr<env::World> world;
+    std::unique_ptr<env::World> world;   // the truth: every run is flown and scored in it
+    std::unique_ptr<env::World> belief;  // what the solvers are told, when not the truth
+    const env::World& told() const { return belief ? *belief : *world; }
     std::vector<std::unique_ptr<Solver>> solvers;
     std::vector<std::unique_ptr<std::once_flag>> prepared;  // this rank's copy is prepared
     std::vector<std::vector<const RunRecord*>> done;        // [solver][realization]
@@ -262,8 +278,13 @@ class Comparison {
       auto& S = scenes_[sc];
       S.world = std::make_unique<env::World>(params_[sc]);
       const auto& world = *S.world;
+      if (!params_[sc].belief.is_truth())
+        S.belief = std::make_unique<env::World>(env::believed_params(params_[sc], world.city));
       out_.scenario_hashes.push_back(world.hash);
       out_.world_hashes.push_back(world.world_hash);
+      out_.belief_labels.push_back(scenario::belief_label(params_[sc].belief));
+      out_.belief_hashes.push_back(scenario::belief_hash(params_[sc]));
+      out_.belief_world_hashes.push_back(S.told().world_hash);
       auto& recs = out_.solvers.emplace_back();
       const bool tall = world.city.max_height_m() >= params_[sc].uav.z_min_m;
       S.done.assign(nsol_, std::vector<const RunRecord*>(cfg_.realizations));
@@ -315,7 +336,7 @@ class Comparison {
     Summary sm;
     try {
       Budget budget(cfg_.prepare_time_s);
-      sm = scenes_[sc].solvers[so]->prepare(*scenes_[sc].world, budget);
+      sm = scenes_[sc].solvers[so]->prepare(scenes_[sc].told(), budget);
     } catch (const std::exception& e) {
       sm.status = Status::kFailed;
       sm.message = e.what();
@@ -453,7 +474,7 @@ class Comparison {
             rec.fading_seed = real.fading_seed;
           } else {
             std::call_once(*S.prepared[rec.solver], [&] { (void)prepare_here(sc, rec.solver); });
-            run_one(world, *S.solvers[rec.solver], *envs[slot], rec);
+            run_one(world, S.told(), *S.solvers[rec.solver], *envs[slot], rec);
           }
           return detail::run_json(world.hash, cfg_.solvers[rec.solver].label(), rec);
         },
@@ -559,6 +580,16 @@ std::string summary_markdown(const CompareConfig& cfg, const CompareResult& r) {
         s += buf;
         break;
       }
+  // What the solvers of each scenario were told (docs/model.md section 10), when any was not
+  // told the truth: every row of a scenario planned on that belief and was scored in the truth.
+  bool any_belief = false;
+  for (const auto& h : r.belief_hashes) any_belief = any_belief || h != "truth";
+  if (any_belief) {
+    s += "\n| scenario | what the solvers were told (belief) | belief hash |\n| --- | --- | --- |\n";
+    for (size_t sc = 0; sc < cfg.scenarios.size() && sc < r.belief_labels.size(); ++sc)
+      s += "| " + cfg.scenario_labels[sc] + " | " + r.belief_labels[sc] + " | " +
+           r.belief_hashes[sc] + " |\n";
+  }
   // What decided each row: one line per solver (per scenario where it differs).
   std::string decided;
   for (size_t so = 0; so < cfg.solvers.size(); ++so) {

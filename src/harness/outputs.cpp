@@ -67,11 +67,20 @@ std::string safe_name(std::string s) {
   return s;
 }
 
+// What scenario sc's solvers were told, and its hash ("truth" for both by default).
+std::string belief_of(const CompareResult& r, size_t sc) {
+  return sc < r.belief_labels.size() ? r.belief_labels[sc] : "truth";
+}
+std::string belief_hash_of(const CompareResult& r, size_t sc) {
+  return sc < r.belief_hashes.size() ? r.belief_hashes[sc] : "truth";
+}
+
 std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
   std::ostringstream os;
   os << "scenario,scenario_hash,K,solver,realization,start_x,start_y,start_z,fading_seed,status,"
         "error,success,mission_time_s,steps,flight_distance_m,hover_time_s,served,gts,"
-        "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us,rank\n";
+        "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us,rank,"
+        "belief,belief_hash\n";
   for (const auto& x : r.runs) {
     const auto& sr = r.solvers[x.scenario][x.solver];
     const auto& p = cfg.scenarios[x.scenario];
@@ -83,7 +92,8 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(x.metrics.flight_distance_m) << ',' << num(x.metrics.hover_time_s) << ','
        << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
        << num(x.metrics.energy_j) << ',' << num(x.lower_bound_s) << ',' << num(x.ratio_to_bound()) << ',' << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
-       << num(x.decision_us) << ',' << x.rank << '\n';
+       << num(x.decision_us) << ',' << x.rank << ',' << csv_field(belief_of(r, x.scenario)) << ','
+       << belief_hash_of(r, x.scenario) << '\n';
   }
   return os.str();
 }
@@ -94,7 +104,7 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
         "success_ci_hi,mission_time_mean_s,mission_time_ci_lo_s,mission_time_ci_hi_s,"
         "mission_time_median_s,mission_time_q1_s,mission_time_q3_s,flight_distance_mean_m,"
         "hover_time_mean_s,steps_mean,violations_mean,energy_mean_j,lower_bound_mean_s,ratio_to_bound_mean,"
-        "prepare_s,plan_s_mean,decision_us_mean,uses_city_map,decided_by\n";
+        "prepare_s,plan_s_mean,decision_us_mean,uses_city_map,decided_by,belief,belief_hash\n";
   for (const auto& s : r.summary) {
     const auto& sr = r.solvers[s.scenario][s.solver];
     os << csv_field(cfg.scenario_labels[s.scenario]) << ',' << r.scenario_hashes[s.scenario] << ','
@@ -107,7 +117,8 @@ std::string summary_csv(const CompareConfig& cfg, const CompareResult& r) {
        << num(s.violations_mean) << ',' << num(s.energy_mean) << ',' << num(s.bound_mean) << ',' << num(s.ratio_mean) << ','
        << num(s.prepare_s) << ',' << num(s.plan_s_mean) << ','
        << num(s.decision_us_mean) << ',' << (sr.caps.uses_city_map ? 1 : 0) << ','
-       << csv_field(sr.summary.decided_by) << '\n';
+       << csv_field(sr.summary.decided_by) << ',' << csv_field(belief_of(r, s.scenario)) << ','
+       << belief_hash_of(r, s.scenario) << '\n';
   }
   return os.str();
 }
@@ -172,7 +183,7 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
             "command TEXT, started TEXT, finished TEXT, threads INTEGER, realizations INTEGER, "
             "meta_json TEXT)");
     db.exec("CREATE TABLE scenarios (id INTEGER PRIMARY KEY, label TEXT, hash TEXT, world_hash "
-            "TEXT, K INTEGER, params_json TEXT)");
+            "TEXT, K INTEGER, params_json TEXT, belief TEXT, belief_hash TEXT)");
     db.exec("CREATE TABLE solvers (id INTEGER PRIMARY KEY, name TEXT, label TEXT, "
             "options_json TEXT, needs_training INTEGER, stochastic INTEGER, uses_city_map "
             "INTEGER, handles_tall_buildings INTEGER)");
@@ -194,7 +205,8 @@ void write_sqlite(const fs::path& path, const CompareConfig& cfg, const CompareR
       db.insert("scenarios", {static_cast<long long>(sc), cfg.scenario_labels[sc],
                               r.scenario_hashes[sc], r.world_hashes[sc],
                               static_cast<long long>(cfg.scenarios[sc].gts.count),
-                              scenario::to_json(cfg.scenarios[sc]).dump()});
+                              scenario::to_json(cfg.scenarios[sc]).dump(), belief_of(r, sc),
+                              belief_hash_of(r, sc)});
     for (size_t so = 0; so < cfg.solvers.size(); ++so) {
       const auto& s = r.solvers.at(0).at(so);
       db.insert("solvers", {static_cast<long long>(so), s.spec.name, s.spec.label(),
@@ -280,6 +292,10 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
     s["label"] = cfg.scenario_labels[sc];
     s["scenario_hash"] = r.scenario_hashes[sc];
     s["world_hash"] = r.world_hashes[sc];
+    // What the solvers were told (docs/model.md section 10) and the world they planned in.
+    s["belief"] = belief_of(r, sc);
+    s["belief_hash"] = belief_hash_of(r, sc);
+    if (sc < r.belief_world_hashes.size()) s["belief_world_hash"] = r.belief_world_hashes[sc];
     s["params"] = scenario::to_json(cfg.scenarios[sc]);
     auto& sol = s["solvers"] = nlohmann::json::array();
     for (const auto& x : r.solvers[sc])

@@ -15,7 +15,7 @@ namespace tdctm::scenario {
 
 namespace {
 
-enum class Kind { kReal, kInt, kSeed, kLayout, kFading, kFile };
+enum class Kind { kReal, kInt, kSeed, kLayout, kFading, kFile, kBeliefMap };
 
 // One settable parameter: its dotted key and where it lives in Params.
 struct Field {
@@ -78,6 +78,13 @@ const std::vector<Field>& fields() {
       {"energy.rotor_solidity", Kind::kReal, at(&Params::energy, &EnergyParams::rotor_solidity)},
       {"energy.rotor_area_m2", Kind::kReal, at(&Params::energy, &EnergyParams::rotor_area_m2)},
       {"energy.weight_n", Kind::kReal, at(&Params::energy, &EnergyParams::weight_n)},
+      {"belief.map", Kind::kBeliefMap, at(&Params::belief, &BeliefParams::map)},
+      {"belief.drop", Kind::kReal, at(&Params::belief, &BeliefParams::drop)},
+      {"belief.add", Kind::kReal, at(&Params::belief, &BeliefParams::add)},
+      {"belief.height_sigma", Kind::kReal, at(&Params::belief, &BeliefParams::height_sigma)},
+      {"belief.shift_sigma_m", Kind::kReal, at(&Params::belief, &BeliefParams::shift_sigma_m)},
+      {"belief.gt_sigma_m", Kind::kReal, at(&Params::belief, &BeliefParams::gt_sigma_m)},
+      {"belief.seed", Kind::kSeed, at(&Params::belief, &BeliefParams::seed)},
   };
   return f;
 }
@@ -88,11 +95,17 @@ const Field* find_field(const std::string& key) {
   return nullptr;
 }
 
+// The shortest text that reads back as v ("0.1", not 0.10000000000000001).
 std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  std::string out;
+  for (int precision : {15, 16, 17}) {
+    std::ostringstream os;
+    os.precision(precision);
+    os << v;
+    out = os.str();
+    if (std::strtod(out.c_str(), nullptr) == v) break;
+  }
+  return out;
 }
 
 [[noreturn]] void fail(const std::string& key, const std::string& value, const std::string& what) {
@@ -129,6 +142,17 @@ void assign_text(const Field& f, Params& p, const std::string& v) {
       *static_cast<Layout*>(f.ref(p)) = Layout::kClusters;
     else
       fail(f.key, "\"" + v + "\"", "allowed: \"grid\", \"clusters\"");
+    return;
+  }
+  if (f.kind == Kind::kBeliefMap) {
+    if (v == "truth")
+      *static_cast<BeliefMap*>(f.ref(p)) = BeliefMap::kTruth;
+    else if (v == "perturbed")
+      *static_cast<BeliefMap*>(f.ref(p)) = BeliefMap::kPerturbed;
+    else if (v == "none")
+      *static_cast<BeliefMap*>(f.ref(p)) = BeliefMap::kNone;
+    else
+      fail(f.key, "\"" + v + "\"", "allowed: \"truth\", \"perturbed\", \"none\"");
     return;
   }
   if (v == "rician")
@@ -287,6 +311,24 @@ void validate(const Params& p) {
   check_range("energy.rotor_solidity", e.rotor_solidity, 0, kInf, false, true, ">= 0");
   check_range("energy.rotor_area_m2", e.rotor_area_m2, 0, kInf, false, true, ">= 0");
   check_range("energy.weight_n", e.weight_n, 0, kInf, false, true, ">= 0");
+
+  // The belief (docs/model.md section 10).
+  const auto& b = p.belief;
+  check_range("belief.drop", b.drop, 0, 1, false, false, "in [0, 1] (a share of the true buildings)");
+  check_range("belief.add", b.add, 0, 10, false, false, "in [0, 10] (phantom buildings per true one)");
+  check_range("belief.height_sigma", b.height_sigma, 0, 5, false, false,
+              "in [0, 5] (sigma of the log of a height factor)");
+  check_range("belief.shift_sigma_m", b.shift_sigma_m, 0, c.area_m, false, false,
+              "in [0, city.area_m] (m)");
+  check_range("belief.gt_sigma_m", b.gt_sigma_m, 0, c.area_m, false, false, "in [0, city.area_m] (m)");
+  if (b.map == BeliefMap::kNone)
+    for (const auto& [k, v] : {std::pair<const char*, double>{"belief.drop", b.drop},
+                               {"belief.add", b.add},
+                               {"belief.height_sigma", b.height_sigma},
+                               {"belief.shift_sigma_m", b.shift_sigma_m}})
+      if (v > 0)
+        fail(k, fmt(v), "perturbs a map, and belief.map = \"none\" gives the solvers none "
+                        "(use belief.map = \"perturbed\")");
 }
 
 void set_by_name(Params& p, const std::string& key, const std::string& value) {
@@ -301,7 +343,8 @@ void set_by_name(Params& p, const std::string& key, const std::string& value) {
     if (key == "gts.file") return load_gts_file(p, value, "");
     return load_city_file(p, value, "");
   }
-  if (f->kind == Kind::kLayout || f->kind == Kind::kFading) return assign_text(*f, p, value);
+  if (f->kind == Kind::kLayout || f->kind == Kind::kFading || f->kind == Kind::kBeliefMap)
+    return assign_text(*f, p, value);
   errno = 0;
   char* end = nullptr;
   if (f->kind == Kind::kReal) {
@@ -390,11 +433,12 @@ Params parse_in(const std::string& text, const std::string& source, const std::s
     if (section == "preset") continue;
     if (section == "solvers") continue;  // solver options: read by the harness
     const bool known = section == "city" || section == "gts" || section == "channel" ||
-                       section == "uav" || section == "mission" || section == "energy";
+                       section == "uav" || section == "mission" || section == "energy" ||
+                       section == "belief";
     if (!known)
       throw ScenarioError(source + ": unknown key \"" + section +
                           "\"; allowed: preset, [city], [gts], [channel], [uav], [mission], "
-                          "[energy], [solvers.NAME]");
+                          "[energy], [belief], [solvers.NAME]");
     if (!sv.is_table())
       throw ScenarioError(source + ": " + section + " = " + toml::format(sv) +
                           ": must be a table ([" + section + "])");

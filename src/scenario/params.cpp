@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "tdctm/scenario/load.hpp"
 #include "tdctm/util/hash.hpp"
@@ -40,6 +41,10 @@ int buildings_per_side(const CityParams& c) {
 
 const char* to_string(Layout l) { return l == Layout::kGrid ? "grid" : "clusters"; }
 const char* to_string(Fading f) { return f == Fading::kRician ? "rician" : "los_only"; }
+
+const char* to_string(BeliefMap m) {
+  return m == BeliefMap::kTruth ? "truth" : m == BeliefMap::kPerturbed ? "perturbed" : "none";
+}
 
 std::vector<std::string> preset_names() {
   std::vector<std::string> out;
@@ -118,11 +123,25 @@ nlohmann::json to_json(const Params& p) {
   e["rotor_solidity"] = p.energy.rotor_solidity;
   e["rotor_area_m2"] = p.energy.rotor_area_m2;
   e["weight_n"] = p.energy.weight_n;
+  auto& b = j["belief"];
+  b["map"] = to_string(p.belief.map);
+  b["drop"] = p.belief.drop;
+  b["add"] = p.belief.add;
+  b["height_sigma"] = p.belief.height_sigma;
+  b["shift_sigma_m"] = p.belief.shift_sigma_m;
+  b["gt_sigma_m"] = p.belief.gt_sigma_m;
+  b["seed"] = p.belief.seed;
   return nlohmann::json::parse(j.dump());
 }
 
 namespace {
 enum class HashOf { kScenario, kWorld, kClass };
+
+std::string belief_text(const BeliefParams& b) {
+  return std::string(to_string(b.effective_map())) + "," + exact(b.drop) + "," + exact(b.add) +
+         "," + exact(b.height_sigma) + "," + exact(b.shift_sigma_m) + "," + exact(b.gt_sigma_m) +
+         "," + std::to_string(b.seed);
+}
 
 std::string hash_text(const Params& p, HashOf what) {
   const bool with_evaluation = what == HashOf::kScenario;
@@ -196,6 +215,10 @@ std::string hash_text(const Params& p, HashOf what) {
     add("energy.rotor_solidity", exact(e.rotor_solidity));
     add("energy.rotor_area_m2", exact(e.rotor_area_m2));
     add("energy.weight_n", exact(e.weight_n));
+    // What the solvers are told: part of the scenario (its runs differ), not of the world (the
+    // truth they are flown in). Absent from the text for the truth, so that every scenario of
+    // the truth keeps its hash.
+    if (!p.belief.is_truth()) add("belief", belief_text(p.belief));
   }
   return util::hex16(util::fnv1a(t));
 }
@@ -203,6 +226,34 @@ std::string hash_text(const Params& p, HashOf what) {
 
 std::string scenario_hash(const Params& p) { return hash_text(p, HashOf::kScenario); }
 std::string world_hash(const Params& p) { return hash_text(p, HashOf::kWorld); }
+
+std::string belief_hash(const Params& p) {
+  if (p.belief.is_truth()) return "truth";
+  return util::hex16(util::fnv1a("tdctm-belief-v1;" + world_hash(p) + ";" + belief_text(p.belief)));
+}
+
+std::string belief_label(const BeliefParams& b) {
+  if (b.is_truth()) return "truth";
+  auto num = [](double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str();
+  };
+  std::string out = to_string(b.effective_map());
+  std::string errs;
+  auto part = [&](const char* k, double v) {
+    if (v > 0) errs += (errs.empty() ? "" : ", ") + std::string(k) + " " + num(v);
+  };
+  if (b.effective_map() == BeliefMap::kPerturbed) {
+    part("drop", b.drop);
+    part("add", b.add);
+    part("height_sigma", b.height_sigma);
+    part("shift_sigma_m", b.shift_sigma_m);
+  }
+  part("gt_sigma_m", b.gt_sigma_m);
+  if (b.effective_map() != BeliefMap::kNone || b.gt_sigma_m > 0) errs += ", seed " + std::to_string(b.seed);
+  return errs.empty() ? out : out + " (" + errs + ")";
+}
 std::string world_class_hash(const Params& p) { return hash_text(p, HashOf::kClass); }
 
 }  // namespace tdctm::scenario

@@ -82,6 +82,13 @@ class Env {
   // std::invalid_argument if served has not one entry per GT or n_done is outside
   // [0, N_max).
   void reset(const Realization& r, std::span<const unsigned char> served, int n_done);
+  // What a UAV in the truth observes, copied into this environment of a believed world
+  // (docs/model.md section 10): its realization, position and step index, which GTs have
+  // been broadcast to, woken and served, the pheromone, the last step's outcome and the
+  // mission's metrics so far. Nothing of the truth's city, GT positions or channel is copied:
+  // a policy given this environment reads its map and GTs from the belief. Throws
+  // std::invalid_argument when the GT counts differ.
+  void follow(const Env& truth);
   // Plays one step. The move is cancelled (a violation) unless admissible_move(position,
   // landing point) holds. v and phi are clipped into range, theta taken modulo 2 pi; a NaN or
   // infinite component throws std::invalid_argument (a caller error) and changes nothing. A

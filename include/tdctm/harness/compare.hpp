@@ -86,6 +86,10 @@ struct SummaryRow {
 
 struct CompareResult {
   std::vector<std::string> scenario_hashes, world_hashes;
+  // What each scenario's solvers were told (docs/model.md section 10): scenario::belief_label
+  // and belief_hash ("truth" for both when they were told the truth), and the believed
+  // world's hash (the truth's world hash then).
+  std::vector<std::string> belief_labels, belief_hashes, belief_world_hashes;
   std::vector<std::vector<SolverRecord>> solvers;  // [scenario][solver]
   std::vector<RunRecord> runs;                     // scenario-major, then solver, realization
   std::vector<SummaryRow> summary;

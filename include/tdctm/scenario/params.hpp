@@ -96,6 +96,33 @@ struct EnergyParams {
   double weight_n = 20.0;              // W, for the climb term
 };
 
+// What the solvers are told (docs/model.md section 10): a belief about the city and the GT
+// positions, from which every solver plans, trains and reads its map; every run is flown and
+// scored in the truth. The default is the truth.
+enum class BeliefMap {
+  kTruth,      // the true buildings
+  kPerturbed,  // the true city with errors drawn from `seed` (drop, add, height, shift)
+  kNone,       // no building map: the city generator's parameters only
+};
+struct BeliefParams {
+  BeliefMap map = BeliefMap::kTruth;
+  double drop = 0;           // perturbed: share of the true buildings missing, [0, 1]
+  double add = 0;            // perturbed: phantom buildings, as a share of the true count
+  double height_sigma = 0;   // perturbed: sigma of the log of each height's factor
+  double shift_sigma_m = 0;  // perturbed: sigma of each footprint's shift per axis
+  double gt_sigma_m = 0;     // any map: sigma of each believed GT position's error per axis
+  std::uint64_t seed = 1;    // the draws of the errors
+  // The map the solvers get: kPerturbed also when map = truth and a perturbation is given
+  // (belief.drop = 0.1 alone perturbs the true map).
+  BeliefMap effective_map() const {
+    if (map == BeliefMap::kTruth && (drop > 0 || add > 0 || height_sigma > 0 || shift_sigma_m > 0))
+      return BeliefMap::kPerturbed;
+    return map;
+  }
+  // Whether the solvers are told the truth (no map error, no GT error).
+  bool is_truth() const { return effective_map() == BeliefMap::kTruth && gt_sigma_m == 0; }
+};
+
 struct Params {
   std::string preset = "paper";
   CityParams city;
@@ -104,6 +131,7 @@ struct Params {
   UavParams uav;
   MissionParams mission;
   EnergyParams energy;
+  BeliefParams belief;
 };
 
 // Road width between the 3 x 3 clusters of layout "clusters": 5 % of D (50 m for D = 1 km),
@@ -115,6 +143,7 @@ int buildings_per_side(const CityParams& c);
 
 const char* to_string(Layout l);
 const char* to_string(Fading f);
+const char* to_string(BeliefMap m);
 
 // The names of the presets, the paper's first.
 std::vector<std::string> preset_names();
@@ -133,5 +162,10 @@ std::string world_hash(const Params& p);
 // values and seed (and its file), the GT count, seed and positions; the channel, UAV, MDP, area
 // and file size stay. Worlds of one class differ only in what a general actor's ranges name.
 std::string world_class_hash(const Params& p);
+// The belief's identity: "truth", or 16 hex digits over its kind, parameters and seed (with
+// the scenario's world hash: the same errors on another world are another belief).
+std::string belief_hash(const Params& p);
+// The belief in a few words: "truth", "perturbed (drop 0.1, seed 1)", "none, GTs +-10 m".
+std::string belief_label(const BeliefParams& b);
 
 }  // namespace tdctm::scenario
