@@ -1,11 +1,13 @@
-// Hot paths of the simulator: one LoS query and one environment step.
+// Hot paths of the simulator: one LoS query, one environment step, building a belief.
 // Run: build/bench/bench_env --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <memory>
 #include <numbers>
 
+#include "tdctm/env/belief.hpp"
 #include "tdctm/env/env.hpp"
+#include "tdctm/env/world.hpp"
 #include "tdctm/scenario/load.hpp"
 #include "tdctm/util/rng.hpp"
 
@@ -98,5 +100,24 @@ static void BM_EnvStepHighRise(benchmark::State& st) {
   st.counters["cancelled"] = benchmark::Counter(wander(st, w), benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_EnvStepHighRise)->ArgName("K")->Arg(40);
+
+// Building a belief (docs/model.md section 10): the believed parameters from the truth (every
+// error of a perturbed map and of the GT positions) and the believed world (city grid,
+// channel model), per K.
+static void BM_BelievedWorld(benchmark::State& st) {
+  auto p = scenario::load_scenario("");
+  p.gts.count = static_cast<int>(st.range(0));
+  p.belief.drop = 0.25;
+  p.belief.add = 0.25;
+  p.belief.height_sigma = 0.3;
+  p.belief.shift_sigma_m = 10;
+  p.belief.gt_sigma_m = 25;
+  const env::World truth(p);
+  for (auto _ : st) {
+    const env::World told(env::believed_params(truth.params, truth.city));
+    benchmark::DoNotOptimize(told.city.buildings().size());
+  }
+}
+BENCHMARK(BM_BelievedWorld)->ArgName("K")->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
