@@ -390,3 +390,44 @@ TEST(GeneralActor, AGivenActorBringsItsOwnDefinition) {
   const auto why = against->preflight(unseen);
   EXPECT_NE(why.find("rotate is true in the file, false here"), std::string::npos) << why;
 }
+
+// profile=general is the recipe of the shipped general actor: its options, and the key under
+// which the shipped planner-free actor is stored (so plain ddpg:profile=general flies it on an
+// unseen world of its class with no training).
+TEST(GeneralActor, ProfileGeneralIsTheShippedRecipe) {
+  const auto s = harness::registry().create({"ddpg", {{"profile", "general"}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto j = s->options().to_json();
+  EXPECT_EQ(j["general"], true);
+  EXPECT_EQ(j["rotate"], true);
+  EXPECT_EQ(j["stay_inside"], true);
+  EXPECT_EQ(j["keep_best"], true);
+  EXPECT_EQ(j["episodes"], 10000);
+  EXPECT_EQ(j["state"], "nearest");
+  EXPECT_EQ(j["k_min"], 10);
+  EXPECT_EQ(j["k_max"], 40);
+  // An explicit option still wins over the profile.
+  const auto e = harness::registry().create({"ddpg", {{"profile", "general"}, {"rotate", "false"}}});
+  EXPECT_EQ(e->options().to_json()["rotate"], false);
+  // The hybrid's recipe: trained with 2-opt paths and no spot tour.
+  const auto h = harness::registry().create({"ddpg+path", {{"profile", "general"}}})->options().to_json();
+  EXPECT_EQ(h["general"], true);
+  EXPECT_EQ(h["path_exact"], 0);
+  EXPECT_EQ(h["path_cover"], 0);
+  EXPECT_EQ(h["episodes"], 30000);
+  // On an unseen world of the class (urban, another seed, K = 17): the shipped actor, found by
+  // its key, no training.
+  auto p = scenario::load_scenario("");
+  scenario::apply_preset(p, "urban");
+  p.city.seed = 4711;
+  p.gts.seed = 4711;
+  p.gts.count = 17;
+  const env::World unseen(p);
+  auto f = harness::registry().create({"ddpg",
+                                       {{"profile", "general"},
+                                        {"models_dir", std::string(TDCTM_SOURCE_DIR) + "/results/models"},
+                                        {"cache_dir", ""},
+                                        {"progress", "false"}}});
+  const auto sum = f->prepare(unseen, harness::Budget());
+  EXPECT_EQ(sum.iterations, 0) << sum.message;
+  EXPECT_NE(sum.message.find("general-f6f4e49a7292ff9e-4a84727e.actor"), std::string::npos) << sum.message;
+}

@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <span>
 #include <sstream>
 #include <iostream>
 
@@ -116,9 +117,11 @@ class Ddpg final : public Solver {
     set_.add("final_init", &final_init_, 0, 1,
              "last layers start uniform in +-this (DDPG's 3e-3; 0 = fan-in like the others)");
     set_.add("threads", &threads_, 1, 256, "threads of the network products while training");
-    set_.add("profile", &profile_, {"tdctm", "paper"},
-             "paper = Algorithm 1 exactly (docs/model.md sections 6-7); tdctm = the options that complete the "
-             "mission (README); an option given explicitly overrides its profile value");
+    set_.add("profile", &profile_, {"tdctm", "paper", "general"},
+             "paper = Algorithm 1 exactly (docs/model.md sections 6-7); tdctm = the options that "
+             "complete the mission (README); general = tdctm plus the recipe of the shipped "
+             "general actor (a fresh world per episode, docs/general.md); an option given "
+             "explicitly overrides its profile value");
     set_.add("state", &state_, {"paper", "nearest"},
              "state: the paper's flags and position, or the M nearest unserved GTs as relative "
              "vectors with the UAV's own facts (fixed size)");
@@ -225,6 +228,18 @@ class Ddpg final : public Solver {
         {"lookahead", "true"}, {"path_exact", "14"},   {"path_cover", "10"}};
     if (kind_ == Kind::kPathAssisted)
       for (const auto& [k, v] : kPathProfile)
+        if (!set_.was_set(k)) set_.set(k, v, /*explicit_choice=*/false);
+    // profile=general: the training recipe of the shipped general actor of this solver's kind
+    // (ddpg: the planner-free one; ddpg+path: trained with 2-opt paths and no spot tour, and
+    // flown with path_exact=14, path_cover=10 by plain ddpg+path).
+    static const std::pair<const char*, const char*> kGeneral[] = {
+        {"general", "true"}, {"rotate", "true"}, {"stay_inside", "true"}, {"keep_best", "true"},
+        {"episodes", "10000"}};
+    static const std::pair<const char*, const char*> kPathGeneral[] = {
+        {"general", "true"}, {"keep_best", "true"}, {"path_exact", "0"}, {"path_cover", "0"},
+        {"episodes", "30000"}};
+    if (profile_ == "general")
+      for (const auto& [k, v] : kind_ == Kind::kPathAssisted ? std::span(kPathGeneral) : std::span(kGeneral))
         if (!set_.was_set(k)) set_.set(k, v, /*explicit_choice=*/false);
     if (!o_.checkpoint.empty()) adopt_definition(o_.checkpoint);
   }
