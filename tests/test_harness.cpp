@@ -26,6 +26,47 @@ TEST(Stats, WilsonKnownValues) {
   EXPECT_EQ(wilson(0, 0).hi, 1.0);
 }
 
+// The statistics over seeds and realizations, against cases computed by hand.
+TEST(Stats, InterquartileMeanBootstrapAndProbabilityOfImprovement) {
+  EXPECT_DOUBLE_EQ(iqm({1, 2, 3, 4, 5, 6, 7, 8}), 4.5);  // 3, 4, 5, 6
+  EXPECT_DOUBLE_EQ(iqm({10, 1, 2, 3}), 2.5);             // 2, 3
+  EXPECT_DOUBLE_EQ(iqm({1, 2, 3, 4, 100}), 3.0);         // floor(5 / 4) = 1 cut per end
+  EXPECT_DOUBLE_EQ(iqm({5}), 5.0);
+  EXPECT_TRUE(std::isnan(iqm({})));
+  // (1 < 2) + (1 < 3) + (2 = 2) / 2 + (2 < 3) over 4 pairs.
+  EXPECT_DOUBLE_EQ(probability_of_improvement({1, 2}, {2, 3}), 0.875);
+  EXPECT_DOUBLE_EQ(probability_of_improvement({2, 3}, {1, 2}), 0.125);
+  EXPECT_TRUE(std::isnan(probability_of_improvement({}, {1})));
+  auto mean = [](std::vector<double> x) {
+    double s = 0;
+    for (double v : x) s += v;
+    return s / static_cast<double>(x.size());
+  };
+  // Resampled within strata: constant strata give the pooled mean in every resample...
+  const auto fixed = stratified_bootstrap({{1, 1, 1}, {5, 5, 5}}, +mean, 500);
+  EXPECT_DOUBLE_EQ(fixed.lo, 3.0);
+  EXPECT_DOUBLE_EQ(fixed.hi, 3.0);
+  // ... where one stratum of the same six values would not.
+  const auto pooled = stratified_bootstrap({{1, 1, 1, 5, 5, 5}}, +mean, 500);
+  EXPECT_LT(pooled.lo, 3.0);
+  EXPECT_GT(pooled.hi, 3.0);
+  // Two draws from {0, 1}: the mean is 0 (p = 1/4), 0.5 (1/2) or 1 (1/4); the 2.5 % and 97.5 %
+  // quantiles of 2 000 resamples are 0 and 1.
+  const auto coin = stratified_bootstrap({{0, 1}}, +mean, 2000, 0.95, 7);
+  EXPECT_DOUBLE_EQ(coin.lo, 0.0);
+  EXPECT_DOUBLE_EQ(coin.hi, 1.0);
+  // Reproducible from its seed; IQM as the statistic; bad arguments refused.
+  const std::vector<std::vector<double>> runs = {{150, 160, 170, 400}, {140, 150, 155, 158}};
+  const auto a = stratified_bootstrap(runs, iqm, 300, 0.95, 3), b = stratified_bootstrap(runs, iqm, 300, 0.95, 3);
+  EXPECT_EQ(a.lo, b.lo);
+  EXPECT_EQ(a.hi, b.hi);
+  EXPECT_LE(a.lo, iqm({150, 160, 170, 400, 140, 150, 155, 158}));
+  EXPECT_GE(a.hi, iqm({150, 160, 170, 400, 140, 150, 155, 158}));
+  EXPECT_THROW(stratified_bootstrap(runs, iqm, 0), std::invalid_argument);
+  EXPECT_THROW(stratified_bootstrap(runs, iqm, 10, 1.0), std::invalid_argument);
+  EXPECT_TRUE(std::isnan(stratified_bootstrap({{}}, iqm).lo));
+}
+
 TEST(Stats, StudentTIntervalKnownValues) {
   EXPECT_NEAR(student_t_quantile(0.975, 4), 2.7764451051977987, 1e-12);
   EXPECT_NEAR(student_t_quantile(0.975, 24), 2.0638985616280205, 1e-12);

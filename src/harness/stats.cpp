@@ -4,6 +4,10 @@
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "tdctm/util/rng.hpp"
 
 namespace tdctm::harness {
 
@@ -50,6 +54,44 @@ double quantile(std::vector<double> x, double q) {
   const size_t lo = static_cast<size_t>(std::floor(h));
   const size_t hi = std::min(lo + 1, x.size() - 1);
   return x[lo] + (h - lo) * (x[hi] - x[lo]);
+}
+
+double iqm(std::vector<double> x) {
+  if (x.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(x.begin(), x.end());
+  const size_t cut = x.size() / 4;
+  double s = 0;
+  for (size_t i = cut; i < x.size() - cut; ++i) s += x[i];
+  return s / static_cast<double>(x.size() - 2 * cut);
+}
+
+Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata,
+                              double (*statistic)(std::vector<double>), int reps, double level,
+                              unsigned long long seed) {
+  if (reps < 1) throw std::invalid_argument("stratified_bootstrap: reps = " + std::to_string(reps) + ", must be >= 1");
+  if (!(level > 0 && level < 1))
+    throw std::invalid_argument("stratified_bootstrap: level = " + std::to_string(level) + ", allowed (0, 1)");
+  size_t total = 0;
+  for (const auto& s : strata) total += s.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (total == 0) return {nan, nan};
+  util::Rng rng(seed, 0xb0075742a9ULL);
+  std::vector<double> pooled(total), stats(static_cast<size_t>(reps));
+  for (int r = 0; r < reps; ++r) {
+    size_t at = 0;
+    for (const auto& s : strata)
+      for (size_t i = 0; i < s.size(); ++i) pooled[at++] = s[rng.below(s.size())];
+    stats[static_cast<size_t>(r)] = statistic(pooled);
+  }
+  return {quantile(stats, (1 - level) / 2), quantile(stats, (1 + level) / 2)};
+}
+
+double probability_of_improvement(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.empty() || b.empty()) return std::numeric_limits<double>::quiet_NaN();
+  double wins = 0;
+  for (double x : a)
+    for (double y : b) wins += x < y ? 1.0 : x == y ? 0.5 : 0.0;
+  return wins / (static_cast<double>(a.size()) * static_cast<double>(b.size()));
 }
 
 }  // namespace tdctm::harness

@@ -27,4 +27,27 @@ double quantile(std::vector<double> x, double q);
 // Student-t quantile: P(T <= t) = p with dof degrees of freedom.
 double student_t_quantile(double p, double dof);
 
+// Interval estimates over seeds and realizations, after Agarwal et al., "Deep reinforcement
+// learning at the edge of the statistical precipice" (NeurIPS 2021), as their rliable library
+// computes them.
+
+// Interquartile mean: the mean of the values left when floor(n / 4) are cut from each end
+// of the sorted values (scipy.stats.trim_mean(x, 0.25)). NaN for no value.
+double iqm(std::vector<double> x);
+
+// A percentile bootstrap interval of a statistic over strata (for example, one stratum per
+// realization holding its runs over the training seeds): each of `reps` resamples draws
+// every stratum's values with replacement, to the stratum's own size, pools them and takes
+// the statistic; the interval is the resamples' (1 - level) / 2 and (1 + level) / 2
+// quantiles. Reproducible from `seed`. Empty strata are skipped; NaN bounds when none is
+// left. Throws std::invalid_argument for reps < 1 or a level outside (0, 1).
+Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata,
+                              double (*statistic)(std::vector<double>), int reps = 2000,
+                              double level = 0.95, unsigned long long seed = 1);
+
+// Probability of improvement of a over b where lower is better (mission times): the share
+// of pairs (a_i, b_j) with a_i < b_j, ties counting one half (the Mann-Whitney U statistic
+// over n_a n_b). NaN when either is empty.
+double probability_of_improvement(const std::vector<double>& a, const std::vector<double>& b);
+
 }  // namespace tdctm::harness
