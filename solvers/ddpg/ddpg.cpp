@@ -69,16 +69,22 @@ struct DdpgSolverOptions {
 
 // The options that make an observation read a planner's output or the city map: solver
 // ddpg+path takes them, solver ddpg refuses them.
-constexpr const char* kPlannerFields[] = {"los", "path", "path_exact", "path_spots",
-                                          "path_cover", "approach", "lookahead"};
-// (path_spots is no option any more; a file that used it is named here and refused by its
-// definition.)
+constexpr const char* kPlannerFields[] = {"los", "path", "path_exact", "path_cover",
+                                          "approach", "lookahead"};
+bool is_planner_field(const char* k) {
+  return std::any_of(std::begin(kPlannerFields), std::end(kPlannerFields),
+                     [&](const char* p) { return std::string(p) == k; });
+}
 // Those an actor file's header (or an identity) turns on, as "key=value, ..."; "" = none.
+// path_spots, no option any more, still names a file trained with it.
 std::string planner_fields(const nlohmann::json& h) {
   std::string out;
-  for (const char* k : kPlannerFields)
+  auto add = [&](const char* k) {
     if (h.contains(k) && h[k] != false && h[k] != 0)
       out += (out.empty() ? "" : ", ") + std::string(k) + "=" + h[k].dump();
+  };
+  for (const char* k : kPlannerFields) add(k);
+  add("path_spots");
   return out;
 }
 bool planner_free(const nlohmann::json& h) { return planner_fields(h).empty(); }
@@ -161,8 +167,7 @@ class Ddpg final : public Solver {
              "one (least way through it) instead of the nearest");
     } else {
       for (const char* k : kPlannerFields)
-        if (std::string(k) != "path_spots")
-          set_.refuse(k, "it makes each decision read a planner's output or the city map, and "
+        set_.refuse(k, "it makes each decision read a planner's output or the city map, and "
                        "solver ddpg decides by its network alone; that is solver ddpg+path "
                        "(rule baseline: path-rule)");
     }
@@ -256,11 +261,12 @@ class Ddpg final : public Solver {
     }
     if (!kind_mismatch(h).empty()) return;
     const auto& d = ddpg::identity_defaults();
-    std::vector<const char*> keys = {"state", "nearest", "stall", "action", "vertical_scale",
-                                     "stay_inside", "rotate"};
-    if (kind_ == Kind::kPathAssisted)
-      keys.insert(keys.end(), {"los", "path", "approach", "lookahead"});
+    // The details a general actor brings (kOwnFields) with the state and action kinds; not
+    // the flight options (path_exact, path_cover), nor for ddpg the planner options it refuses.
+    std::vector<const char*> keys = {"state", "action"};
+    keys.insert(keys.end(), std::begin(kOwnFields), std::end(kOwnFields));
     for (const char* k : keys) {
+      if (kind_ == Kind::kNetwork ? is_planner_field(k) : set_.kind(k) == OptionKind::kFlight) continue;
       if (set_.was_set(k)) continue;
       const auto& v = h.contains(k) ? h[k] : d[k];
       set_.set(k, v.is_string() ? v.get<std::string>() : v.dump(), /*explicit_choice=*/false);

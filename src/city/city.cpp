@@ -131,6 +131,16 @@ void City::generate(const scenario::CityParams& c) {
   }
 }
 
+nlohmann::json City::to_json() const {
+  nlohmann::json j;
+  j["area_m"] = area_m_;
+  auto& b = j["buildings"] = nlohmann::json::array();
+  for (const auto& x : buildings_) b.push_back({x.x0, x.y0, x.x1, x.y1, x.h});
+  auto& g = j["gts"] = nlohmann::json::array();
+  for (const auto& x : gts_) g.push_back({x.x, x.y});
+  return j;
+}
+
 City::City(double area_m, std::vector<Building> buildings, std::vector<Vec2> gts)
     : area_m_(area_m), buildings_(std::move(buildings)), gts_(std::move(gts)) {
   for (const auto& b : buildings_) raw_heights_.push_back(b.h);

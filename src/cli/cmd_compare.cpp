@@ -126,8 +126,7 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
   for (const auto& p : cfg.scenarios) {
     // In the world the solvers are told (docs/model.md section 10), as they will prepare.
     const env::World truth(p);
-    std::unique_ptr<env::World> told;
-    if (!p.belief.is_truth()) told = std::make_unique<env::World>(env::believed_params(p, truth.city));
+    const auto told = env::believed_world(truth);
     const env::World& w = told ? *told : truth;
     for (const auto& spec : cfg.solvers)
       if (auto err = harness::registry().create(spec)->preflight(w); !err.empty())

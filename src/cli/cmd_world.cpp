@@ -28,13 +28,8 @@ void run_city(const CityArgs& a) {
   const city::City c(p);
   const auto hash = scenario::scenario_hash(p);
   if (a.json) {
-    nlohmann::json j;
+    nlohmann::json j = c.to_json();
     j["scenario_hash"] = hash;
-    j["area_m"] = c.area_m();
-    auto& b = j["buildings"] = nlohmann::json::array();
-    for (const auto& x : c.buildings()) b.push_back({x.x0, x.y0, x.x1, x.y1, x.h});
-    auto& g = j["gts"] = nlohmann::json::array();
-    for (const auto& x : c.gts()) g.push_back({x.x, x.y});
     // Each GT's D_k (its own from gts.file, else gts.file_size_bits): with "buildings" and
     // "gts" this output reads back as city.file and gts.file.
     j["gt_file_size_bits"] = scenario::gt_file_bits(p, c.gt_count());

@@ -96,4 +96,9 @@ scenario::Params believed_params(const scenario::Params& truth, const city::City
   return p;
 }
 
+std::unique_ptr<World> believed_world(const World& truth) {
+  if (truth.params.belief.is_truth()) return nullptr;
+  return std::make_unique<World>(believed_params(truth.params, truth.city));
+}
+
 }  // namespace tdctm::env

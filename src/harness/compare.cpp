@@ -278,8 +278,7 @@ class Comparison {
       auto& S = scenes_[sc];
       S.world = std::make_unique<env::World>(params_[sc]);
       const auto& world = *S.world;
-      if (!params_[sc].belief.is_truth())
-        S.belief = std::make_unique<env::World>(env::believed_params(params_[sc], world.city));
+      S.belief = env::believed_world(world);
       out_.scenario_hashes.push_back(world.hash);
       out_.world_hashes.push_back(world.world_hash);
       out_.belief_labels.push_back(scenario::belief_label(params_[sc].belief));

@@ -323,15 +323,9 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
     // Each scenario's city beside its paths (as `tdctm city --json` writes it), so that a
     // figure or the report draws the world the runs flew in.
     for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc) {
-      const city::City c(cfg.scenarios[sc]);
-      nlohmann::json j;
+      nlohmann::json j = city::City(cfg.scenarios[sc]).to_json();
       j["scenario"] = cfg.scenario_labels[sc];
       j["scenario_hash"] = r.scenario_hashes[sc];
-      j["area_m"] = c.area_m();
-      auto& b = j["buildings"] = nlohmann::json::array();
-      for (const auto& x : c.buildings()) b.push_back({x.x0, x.y0, x.x1, x.y1, x.h});
-      auto& g = j["gts"] = nlohmann::json::array();
-      for (const auto& x : c.gts()) g.push_back({x.x, x.y});
       write_atomic(dir / "trajectories" / (safe_name(cfg.scenario_labels[sc]) + ".city.json"),
                    j.dump() + "\n");
     }

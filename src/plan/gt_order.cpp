@@ -132,8 +132,8 @@ struct SpotTable {
   }
 };
 
-// A SubsetPaths table over a set of GTs: set_key holds the leg metric (0: horizontal legs
-// between GTs), then each GT's (index, x, y), ascending by index.
+// A SubsetPaths table over a set of GTs: set_key holds each GT's (index, x, y), ascending by
+// index.
 struct PathTable {
   std::vector<double> set_key;
   SubsetPaths paths;
@@ -189,19 +189,19 @@ struct GtOrders::Impl {
   }
 
   // The shortest open path from the UAV (node 0) over nodes 1..n of `cost`, the GTs of `key`
-  // (key[3] the metric, then (index, x, y) per GT): into points (node - 1, in order). A table
+  // (after the UAV's position, (index, x, y) per GT): into points (node - 1, in order). A table
   // built for a set holds every subset of it, so one is built only when no kept table's set
   // holds every unserved GT: once per mission from the step at which `exact` GTs are left.
   // Ties: the lower GT index (a table's places are ascending GT indices, as the nodes are).
   void exact_path(int n) {
     std::array<int, GtOrderOptions::kMaxExact> pos{};  // the table place of node j + 1's GT
     auto holds = [&](const PathTable& c) {
-      if (c.set_key.empty() || c.set_key[0] != key[3]) return false;
-      int at = 0;  // the table's GT being compared (triples from set_key[1])
+      if (c.set_key.empty()) return false;
+      int at = 0;  // the table's GT being compared
       for (int j = 0; j < n; ++j) {
-        const double* mine = &key[4 + 3 * static_cast<size_t>(j)];
-        while (at < c.n && c.set_key[1 + 3 * static_cast<size_t>(at)] < mine[0]) ++at;
-        if (at == c.n || !std::equal(mine, mine + 3, &c.set_key[1 + 3 * static_cast<size_t>(at)]))
+        const double* mine = &key[3 + 3 * static_cast<size_t>(j)];
+        while (at < c.n && c.set_key[3 * static_cast<size_t>(at)] < mine[0]) ++at;
+        if (at == c.n || !std::equal(mine, mine + 3, &c.set_key[3 * static_cast<size_t>(at)]))
           return false;
         pos[j] = at++;
       }
@@ -330,8 +330,8 @@ struct GtOrders::Impl {
   int path(const env::Env& e, const GtOrderOptions& o, int* out, int m) {
     const Vec3 q = e.position();
     idx.clear();
-    // The UAV's position, then a 0 (the metric: horizontal legs between GTs) and the GTs.
-    key.assign({q.x, q.y, q.z, 0.0});
+    // The UAV's position, then the unserved GTs.
+    key.assign({q.x, q.y, q.z});
     for (int k = 0; k < e.gt_count(); ++k)
       if (!e.served(k)) {
         idx.push_back(k);

@@ -32,6 +32,9 @@ class City {
   int gt_count() const { return static_cast<int>(gts_.size()); }
   Vec3 gt(int k) const { return {gts_[k].x, gts_[k].y, 0.0}; }
   double max_height_m() const { return max_height_; }
+  // {"area_m", "buildings": [[x0, y0, x1, y1, height], ...], "gts": [[x, y], ...]}: what
+  // `tdctm city --json` prints and a compare folder keeps beside its paths.
+  nlohmann::json to_json() const;
   // Heights as drawn, before the clip (for checks of the generator).
   const std::vector<double>& raw_heights() const { return raw_heights_; }
 

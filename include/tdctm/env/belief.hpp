@@ -3,7 +3,10 @@
 // it beside the truth; a solver prepares, plans and reads its map in it, and every run is
 // flown and scored in the truth.
 #pragma once
+#include <memory>
+
 #include "tdctm/city/city.hpp"
+#include "tdctm/env/world.hpp"
 #include "tdctm/scenario/params.hpp"
 
 namespace tdctm::env {
@@ -24,5 +27,8 @@ namespace tdctm::env {
 //   gt_sigma_m: each GT moved by gt_sigma_m N(0, 1) per axis, kept inside the area and out of
 //     the believed buildings (redrawn; the true position after 100 draws).
 scenario::Params believed_params(const scenario::Params& truth, const city::City& true_city);
+// The world of believed_params beside the truth's, or null when the belief is the truth (the
+// solvers are then given the truth's world itself).
+std::unique_ptr<World> believed_world(const World& truth);
 
 }  // namespace tdctm::env
