@@ -45,6 +45,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "refine/refine.hpp"
 #include "tdctm/harness/solver.hpp"
@@ -53,6 +54,7 @@
 #include "tdctm/plan/hover.hpp"
 #include "tdctm/plan/obstacles.hpp"
 #include "tdctm/plan/rollout.hpp"
+#include "tdctm/plan/sight.hpp"
 #include "tdctm/util/rng.hpp"
 
 namespace tdctm::harness {
@@ -67,6 +69,15 @@ double since(Clock::time_point t) {
 }
 
 nlohmann::json vec(const Vec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+std::string num(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+// HoverPoint::candidate of a search point (plan::search_point): flown straight to, as it is,
+// with no fallbacks.
+constexpr int kSearchCandidate = -2;
 
 struct OmplOptions {
   // Optimising planner of the legs that need one: RRT* (fast first solutions), Informed RRT*
@@ -162,6 +173,21 @@ struct OmplOptions {
   std::string rollout = "fading";
   double rollout_margin_db = 0.5;
   int rollout_max_gts = 20;
+  // Told no map (docs/model.md section 10): a GT's service region holds the positions whose
+  // line of sight to it has at least this probability under the city generator's statistics
+  // (city/los_probability.hpp). Measured in docs/planners.md.
+  double los_probability_min = 0.8;
+  // A GT still asleep once the UAV has flown every waypoint meant for it (the map, the GT's
+  // position or the fading was wrong) is searched for: the points of plan::search_point, one
+  // per replan, each flown like a hover point, while the other GTs are replanned as before
+  // (worlds without buildings in the flight band, with replan).
+  bool search = true;
+  // Steps a GT may sleep inside its service region before it is searched for.
+  int search_after = 4;
+  // Told GT positions with an error of standard deviation sigma per axis (belief.gt_sigma_m),
+  // a service position must wake a GT from gt_slack_sigmas x sigma farther away on the ground
+  // (plan/coverage.hpp, gt_slack_m). Measured in docs/planners.md.
+  double gt_slack_sigmas = 1.0;
 
   // Every field against its range, naming the field (the OptionSet checks the same ranges for
   // values set by name; this also covers a struct filled in code).
@@ -192,7 +218,10 @@ struct OmplOptions {
           range("replan_ils", replan_ils, 0, 1000000),
           range("replan_samples", replan_samples, 0, 100000),
           range("rollout_margin_db", rollout_margin_db, 0, 30),
-          range("rollout_max_gts", rollout_max_gts, 0, 100000)})
+          range("rollout_max_gts", rollout_max_gts, 0, 100000),
+          range("los_probability_min", los_probability_min, 0, 1),
+          range("search_after", search_after, 1, 1000),
+          range("gt_slack_sigmas", gt_slack_sigmas, 0, 10)})
       if (!e.empty()) return e;
     if (rollout != "false" && rollout != "los" && rollout != "fading")
       return "ompl option rollout = " + rollout + ": allowed: false, los, fading";
@@ -347,18 +376,45 @@ class Ompl final : public Solver {
              "rollout: only while at most this many GTs are unserved");
     set_.add("refine", &o.refine, {"none", "ipopt", "nlopt", "nlopt_cobyla", "ceres"},
              "refine the hover points with this backend before planning the legs");
+    set_.add("los_probability_min", &o.los_probability_min, 0, 1,
+             "told no map: service regions hold the positions whose line of sight has at least "
+             "this probability under the city generator's statistics");
+    set_.add("search", &o.search,
+             "search for a GT that slept through search_after steps inside its service region "
+             "(with replan)");
+    set_.add("search_after", &o.search_after, 1, 1000,
+             "steps a GT may sleep inside its service region before it is searched for");
+    set_.add("gt_slack_sigmas", &o.gt_slack_sigmas, 0, 10,
+             "told GT positions with an error of sigma: service positions wake a GT from this "
+             "x sigma farther away");
   }
   Capabilities capabilities() const override { return {false, true, true, true}; }
   OptionSet& options() override { return set_; }
   std::string validate_options() const override { return o_.validate(); }
 
-  Summary prepare(const env::World& w, const Budget&) override {
+  Summary prepare(const env::World& told, const Budget&) override {
     const auto t0 = Clock::now();
+    // The model world: the one told, or, told no map, the same with the believed line of sight
+    // of the generator's statistics (plan/sight.hpp); everything below plans in it.
+    model_.reset();
+    const double slack = o_.gt_slack_sigmas * told.gt_sigma_m;
+    if (!told.map_known || slack > 0) {
+      std::optional<city::LosProbability> prob;
+      if (!told.map_known) prob.emplace(told.params.city);
+      auto sight = std::make_shared<plan::BelievedSight>(
+          told.city.gts(), prob, o_.los_probability_min,
+          told.map_known ? std::optional<city::City>(told.city) : std::nullopt, slack);
+      model_ = std::make_unique<env::World>(told.params, told.city.with_sight(sight));
+      model_->map_known = told.map_known;
+      model_->gt_sigma_m = told.gt_sigma_m;
+    }
+    const env::World& w = model_ ? *model_ : told;
     plan::CoverageOptions co;
     co.margin_db = o_.snr_margin_db;
     co.cell_m = o_.cell_m;
     co.layer_m = o_.layer_m;
     co.clearance_m = o_.margin_m;
+    co.gt_slack_m = slack;
     cov_ = std::make_unique<plan::Coverage>(w, co);
     obs_ = std::make_unique<plan::Obstacles>(w.city, w.params.uav.z_min_m, o_.margin_m);
     raw_ = std::make_unique<plan::Obstacles>(w.city, w.params.uav.z_min_m, 0.0);
@@ -403,8 +459,15 @@ class Ompl final : public Solver {
     // Which legs OMPL plans: none where no roof reaches the flight band (every leg is a
     // straight segment then, and OMPL is never called), else those a straight segment cannot
     // fly (each run's info counts them: ompl_legs).
-    s.decided_by = std::string("hover plan (coverage regions, local search") +
+    s.decided_by = std::string("hover plan (coverage regions") +
+                   (!told.map_known ? ", line-of-sight probability >= " +
+                                          num(o_.los_probability_min) + " with no map"
+                                    : std::string()) +
+                   (slack > 0 ? ", GTs up to " + num(slack) + " m from their given positions"
+                              : std::string()) +
+                   ", local search" +
                    (o_.rollout != "false" && open_band ? ", rollout" : "") +
+                   (o_.search && o_.replan && open_band ? ", search for GTs left asleep" : "") +
                    (o_.refine != "none" ? ", hover points refined by " + o_.refine : "") +
                    "); legs: " +
                    (!o_.straight ? "OMPL " + o_.planner + " for every leg"
@@ -416,8 +479,9 @@ class Ompl final : public Solver {
     return s;
   }
 
-  Episode episode(const env::World& w, const env::Realization& r) const override {
+  Episode episode(const env::World& told, const env::Realization& r) const override {
     const auto t0 = Clock::now();
+    const env::World& w = model_ ? *model_ : told;
     // The objective: the route is flown at the hover planner's cruise speed (v_max for time),
     // and plans are compared by the los_only flight's time or energy (flown()).
     const double cruise = hover_->cruise_mps();
@@ -671,6 +735,25 @@ class Ompl final : public Solver {
       std::vector<int> gts = unserved(h);
       if (gts.empty()) continue;
       Vec3 target = h.position;
+      if (h.candidate == kSearchCandidate) {
+        // A search point: flown to as it is; the GT's next point comes with the next replan.
+        Leg leg;
+        leg.ok = true;
+        leg.method = "search";
+        leg.path = {target};
+        leg.length_m = dist(pos, target);
+        prev_first = static_cast<int>(route.size());
+        prev_from = pos;
+        route.push_back({target, gts});
+        prev_end = static_cast<int>(route.size());
+        prev_tagged = true;
+        legs.push_back(std::move(leg));
+        const auto f = plan::fly_los_only(w, from, route, prev_end - 1, cruise);
+        pos = f.position;
+        served = f.served;
+        if (f.done) break;
+        continue;
+      }
       if (landing && !energy && obs_->segment_free(pos, target)) {
         // Priced in whole steps from where the UAV is (plan/hover.hpp, landing()).
         const Vec3* next = hi + 1 < hp.points.size() ? &hp.points[hi + 1].position : nullptr;
@@ -739,7 +822,11 @@ class Ompl final : public Solver {
   // The follower of `route`, replanning (OmplOptions::replan) at every step where the count of
   // GTs served differs from `predicted` (the los_only flight's count after each step): until
   // then a rician flight is at the positions of the los_only one, since the follower's actions
-  // depend only on the position and the GTs served.
+  // depend only on the position and the GTs served. With OmplOptions::search, a GT that slept
+  // through search_after steps where the model world says it wakes (with a margin), or through
+  // its search point, is searched for at its next search point: the mission's
+  // own model world (a copy of w whose sight rule believes that GT's link clear only there) is
+  // planned in from then on, and the replan also runs then.
   env::Policy replanning(const env::World& w, plan::Route route, std::vector<int> predicted) const {
     struct Live {
       plan::Route route;
@@ -747,27 +834,77 @@ class Ompl final : public Solver {
       env::Policy follow;
       std::vector<int> predicted;
       int base = 0;  // the step at which the route began
+      std::vector<int> missed;  // per GT: steps it slept where the model says it wakes
+      std::vector<int> search;  // per GT: its search point index, -1 = not searched
+      std::shared_ptr<plan::BelievedSight> sight;  // the mission's sight rule, once searching
+      std::unique_ptr<env::World> world;           // the mission's model world, once searching
+      // The follower's tail search, kept across the followers of successive routes.
+      std::shared_ptr<std::vector<int>> tail = std::make_shared<std::vector<int>>();
     };
     const double cruise = hover_->cruise_mps();
     const bool energy = o_.objective == "energy";
     auto st = std::make_shared<Live>();
-    st->follow = plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise);
+    st->follow =
+        plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise, st->tail);
     st->route = std::move(route);
     st->predicted = std::move(predicted);
-    return [this, &w, st, cruise, energy](const env::Env& e) -> env::Action {
+    st->missed.assign(w.city.gt_count(), 0);
+    st->search.assign(w.city.gt_count(), -1);
+    const int chances = o_.search_after;
+    // A GT the model cannot serve from anywhere (no candidate) is searched for from the first
+    // step on.
+    for (int k : hover_->uncovered()) st->missed[k] = chances;
+    // Where the model says a GT wakes with the smaller of the hover points' and the rollout's
+    // margins (about 0.65 a step or more in the rician mode), a GT asleep missed a chance.
+    const auto& model = w.los_model;
+    const double sure = model.threshold() *
+                        std::pow(10.0, std::min(o_.snr_margin_db, o_.rollout_margin_db) / 10);
+    return [this, &w, st, cruise, energy, chances, &model, sure](const env::Env& e) -> env::Action {
       const Vec3 q = e.position();
       auto& r = st->route;
       st->next = plan::next_waypoint(e, r, st->next);
       const int i = e.step_index() - st->base;
-      const bool deviated =
+      bool deviated =
           i > 0 && (i > static_cast<int>(st->predicted.size()) ||
                     st->predicted[i - 1] != e.served_count());
+      if (o_.search) {
+        for (int k = 0; k < e.gt_count(); ++k) {
+          if (e.served(k) || e.step_index() == 0) continue;
+          const bool searched = st->search[k] >= 0;
+          st->missed[k] += searched ? dist2(q, *st->sight->search_point(k)) < 1.0
+                                    : model.rho1_los_only(q, k, w.city.sees(k, q)) >= sure;
+          if (st->missed[k] < (searched ? 1 : chances)) continue;
+          // k slept at every chance it was given: search for it (next point).
+          if (!st->world) {
+            const auto* base = dynamic_cast<const plan::BelievedSight*>(w.city.sight());
+            st->sight = std::make_shared<plan::BelievedSight>(
+                w.city.gts(), base ? base->probability() : std::nullopt,
+                base ? base->p_min() : 0.0, base ? base->map() : std::nullopt,
+                base ? base->slack_m() : 0.0);
+            st->world = std::make_unique<env::World>(w.params, w.city.with_sight(st->sight));
+            st->world->map_known = w.map_known;
+          }
+          const double z = w.params.uav.z_max_m;
+          st->sight->set_search(k, plan::search_point(w.city.gt(k), ++st->search[k], z,
+                                                      plan::search_ring_m(e, z),
+                                                      w.params.city.area_m));
+          st->missed[k] = 0;
+          deviated = true;
+        }
+      }
       if (deviated) {
+        const env::World& m = st->world ? *st->world : w;
         plan::LosStart from{q, std::vector<char>(e.gt_count()), e.step_index()};
         for (int k = 0; k < e.gt_count(); ++k) from.served[k] = e.served(k);
         plan::Route rest(r.begin() + static_cast<std::ptrdiff_t>(st->next), r.end());
-        auto old = plan::fly_los_only(w, from, rest, -1, cruise);
-        const auto fresh_plan = hover_->plan(from, o_.replan_ils);
+        auto old = plan::fly_los_only(m, from, rest, -1, cruise);
+        // The hover plan is for the GTs neither served nor searched for; each searched GT's
+        // point is inserted where it lengthens the plan least.
+        plan::LosStart from_plan = from;
+        for (int k = 0; k < e.gt_count(); ++k)
+          if (st->search[k] >= 0) from_plan.served[k] = 1;
+        auto fresh_plan = hover_->plan(from_plan, o_.replan_ils);
+        if (st->sight) add_searches(fresh_plan, q, e, *st->sight);
         // Common seeds for the fading flights of every route compared, drawn from the state
         // (not the realization).
         const std::uint64_t seed = util::hash_draw(
@@ -775,20 +912,20 @@ class Ompl final : public Solver {
             std::bit_cast<std::uint64_t>(q.y));
         if (fading_choice_) {
           // The route being flown and the new plan's alternatives, by fading flights.
-          auto c = choose(w, from, fresh_plan, Current{&rest, &old}, seed);
+          auto c = choose(m, from, fresh_plan, Current{&rest, &old}, seed);
           if (c.planned) {
             rest = std::move(c.planned->route);
             old = std::move(c.planned->sim);
           }
         } else {
-          Planned fresh = plan_route(w, from, fresh_plan);
+          Planned fresh = plan_route(m, from, fresh_plan);
           bool better = fresh.sim.served_count > old.served_count ||
                         (fresh.sim.served_count == old.served_count &&
                          (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
                                  : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
           if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
-            const auto a = plan::mean_flight(w, from, fresh.route, o_.replan_samples, seed, cruise);
-            const auto b = plan::mean_flight(w, from, rest, o_.replan_samples, seed, cruise);
+            const auto a = plan::mean_flight(m, from, fresh.route, o_.replan_samples, seed, cruise);
+            const auto b = plan::mean_flight(m, from, rest, o_.replan_samples, seed, cruise);
             better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
           }
           if (better) {
@@ -796,17 +933,49 @@ class Ompl final : public Solver {
             old = std::move(fresh.sim);
           }
         }
-        if (auto alt = rolled_out(w, from, rest, old, seed ^ 0x7011, nullptr))
+        if (auto alt = rolled_out(m, from, rest, old, seed ^ 0x7011, nullptr))
           rest = std::move(alt->route), old = std::move(alt->sim);
         st->route = std::move(rest);
         st->next = 0;
         st->predicted = std::move(old.served_by_step);
         st->base = e.step_index();
-        st->follow =
-            plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(), cruise);
+        st->follow = plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(),
+                                        cruise, st->tail);
       }
       return st->follow(e);
     };
+  }
+
+  // The search point of each GT searched for (sight) and not yet served, inserted into hp's
+  // points and each of its alternatives where it adds the least flight from `from`.
+  static void add_searches(plan::HoverPlan& hp, const Vec3& from, const env::Env& e,
+                           const plan::BelievedSight& sight) {
+    std::vector<plan::HoverPoint> extra;
+    for (int k = 0; k < e.gt_count(); ++k)
+      if (!e.served(k) && sight.searched(k)) {
+        plan::HoverPoint h;
+        h.position = *sight.search_point(k);
+        h.gts = {k};
+        h.candidate = kSearchCandidate;
+        extra.push_back(std::move(h));
+      }
+    auto insert = [&](std::vector<plan::HoverPoint>& pts) {
+      for (const auto& h : extra) {
+        size_t at = pts.size();
+        double best = std::numeric_limits<double>::infinity();
+        for (size_t j = 0; j <= pts.size(); ++j) {
+          const Vec3& a = j == 0 ? from : pts[j - 1].position;
+          const double add = dist(a, h.position) +
+                             (j < pts.size() ? dist(h.position, pts[j].position) -
+                                                   dist(a, pts[j].position)
+                                             : 0.0);
+          if (add < best - 1e-9) best = add, at = j;
+        }
+        pts.insert(pts.begin() + static_cast<std::ptrdiff_t>(at), h);
+      }
+    };
+    insert(hp.points);
+    for (auto& alt : hp.alternatives) insert(alt);
   }
 
   // OmplOptions::rollout: the route improved by rollout (plan/rollout.hpp) from `from`, with
@@ -1137,6 +1306,7 @@ class Ompl final : public Solver {
   std::unique_ptr<plan::HoverPlanner> hover_;
   const channel::ChannelModel* los_model_ = nullptr;
   bool fading_choice_ = false;  // OmplOptions::alternatives applies (set by prepare)
+  std::unique_ptr<env::World> model_;  // told no map: the world planned in (prepare)
 };
 
 }  // namespace

@@ -56,7 +56,7 @@ int point_violations(const env::World& w, const Vec3& q, const std::vector<int>&
   const double r2 = r * r * (1 + kRangeSlack) * (1 + kRangeSlack);
   for (int k : gts) {
     const Vec3 g = w.city.gt(k);
-    if (!(dist2(q, g) <= r2) || !w.city.los(g, q)) ++bad;
+    if (!(dist2(q, g) <= r2) || !w.city.sees(k, q)) ++bad;
   }
   return bad;
 }
@@ -216,7 +216,7 @@ RouteCost evaluate(const env::World& w, const Vec3& start, const std::vector<Vec
     const int count = static_cast<int>(gts[k].size());
     for (int i = 0; i < count; ++i) {
       const int j = gts[k][i];
-      gain[i] = m.rho1_los_only(points[k], j, w.city.los(w.city.gt(j), points[k]));
+      gain[i] = m.rho1_los_only(points[k], j, w.city.sees(j, points[k]));
     }
     if (count > 0) {
       c.hover_s += channel::serve(m, ws, points[k], gts[k].data(), gain.data(), gain.data(), count,
@@ -314,7 +314,7 @@ RefineResult refine(const env::World& w, const RefineInput& in, const RefineOpti
       for (size_t k = 0; k < cand.size(); ++k)
         for (int g : in.gts[k]) {
           const Vec3 wg = w.city.gt(g);
-          if (!(cand[k] == refined[k]) && !w.city.los(wg, refined[k])) {
+          if (!(cand[k] == refined[k]) && !w.city.sees(g, refined[k])) {
             const double d2 = dist2(cand[k], wg);
             if (d2 < r2[j] * (1 - 1e-6)) r2[j] = d2, again = true;
           }

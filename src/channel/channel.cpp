@@ -109,7 +109,7 @@ ChannelModel::Broadcast ChannelModel::broadcast_keyed(const Vec3& q, int k, std:
   }
   const double best = cmax_snr * g0sq;
   if (best < th_) return {false, best};
-  const bool los = c_los_ == c_nlos_ || city_->los(w, q);
+  const bool los = c_los_ == c_nlos_ || city_->sees(k, q);
   const double sg = snr_scale_ * gain(d2, los);
   if (snr_gain) *snr_gain = sg;
   const double rho1 = sg * g0sq;

@@ -98,7 +98,10 @@ scenario::Params believed_params(const scenario::Params& truth, const city::City
 
 std::unique_ptr<World> believed_world(const World& truth) {
   if (truth.params.belief.is_truth()) return nullptr;
-  return std::make_unique<World>(believed_params(truth.params, truth.city));
+  auto w = std::make_unique<World>(believed_params(truth.params, truth.city));
+  w->map_known = truth.params.belief.effective_map() != scenario::BeliefMap::kNone;
+  w->gt_sigma_m = truth.params.belief.gt_sigma_m;
+  return w;
 }
 
 }  // namespace tdctm::env

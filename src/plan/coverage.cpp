@@ -26,6 +26,7 @@ std::string CoverageOptions::validate() const {
   if (!(clearance_m >= 0 && clearance_m <= 100))
     return bad("clearance_m", clearance_m, "in [0, 100]");
   if (threads < 0 || threads > 1024) return bad("threads", threads, "in [0, 1024]");
+  if (!(gt_slack_m >= 0 && gt_slack_m <= 1000)) return bad("gt_slack_m", gt_slack_m, "in [0, 1000]");
   return "";
 }
 
@@ -74,17 +75,23 @@ bool Coverage::wakes(int k, const Vec3& q) const {
   const double th = m.threshold();
   if (m.rho1_los_only(q, k, true) < th) return false;
   if (m.rho1_los_only(q, k, false) >= th) return true;
-  return w_->city.los(w_->city.gt(k), q);
+  return w_->city.sees(k, q);
 }
 
 bool Coverage::serves(int k, const Vec3& q) const {
   if (!(q.x >= 0 && q.x <= D_ && q.y >= 0 && q.y <= D_ && q.z >= z_min_ && q.z <= z_max_))
     return false;
   const auto& m = w_->los_model;
+  if (o_.gt_slack_m > 0) {
+    // The SNR from gt_slack_m farther away on the ground.
+    const Vec3 g = w_->city.gt(k);
+    const double r = std::hypot(q.x - g.x, q.y - g.y) + o_.gt_slack_m;
+    if (m.snr_scale() * m.gain(r * r + q.z * q.z, true) < th_) return false;
+  }
   if (m.rho1_los_only(q, k, true) < th_) return false;
   if (!clear_.point_free(q)) return false;
   if (m.rho1_los_only(q, k, false) >= th_) return true;
-  return w_->city.los(w_->city.gt(k), q);
+  return w_->city.sees(k, q);
 }
 
 void Coverage::served_by(const Vec3& q, std::vector<int>& out) const {

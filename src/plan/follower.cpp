@@ -90,6 +90,7 @@ struct FollowerState {
   int side = 0;          // safe_step's wall-following side
   long long target = -1;  // what side was kept for: waypoint i, or route.size() + GT k
   double cruise = std::numeric_limits<double>::quiet_NaN();
+  std::shared_ptr<std::vector<int>> search;  // the tail: each GT's point of its search pattern
 };
 
 // safe_step toward target; the wall-following side is forgotten when the target changes.
@@ -112,30 +113,54 @@ size_t next_waypoint(const env::Env& e, const Route& route, size_t next) {
   return next;
 }
 
-env::Policy follow_route(Route route, double tail_altitude_m, double cruise_mps) {
+env::Policy follow_route(Route route, double tail_altitude_m, double cruise_mps,
+                         std::shared_ptr<std::vector<int>> search) {
   auto st = std::make_shared<FollowerState>();
   st->route = std::move(route);
   st->cruise = cruise_mps;
+  st->search = search ? std::move(search) : std::make_shared<std::vector<int>>();
   return [st, tail_altitude_m](const env::Env& e) -> env::Action {
     const Vec3 q = e.position();
     auto& r = st->route;
     st->next = next_waypoint(e, r, st->next);
     if (st->next < r.size())
       return step_for(*st, e, q, r[st->next].position, static_cast<long long>(st->next));
-    // Route done: the nearest unserved GT, at the tail altitude (or the current one).
+    // Route done: the nearest unserved GT's search point, at the tail altitude (or the current
+    // one). A GT still unserved where the UAV now is (its search point reached: the step there
+    // had its chance) moves on to its next point.
     const double z = std::isnan(tail_altitude_m) ? q.z : tail_altitude_m;
+    const double ring = search_ring_m(e, z), D = e.params().city.area_m;
+    auto& search = *st->search;
+    search.resize(e.gt_count(), 0);
     double best = std::numeric_limits<double>::infinity();
     Vec3 target = q;
     int best_k = -1;
     for (int k = 0; k < e.gt_count(); ++k) {
       if (e.served(k)) continue;
       const Vec3 g = e.city().gt(k);
-      const Vec3 above{g.x, g.y, z};
-      const double d2 = dist2(q, above);
-      if (d2 < best) best = d2, target = above, best_k = k;
+      Vec3 at = search_point(g, search[k], z, ring, D);
+      if (dist(q, at) < 1e-6) at = search_point(g, ++search[k], z, ring, D);
+      const double d2 = dist2(q, at);
+      if (d2 < best) best = d2, target = at, best_k = k;
     }
-    return step_for(*st, e, q, target, static_cast<long long>(r.size()) + best_k);
+    return step_for(*st, e, q, target,
+                    (static_cast<long long>(r.size()) + best_k) * kSearchPoints +
+                        search[static_cast<size_t>(best_k < 0 ? 0 : best_k)] % kSearchPoints);
   };
+}
+
+Vec3 search_point(const Vec3& g, int index, double z, double ring_m, double area_m) {
+  const int i = index % kSearchPoints;
+  double r = 0, a = 0;
+  if (i >= 1 && i <= 6) r = ring_m, a = (i - 1) * 1.0471975511965976;             // 60 degrees
+  if (i >= 7) r = 2 * ring_m, a = (i - 7) * 0.5235987755982988 + 0.2617993877991494;  // 30, offset 15
+  return {std::clamp(g.x + r * std::cos(a), 0.0, area_m), std::clamp(g.y + r * std::sin(a), 0.0, area_m),
+          z};
+}
+
+double search_ring_m(const env::Env& e, double z) {
+  const double range = e.model().los_range_m();
+  return std::max(10.0, std::sqrt(std::max(0.0, range * range - z * z)) / 3);
 }
 
 double route_length(const Vec3& start, const Route& route) {

@@ -200,7 +200,7 @@ double HoverPlanner::hover_time_ws(channel::ServiceWorkspace& ws, const Vec3& q,
     r = big_rho.data(), g = big_gain.data();
   }
   for (int i = 0; i < n; ++i) {
-    const bool los = w_->city.los(w_->city.gt(gts[i]), q);
+    const bool los = w_->city.sees(gts[i], q);
     g[i] = m.rho1_los_only(q, gts[i], los);  // los_only: |a_0|^2 = 1, so rho1 = SNR gain
     r[i] = g[i];
   }

@@ -2,6 +2,7 @@
 // line-of-sight query on a uniform 2D grid. Immutable once built; shared by all threads.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "tdctm/scenario/params.hpp"
@@ -16,6 +17,16 @@ struct Building {
 
 // True iff the closed segment [a, b] meets the closed box (interior or boundary).
 bool segment_hits_box(const Vec3& a, const Vec3& b, const Building& box);
+
+// A planner's own rule of which GT links it believes clear, on top of the buildings (a model
+// world's: docs/model.md section 10, the line-of-sight probability of a city without a map and
+// the links a UAV found blocked). A truth's city never has one.
+class SightRule {
+ public:
+  virtual ~SightRule() = default;
+  // Whether GT k is believed to see q (the buildings are tested separately).
+  virtual bool sees(int k, const Vec3& q) const = 0;
+};
 
 class City {
  public:
@@ -41,6 +52,18 @@ class City {
   // Line of sight between a and b: no building box meets the closed segment. Costs about
   // the grid cells the segment's low part (below the tallest roof) crosses.
   bool los(const Vec3& a, const Vec3& b) const;
+  // Line of sight between GT k and q: los(gt(k), q), and the sight rule's when one is set. Every
+  // GT link of the channel and the planners goes through this.
+  bool sees(int k, const Vec3& q) const {
+    return los(gt(k), q) && (!sight_ || sight_->sees(k, q));
+  }
+  // A copy of this city that also applies rule to its GT links (null: none).
+  City with_sight(std::shared_ptr<const SightRule> rule) const {
+    City c = *this;
+    c.sight_ = std::move(rule);
+    return c;
+  }
+  const SightRule* sight() const { return sight_.get(); }
   // The same by testing every building: the oracle of the tests.
   bool los_brute(const Vec3& a, const Vec3& b) const;
   // The buildings (indices into buildings()) that meet the closed segment [a, b], each once,
@@ -68,6 +91,7 @@ class City {
   double cell_m_ = 1;
   std::vector<int> cell_start_;
   std::vector<int> cell_items_;
+  std::shared_ptr<const SightRule> sight_;
 };
 
 }  // namespace tdctm::city

@@ -25,6 +25,12 @@ struct World {
   std::string hash;             // scenario_hash(params)
   std::string world_hash;       // scenario::world_hash(params)
   std::vector<double> file_bits;  // D_k of each GT (gts.file's own sizes, else gts.file_size_bits)
+  // False in a believed world of map = "none" (docs/model.md section 10): its city holds no
+  // building, and a planner knows the city generator's values (params.city) only.
+  bool map_known = true;
+  // The stated accuracy of the GT positions (belief.gt_sigma_m: a standard deviation per
+  // horizontal axis, m); 0 in the truth.
+  double gt_sigma_m = 0;
 };
 
 }  // namespace tdctm::env

@@ -43,6 +43,10 @@ struct CoverageOptions {
   // Positions closer than this to a building (box inflated by it) are no service positions:
   // planners keep this distance from walls and roofs.
   double clearance_m = 0.0;
+  // Ground distance (m) a GT may be from its given position (a belief's stated accuracy,
+  // docs/model.md section 10): a service position must wake it with the margin from that much
+  // farther away too. 0 = the positions are exact.
+  double gt_slack_m = 0.0;
   // Threads for the build (0 = every core). The result does not depend on it.
   int threads = 0;
 
