@@ -6,6 +6,8 @@
 #include <numbers>
 
 #include "tdctm/env/belief.hpp"
+#include "tdctm/plan/coverage.hpp"
+#include "tdctm/plan/sight.hpp"
 #include "tdctm/env/env.hpp"
 #include "tdctm/env/world.hpp"
 #include "tdctm/scenario/load.hpp"
@@ -119,5 +121,26 @@ static void BM_BelievedWorld(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_BelievedWorld)->ArgName("K")->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMicrosecond);
+
+// The line-of-sight probability tables of a planner told no map: the model world (the sight
+// rule of city/los_probability.hpp on the map-less city) and the coverage regions built in it
+// (every GT's nodes at ompl's 5 m grid, one thread), per K.
+static void BM_LosProbabilityCoverage(benchmark::State& st) {
+  auto p = scenario::load_scenario("");
+  p.gts.count = static_cast<int>(st.range(0));
+  p.belief.map = scenario::BeliefMap::kNone;
+  const env::World truth(p);
+  const auto told = env::believed_world(truth);
+  plan::CoverageOptions o;
+  o.threads = 1;
+  for (auto _ : st) {
+    auto sight = std::make_shared<plan::BelievedSight>(
+        told->city.gts(), city::LosProbability(told->params.city), 0.8);
+    const env::World model(told->params, told->city.with_sight(sight));
+    const plan::Coverage cov(model, o);
+    benchmark::DoNotOptimize(cov.region_nodes(0));
+  }
+}
+BENCHMARK(BM_LosProbabilityCoverage)->ArgName("K")->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

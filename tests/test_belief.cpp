@@ -11,7 +11,9 @@
 #include "tdctm/env/belief.hpp"
 #include "tdctm/env/world.hpp"
 #include "tdctm/harness/compare.hpp"
+#include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/follower.hpp"
+#include "tdctm/plan/sight.hpp"
 #include "tdctm/scenario/load.hpp"
 #include "test_util.hpp"
 
@@ -274,6 +276,107 @@ TEST(Belief, TheTruthChangesNoRun) {
   // --realizations 2` at 16d38e6; runs.csv's mission_time_s).
   const double want[4] = {161.48138910858222, 124.39926749681644, 123.65854540793659, 129.73750299892271};
   for (int i = 0; i < 4; ++i) EXPECT_EQ(r.runs[i].metrics.mission_time_s, want[i]) << i;
+}
+
+// A planner's sight rule: with no map, the links of line-of-sight probability >= p_min; a GT
+// searched for, only at its search point; with a slack, sight from four ground points around
+// the GT too.
+TEST(Belief, BelievedSightFollowsItsRules) {
+  scenario::CityParams cp;
+  const city::LosProbability prob(cp);
+  plan::BelievedSight s({{500, 500}, {100, 100}}, prob, 0.8);
+  const double r = prob.radius_m(0.8, 100);
+  EXPECT_TRUE(s.sees(0, {500 + r - 1, 500, 100}));
+  EXPECT_FALSE(s.sees(0, {500 + r + 1, 500, 100}));
+  s.set_search(0, Vec3{500, 500, 125});
+  EXPECT_TRUE(s.searched(0));
+  EXPECT_TRUE(s.sees(0, {500, 500.5, 125}));
+  EXPECT_FALSE(s.sees(0, {500 + r / 2, 500, 100}));  // in range, but not the search point
+  EXPECT_TRUE(s.sees(1, {100, 100 + r / 2, 100}));   // GT 1 is not searched for
+  s.set_search(0, std::nullopt);
+  EXPECT_TRUE(s.sees(0, {500 + r / 2, 500, 100}));
+  // The slack: a low wall just west of the GT hides a UAV in the east from the ground point
+  // 25 m west of the GT (the ray starts behind the wall), not from the GT itself.
+  const city::City map(1000.0, {{480, 400, 490, 600, 5}}, {{500, 500}});
+  const Vec3 east{620, 500, 80};
+  ASSERT_TRUE(map.los(map.gt(0), east));
+  plan::BelievedSight tight({{500, 500}}, std::nullopt, 0, map, 0), slack({{500, 500}}, std::nullopt, 0, map, 25);
+  EXPECT_TRUE(tight.sees(0, east));
+  EXPECT_FALSE(slack.sees(0, east));
+  EXPECT_TRUE(slack.sees(0, {380, 500, 80}));  // west: over the wall from every ground point
+  // Through the city: City::sees applies the rule, City::los does not.
+  const city::City ruled = map.with_sight(std::make_shared<plan::BelievedSight>(slack));
+  EXPECT_TRUE(ruled.los(ruled.gt(0), east));
+  EXPECT_FALSE(ruled.sees(0, east));
+}
+
+// A GT position known to within a slack: a service position must wake the GT from that much
+// farther away on the ground, so the region shrinks by about the slack.
+TEST(Belief, CoverageWithSlackServesFromFartherOnly) {
+  auto p = scenario::parse_scenario("[gts]\ncount = 3\n[city]\nbuilt_fraction = 0.01\n", "s");
+  const env::World w(p);
+  plan::CoverageOptions o;
+  o.cell_m = 10;
+  const plan::Coverage exact(w, o);
+  o.gt_slack_m = 30;
+  const plan::Coverage slack(w, o);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(slack.region_nodes(k), exact.region_nodes(k)) << k;
+    EXPECT_GT(slack.region_nodes(k), 0) << k;
+  }
+  // On the ground ray from GT 0 at z_min: served out to the range less the slack.
+  const Vec3 g = w.city.gt(0);
+  const double z = w.params.uav.z_min_m, R = exact.wake_range_m();
+  const double reach = std::sqrt(R * R - z * z);
+  const double dir = g.x < 500 ? 1 : -1;
+  auto at = [&](double r) { return Vec3{g.x + dir * r, g.y, z}; };
+  if (w.city.los(g, at(reach - 1)) && w.city.los(g, at(reach - 31))) {
+    EXPECT_TRUE(exact.serves(0, at(reach - 1)));
+    EXPECT_FALSE(slack.serves(0, at(reach - 1)));
+    EXPECT_TRUE(slack.serves(0, at(reach - 31)));
+  }
+}
+
+harness::CompareResult compare_under(const std::string& belief, const std::vector<std::string>& solvers,
+                                     int k, int realizations) {
+  harness::CompareConfig cfg;
+  cfg.scenarios = {scenario::parse_scenario("[gts]\ncount = " + std::to_string(k) + "\n" + belief, "s")};
+  cfg.scenario_labels = {"s"};
+  for (const auto& s : solvers) cfg.solvers.push_back({s, {}});
+  cfg.realizations = realizations;
+  cfg.jobs = 1;
+  cfg.progress = false;
+  return harness::run_compare(cfg);
+}
+
+// Told no map, ompl plans with the line-of-sight probability and searches for the GTs its
+// model got wrong: every mission completes (planning on an empty map as if every GT were in
+// sight completed 1 of 25 at K = 25).
+TEST(Belief, OmplWithNoMapPlansWithTheLosProbabilityAndCompletes) {
+  const auto r = compare_under("[belief]\nmap = \"none\"\n", {"ompl"}, 10, 4);
+  ASSERT_EQ(r.runs.size(), 4u);
+  for (const auto& run : r.runs) EXPECT_TRUE(run.success()) << run.realization << ": " << run.error;
+  const auto& decided = r.solvers[0][0].summary.decided_by;
+  EXPECT_NE(decided.find("line-of-sight probability >= 0.8 with no map"), std::string::npos)
+      << decided;
+}
+
+// Told a map with half its buildings missing, ompl plans links the truth blocks; it comes back
+// for each GT that slept where its model said it would wake (it completed 17 of 25 at K = 25
+// before it searched).
+TEST(Belief, OmplComesBackForTheGtsItsMapGotWrong) {
+  const auto r = compare_under("[belief]\ndrop = 0.5\n", {"ompl"}, 25, 3);
+  ASSERT_EQ(r.runs.size(), 3u);
+  for (const auto& run : r.runs) EXPECT_TRUE(run.success()) << run.realization << ": " << run.error;
+}
+
+// Told GT positions 50 m off, the yardsticks search around a GT that stays asleep overhead
+// (greedy completed 3 of 25 at K = 25 before the follower searched).
+TEST(Belief, YardsticksFindGtsTheyWereToldWrong) {
+  const auto r = compare_under("[belief]\ngt_sigma_m = 50\n", {"greedy", "aco"}, 25, 3);
+  ASSERT_EQ(r.runs.size(), 6u);
+  for (const auto& run : r.runs)
+    EXPECT_TRUE(run.success()) << run.solver << " " << run.realization << ": " << run.error;
 }
 
 }  // namespace

@@ -506,3 +506,47 @@ TEST(Hover, AlternativesAreTheBestDistinctPlansScoredWithTheReturnedOneFirst) {
     }
   }
 }
+
+// The search pattern: above the GT, a ring of 6 at ring_m, a ring of 12 at 2 ring_m, then again.
+TEST(Follower, SearchPatternCirclesTheGt) {
+  const Vec3 g{500, 500, 0};
+  EXPECT_EQ(search_point(g, 0, 100, 60, 1000), (Vec3{500, 500, 100}));
+  for (int i = 1; i < kSearchPoints; ++i) {
+    const Vec3 q = search_point(g, i, 100, 60, 1000);
+    EXPECT_EQ(q.z, 100);
+    EXPECT_NEAR(std::hypot(q.x - 500, q.y - 500), i <= 6 ? 60 : 120, 1e-9) << i;
+  }
+  EXPECT_EQ(search_point(g, kSearchPoints + 3, 100, 60, 1000), search_point(g, 3, 100, 60, 1000));
+  // Clamped into the area.
+  const Vec3 e = search_point({990, 5, 0}, 1, 100, 60, 1000);
+  EXPECT_EQ(e.x, 1000);
+  EXPECT_EQ(e.y, 5);
+}
+
+// The tail of the follower, told a GT position 100 m off (a believed world followed by the
+// truth, as the harness runs it), finds the GT behind a wall that blocks the point above the
+// believed position: it moves on along the search pattern instead of hovering there.
+TEST(Follower, TailSearchesForAGtThatStaysAsleepOverhead) {
+  auto p = params("paper", 1);
+  p.channel.fading = scenario::Fading::kLosOnly;
+  // Truth: the GT at (600, 500) with a 60 m wall at x in [540, 560] (below the flight band).
+  const city::City truth_city(1000.0, {{540, 400, 560, 600, 60}}, {{600, 500}});
+  const city::City told_city(1000.0, {}, {{500, 500}});
+  const channel::ChannelModel tm(p, truth_city), bm(p, told_city);
+  env::Env truth(p, truth_city, tm), told(p, told_city, bm);
+  env::Realization real;
+  real.start = {500, 500, 100};  // above the believed GT: blocked from the true one
+  truth.reset(real);
+  told.reset(real);
+  told.follow(truth);
+  ASSERT_FALSE(truth_city.los(truth_city.gt(0), real.start));
+  auto policy = follow_route({}, 100);
+  int steps = 0;
+  while (!truth.done() && steps < 40) {
+    truth.step(policy(told));
+    told.follow(truth);
+    ++steps;
+  }
+  EXPECT_TRUE(truth.metrics().success);
+  EXPECT_LE(steps, 10);
+}

@@ -1,0 +1,250 @@
+#!/usr/bin/python3
+"""DIR/README.md and DIR/fig_belief.{png,svg} from the comparisons of scripts/belief.
+
+  scripts/belief_report.py DIR
+
+DIR holds K<k>/{drop,none,gt}/runs.csv. Per K: a table of every solver at every belief
+(successes, mean mission time [95 % CI] over the successful runs), the planning time of
+`ompl` per realization (its plan and every replan during the flight), and the paired
+difference of the learned row (`ddpg`) against the best planner at each belief, over the
+realizations both completed; then statements read from those numbers.
+"""
+import csv
+import glob
+import json
+import math
+import os
+import re
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+out = sys.argv[1]
+SOLVERS = ["ddpg", "ompl", "aco", "greedy", "scan"]
+PLANNERS = ["ompl", "aco", "greedy", "scan"]
+# The belief levels, in table order: (key, label, axis, x on that axis).
+LEVELS = [("truth", "truth", "map", 0), ("drop=0.1", "10 % of buildings missing", "map", 1),
+          ("drop=0.25", "25 % missing", "map", 2), ("drop=0.5", "50 % missing", "map", 3),
+          ("map=none", "no map", "map", 4), ("gt_sigma_m=10", "GTs +-10 m", "gt", 10),
+          ("gt_sigma_m=25", "GTs +-25 m", "gt", 25), ("gt_sigma_m=50", "GTs +-50 m", "gt", 50)]
+T975 = [12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042]
+
+
+def t975(df):
+    return T975[df - 1] if df <= len(T975) else 1.96
+
+
+def fnum(s):
+    return float(s) if s not in ("", None) else math.nan
+
+
+def level_of(scenario):
+    m = re.search(r"belief\.([a-z_]+)=([^,]+)", scenario)
+    if not m:
+        return "truth"
+    key, value = m.group(1), m.group(2)
+    if key == "drop" and float(value) == 0:
+        return "truth"
+    if key == "gt_sigma_m" and float(value) == 0:
+        return "truth"
+    return f"{key}={value}"
+
+
+def mean_ci(xs):
+    n = len(xs)
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    m = sum(xs) / n
+    if n < 2:
+        return m, math.nan, math.nan
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1))
+    h = t975(n - 1) * sd / math.sqrt(n)
+    return m, m - h, m + h
+
+
+runs = {}  # (K, level, solver) -> {realization: row}
+for path in sorted(glob.glob(os.path.join(out, "K*", "*", "runs.csv"))):
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            name = r["solver"].split(":")[0]
+            if name not in SOLVERS:
+                continue
+            key = (int(r["K"]), level_of(r["scenario"]), name)
+            runs.setdefault(key, {})[r["realization"]] = r
+ks = sorted({k for k, _, _ in runs})
+levels = [lv for lv in LEVELS if any((k, lv[0], s) in runs for k in ks for s in SOLVERS)]
+
+
+def stats(k, lv, s):
+    rs = runs.get((k, lv, s), {})
+    ok = [fnum(r["mission_time_s"]) for r in rs.values() if r["success"] == "1"]
+    m, lo, hi = mean_ci(ok)
+    return {"runs": len(rs), "ok": len(ok), "mean": m, "lo": lo, "hi": hi}
+
+
+def cell(st):
+    if st["runs"] == 0:
+        return "-"
+    if st["ok"] == 0:
+        return f"- (0/{st['runs']})"
+    text = f"{st['mean']:.1f} [{st['lo']:.1f}, {st['hi']:.1f}]"
+    return text + ("" if st["ok"] == st["runs"] else f" ({st['ok']}/{st['runs']})")
+
+
+def paired(k, lv, a, b):
+    ra, rb = runs.get((k, lv, a), {}), runs.get((k, lv, b), {})
+    d = [fnum(ra[x]["mission_time_s"]) - fnum(rb[x]["mission_time_s"]) for x in ra
+         if x in rb and ra[x]["success"] == "1" and rb[x]["success"] == "1"]
+    m, lo, hi = mean_ci(d)
+    return {"n": len(d), "mean": m, "lo": lo, "hi": hi}
+
+
+def best_planner(k, lv):
+    """The planner of least mean among those completing at least 24 of 25 (else the most)."""
+    cand = []
+    for s in PLANNERS:
+        st = stats(k, lv, s)
+        if st["runs"]:
+            cand.append((-(st["ok"] >= 0.96 * st["runs"]), st["mean"], s))
+    return min(cand)[2] if cand else None
+
+
+def plan_time(k, lv):
+    """ompl's planning time per realization: its plan before the flight and every replan during
+    it (plan_s + act_s of each run, s): mean and max."""
+    rs = runs.get((k, lv, "ompl"), {})
+    t = [fnum(r["plan_s"]) + fnum(r["act_s"]) for r in rs.values()]
+    return (sum(t) / len(t), max(t)) if t else (math.nan, math.nan)
+
+
+meta = {}
+mp = sorted(glob.glob(os.path.join(out, "K*", "*", "meta.json")))
+if mp:
+    with open(mp[0]) as f:
+        meta = json.load(f)
+lines = ["# What each solver is told, and what that knowledge is worth", "",
+         "<!-- written by scripts/belief_report.py from the runs.csv files below; do not edit by hand -->",
+         "",
+         f"`{os.environ.get('CMDLINE', 'scripts/belief')}` (tdctm commit "
+         f"{str(meta.get('git_commit', '?'))[:12]}): the paper's city, Rician fading, every solver planning on "
+         "what it is told and every run flown and scored in the truth (docs/model.md section 10). "
+         "`ddpg` flies the per-world actor in the truth and the planner-free general actor under "
+         "every other belief (the per-world actor belongs to the true world). `ompl` plans with "
+         "the line-of-sight probability of the city generator's statistics when told no map, "
+         "with the GT positions' stated accuracy as slack, and searches for a GT that slept "
+         "where its model said it would wake; `aco`, `greedy` and `scan` read no map, and their "
+         "follower searches around a GT that stays asleep overhead.", ""]
+statements = []
+for k in ks:
+    lines += [f"## K = {k}", "",
+              "Mean mission time in s [95 % CI] over the successful runs (successes where fewer "
+              "than all); `ompl` planning: its plan and replans per realization, mean (max) s; "
+              "`ddpg` - best planner: paired over the realizations both completed, mean [95 % CI].",
+              "", "| belief | " + " | ".join(SOLVERS) + " | ompl planning s | best planner | "
+              "ddpg - best planner |",
+              "| --- |" + " --- |" * (len(SOLVERS) + 3)]
+    crossings, planning = [], []
+    for key, label, _, _ in levels:
+        row = [label] + [cell(stats(k, key, s)) for s in SOLVERS]
+        pm, px = plan_time(k, key)
+        row.append(f"{pm:.2f} ({px:.2f})" if not math.isnan(pm) else "-")
+        planning.append(px)
+        bp = best_planner(k, key)
+        row.append(f"`{bp}`" if bp else "-")
+        d = paired(k, key, "ddpg", bp) if bp else None
+        if d and d["n"] >= 2:
+            row.append(f"{d['mean']:+.1f} [{d['lo']:+.1f}, {d['hi']:+.1f}] (n = {d['n']})")
+            if d["hi"] < 0:
+                crossings.append((label, bp, d))
+        else:
+            row.append("-")
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append("")
+    # Statements from the table.
+    worst = {}
+    for s in SOLVERS:
+        sts = [(stats(k, key, s), label) for key, label, _, _ in levels]
+        sts = [(st, lab) for st, lab in sts if st["runs"]]
+        if sts:
+            st, lab = min(sts, key=lambda x: x[0]["ok"] / x[0]["runs"])
+            worst[s] = (st["ok"], st["runs"], lab)
+    full = [s for s in SOLVERS if s in worst and worst[s][0] >= 0.96 * worst[s][1]]
+    short = [s for s in SOLVERS if s in worst and s not in full]
+    text = f"At K = {k}, " + (", ".join(f"`{s}`" for s in full) or "no solver") + \
+        " complete at least 24 of 25 at every belief"
+    if short:
+        text += "; " + ", ".join(f"`{s}` falls to {worst[s][0]}/{worst[s][1]} ({worst[s][2]})"
+                                 for s in short)
+    statements.append(text + ".")
+    t_truth, t_none = stats(k, "truth", "ompl"), stats(k, "map=none", "ompl")
+    if t_truth["ok"] and t_none["ok"]:
+        statements.append(
+            f"Told no map, `ompl` completes {t_none['ok']}/{t_none['runs']} in "
+            f"{t_none['mean']:.1f} s, {t_none['mean'] / t_truth['mean']:.2f} x its "
+            f"{t_truth['mean']:.1f} s with the true map.")
+    if crossings:
+        statements.append(
+            "The learned row `ddpg` is faster than the best planner, with a paired 95 % interval "
+            "below 0, at: " + "; ".join(f"{lab} (against `{bp}`: {d['mean']:+.1f} s "
+                                          f"[{d['lo']:+.1f}, {d['hi']:+.1f}])"
+                                          for lab, bp, d in crossings) + ".")
+    else:
+        diffs = [(paired(k, key, "ddpg", best_planner(k, key)), label) for key, label, _, _ in levels
+                 if best_planner(k, key)]
+        diffs = [(d, lab) for d, lab in diffs if d["n"] >= 2]
+        if diffs:
+            d, lab = min(diffs, key=lambda x: x[0]["mean"])
+            statements.append(
+                f"No crossover at K = {k}: at no belief of these ranges is the learned row "
+                f"`ddpg` faster than the best planner; it comes closest at {lab.lower()} "
+                f"({d['mean']:+.1f} s [{d['lo']:+.1f}, {d['hi']:+.1f}] against "
+                f"`{best_planner(k, [x for x in levels if x[1] == lab][0][0])}`).")
+    px = [p for p in planning if not math.isnan(p)]
+    if px:
+        statements.append(f"`ompl` plans and replans in at most {max(px):.2f} s per realization at "
+                          f"K = {k} under every belief.")
+
+    # The figure: mean time and success against each error axis, one line per solver.
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex="col")
+    for col, axis in enumerate(("map", "gt")):
+        lv = [x for x in levels if x[2] == axis or x[0] == "truth"]
+        xs = list(range(len(lv))) if axis == "map" else [x[3] for x in lv]
+        for s in SOLVERS:
+            st = [stats(k, key, s) for key, _, _, _ in lv]
+            if not any(x["runs"] for x in st):
+                continue
+            m = [x["mean"] for x in st]
+            err = [[x["mean"] - x["lo"] if x["ok"] > 1 else 0 for x in st],
+                   [x["hi"] - x["mean"] if x["ok"] > 1 else 0 for x in st]]
+            axes[0][col].errorbar(xs, m, yerr=err, marker="o", capsize=3, label=s)
+            axes[1][col].plot(xs, [x["ok"] / x["runs"] if x["runs"] else math.nan for x in st],
+                              marker="o", label=s)
+        axes[0][col].set_ylabel("mean mission time (s), 95 % CI")
+        axes[1][col].set_ylabel("success rate")
+        axes[1][col].set_ylim(-0.02, 1.05)
+        if axis == "map":
+            axes[1][col].set_xticks(xs)
+            axes[1][col].set_xticklabels(["truth", "drop 0.1", "drop 0.25", "drop 0.5", "no map"][:len(xs)])
+            axes[0][col].set_title(f"map errors, K = {k}")
+        else:
+            axes[1][col].set_xticks(xs)
+            axes[1][col].set_xlabel("GT position error sigma per axis (m)")
+            axes[0][col].set_title(f"GT position errors, K = {k}")
+        for a in (axes[0][col], axes[1][col]):
+            a.grid(alpha=0.3)
+    axes[0][0].legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    stem = "fig_belief" if k == (25 if 25 in ks else ks[0]) else f"fig_belief_K{k}"
+    for ext in ("png", "svg"):
+        fig.savefig(os.path.join(out, f"{stem}.{ext}"), dpi=110)
+    plt.close(fig)
+    lines += [f"![mission time and success against each error, K = {k}]({stem}.png)", ""]
+
+lines += ["## What the tables say", ""] + [f"- {s}" for s in statements] + [""]
+with open(os.path.join(out, "README.md"), "w") as f:
+    f.write("\n".join(lines))
