@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Writes the headline table of README.md from results/compare/summary.csv, and the results
-block of docs/general.md from results/general/README.md.
+"""Writes the headline table of README.md from results/compare/summary.csv, the summaries of
+results/general/README.md and results/belief/README.md into README.md, and the results block
+of docs/general.md from results/general/README.md.
 
   python3 scripts/readme_tables.py            rewrite the block in README.md
   python3 scripts/readme_tables.py --check    exit 1 if README.md's block is not up to date
@@ -218,6 +219,24 @@ def general_summary(path):
     return "\n".join([S_BEGIN] + out + [S_END])
 
 
+BELIEF = os.path.join("results", "belief", "README.md")
+B_BEGIN, B_END = "<!-- belief-summary:begin -->", "<!-- belief-summary:end -->"
+
+
+def belief_summary(path):
+    """The bullets of the "What the tables say" section of results/belief/README.md."""
+    with open(path) as f:
+        text = f.read().split("\n")
+    out, on = [], False
+    for line in text:
+        if line.startswith("## "):
+            on = line.startswith("## What the tables say")
+            continue
+        if on and line.startswith("- "):
+            out.append(line)
+    return "\n".join([B_BEGIN] + out + [B_END])
+
+
 def replace_block(path, begin, end, new_block, check):
     with open(path) as f:
         text = f.read()
@@ -256,6 +275,9 @@ def main():
     if rc == 0 and os.path.exists(general):
         rc = replace_block(os.path.join(ROOT, GENERAL_DOC), G_BEGIN, G_END, general_block(general),
                            a.check)
+    belief = os.path.join(ROOT, BELIEF)
+    if rc == 0 and os.path.exists(belief):
+        rc = replace_block(a.readme, B_BEGIN, B_END, belief_summary(belief), a.check)
     return rc
 
 if __name__ == "__main__":

@@ -25,6 +25,11 @@
 // building reaches the flight band, the route is then improved step by step by rollout
 // (plan/rollout.hpp; OmplOptions::rollout), at the start and at each replan. The hover plan, the
 // legs, the route and the los_only prediction go into Episode::info.
+//
+// Told a belief (docs/model.md section 10), it plans in its own model world: told no map, with
+// the line-of-sight probability of the generator's statistics (los_probability_min); told GT
+// positions with an error, with that accuracy as slack (gt_slack_sigmas); and while flying,
+// a GT that sleeps where the model says it wakes is searched for (search, search_after).
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/SpaceInformation.h>
@@ -177,12 +182,12 @@ struct OmplOptions {
   // line of sight to it has at least this probability under the city generator's statistics
   // (city/los_probability.hpp). Measured in docs/planners.md.
   double los_probability_min = 0.8;
-  // A GT still asleep once the UAV has flown every waypoint meant for it (the map, the GT's
-  // position or the fading was wrong) is searched for: the points of plan::search_point, one
-  // per replan, each flown like a hover point, while the other GTs are replanned as before
+  // A GT that sleeps through search_after steps where the model says it wakes (the map, the
+  // GT's position or the fading was wrong) is searched for: the points of plan::search_point,
+  // one per replan, each flown like a hover point, while the other GTs are replanned as before
   // (worlds without buildings in the flight band, with replan).
   bool search = true;
-  // Steps a GT may sleep inside its service region before it is searched for.
+  // Steps a GT may sleep where the model says it wakes before it is searched for.
   int search_after = 4;
   // Told GT positions with an error of standard deviation sigma per axis (belief.gt_sigma_m),
   // a service position must wake a GT from gt_slack_sigmas x sigma farther away on the ground
@@ -380,13 +385,13 @@ class Ompl final : public Solver {
              "told no map: service regions hold the positions whose line of sight has at least "
              "this probability under the city generator's statistics");
     set_.add("search", &o.search,
-             "search for a GT that slept through search_after steps inside its service region "
-             "(with replan)");
+             "search for a GT that slept through search_after steps where the model says it "
+             "wakes (with replan)");
     set_.add("search_after", &o.search_after, 1, 1000,
-             "steps a GT may sleep inside its service region before it is searched for");
+             "steps a GT may sleep where the model says it wakes before it is searched for");
     set_.add("gt_slack_sigmas", &o.gt_slack_sigmas, 0, 10,
              "told GT positions with an error of sigma: service positions wake a GT from this "
-             "x sigma farther away");
+             "x sigma farther away and see the ground points that far from it");
   }
   Capabilities capabilities() const override { return {false, true, true, true}; }
   OptionSet& options() override { return set_; }
