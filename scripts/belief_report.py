@@ -187,23 +187,32 @@ for k in ks:
             f"Told no map, `ompl` completes {t_none['ok']}/{t_none['runs']} in "
             f"{t_none['mean']:.1f} s, {t_none['mean'] / t_truth['mean']:.2f} x its "
             f"{t_truth['mean']:.1f} s with the true map.")
+    best = {label: best_planner(k, key) for key, label, _, _ in levels}
+    other = [(label, bp) for label, bp in best.items() if bp and bp != "ompl"]
+    if other:
+        statements.append(
+            f"The best planner at K = {k} is `ompl` at every belief but "
+            + ", ".join(f"{lab} (`{bp}`)" for lab, bp in other) + ".")
     if crossings:
         statements.append(
             "The learned row `ddpg` is faster than the best planner, with a paired 95 % interval "
             "below 0, at: " + "; ".join(f"{lab} (against `{bp}`: {d['mean']:+.1f} s "
-                                          f"[{d['lo']:+.1f}, {d['hi']:+.1f}])"
+                                          f"[{d['lo']:+.1f}, {d['hi']:+.1f}], n = {d['n']})"
                                           for lab, bp, d in crossings) + ".")
     else:
-        diffs = [(paired(k, key, "ddpg", best_planner(k, key)), label) for key, label, _, _ in levels
-                 if best_planner(k, key)]
-        diffs = [(d, lab) for d, lab in diffs if d["n"] >= 2]
+        # The closest paired difference among the beliefs where both rows completed at least
+        # 20 realizations (a difference over a handful says little).
+        diffs = [(paired(k, key, "ddpg", best[label]), label) for key, label, _, _ in levels
+                 if best[label]]
+        diffs = [(d, lab) for d, lab in diffs if d["n"] >= 20]
         if diffs:
             d, lab = min(diffs, key=lambda x: x[0]["mean"])
             statements.append(
                 f"No crossover at K = {k}: at no belief of these ranges is the learned row "
-                f"`ddpg` faster than the best planner; it comes closest at {lab.lower()} "
-                f"({d['mean']:+.1f} s [{d['lo']:+.1f}, {d['hi']:+.1f}] against "
-                f"`{best_planner(k, [x for x in levels if x[1] == lab][0][0])}`).")
+                f"`ddpg` faster than the best planner with a paired 95 % interval below 0; of the "
+                f"beliefs where both complete at least 20 realizations it comes closest at {lab} "
+                f"({d['mean']:+.1f} s [{d['lo']:+.1f}, {d['hi']:+.1f}] against `{best[lab]}`, "
+                f"n = {d['n']}).")
     px = [p for p in planning if not math.isnan(p)]
     if px:
         statements.append(f"`ompl` plans and replans in at most {max(px):.2f} s per realization at "

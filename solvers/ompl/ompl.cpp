@@ -833,126 +833,138 @@ class Ompl final : public Solver {
   // own model world (a copy of w whose sight rule believes that GT's link clear only there) is
   // planned in from then on, and the replan also runs then.
   env::Policy replanning(const env::World& w, plan::Route route, std::vector<int> predicted) const {
-    struct Live {
-      plan::Route route;
-      size_t next = 0;  // the follower's waypoint, mirrored (its skip rule)
-      env::Policy follow;
-      std::vector<int> predicted;
-      int base = 0;  // the step at which the route began
-      std::vector<int> missed;  // per GT: steps it slept where the model says it wakes
-      std::vector<int> search;  // per GT: its search point index, -1 = not searched
-      std::shared_ptr<plan::BelievedSight> sight;  // the mission's sight rule, once searching
-      std::unique_ptr<env::World> world;           // the mission's model world, once searching
-      // The follower's tail search, kept across the followers of successive routes.
-      std::shared_ptr<std::vector<int>> tail = std::make_shared<std::vector<int>>();
-    };
-    const double cruise = hover_->cruise_mps();
-    const bool energy = o_.objective == "energy";
-    auto st = std::make_shared<Live>();
-    st->follow =
-        plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(), cruise, st->tail);
+    auto st = std::make_shared<Mission>();
+    st->follow = plan::follow_route(route, std::numeric_limits<double>::quiet_NaN(),
+                                    hover_->cruise_mps(), st->tail);
     st->route = std::move(route);
     st->predicted = std::move(predicted);
     st->missed.assign(w.city.gt_count(), 0);
     st->search.assign(w.city.gt_count(), -1);
-    const int chances = o_.search_after;
     // A GT the model cannot serve from anywhere (no candidate) is searched for from the first
     // step on.
-    for (int k : hover_->uncovered()) st->missed[k] = chances;
-    // Where the model says a GT wakes with the smaller of the hover points' and the rollout's
-    // margins (about 0.65 a step or more in the rician mode), a GT asleep missed a chance.
+    for (int k : hover_->uncovered()) st->missed[k] = o_.search_after;
+    return [this, &w, st](const env::Env& e) -> env::Action {
+      st->next = plan::next_waypoint(e, st->route, st->next);
+      const int i = e.step_index() - st->base;
+      bool deviated = i > 0 && (i > static_cast<int>(st->predicted.size()) ||
+                                st->predicted[i - 1] != e.served_count());
+      if (o_.search && update_searches(w, *st, e)) deviated = true;
+      if (deviated) replan(w, *st, e);
+      return st->follow(e);
+    };
+  }
+
+  // A mission under way with replanning: the route flown and its prediction, the follower
+  // mirrored, and what the search knows.
+  struct Mission {
+    plan::Route route;
+    size_t next = 0;  // the follower's waypoint, mirrored (its skip rule)
+    env::Policy follow;
+    std::vector<int> predicted;
+    int base = 0;             // the step at which the route began
+    std::vector<int> missed;  // per GT: steps it slept where the model says it wakes
+    std::vector<int> search;  // per GT: its search point index, -1 = not searched
+    std::shared_ptr<plan::BelievedSight> sight;  // the mission's sight rule, once searching
+    std::unique_ptr<env::World> world;           // the mission's model world, once searching
+    // The follower's tail search, kept across the followers of successive routes.
+    std::shared_ptr<std::vector<int>> tail = std::make_shared<std::vector<int>>();
+  };
+
+  // OmplOptions::search at e's state: counts, for each GT asleep, a missed chance where the
+  // model world w says it wakes with the smaller of the hover points' and the rollout's
+  // margins (about 0.65 a step or more in the rician mode), or at its search point; a GT that
+  // missed search_after chances (its search point: one) is searched for at its next search
+  // point. True when one was.
+  bool update_searches(const env::World& w, Mission& st, const env::Env& e) const {
+    if (e.step_index() == 0) return false;
     const auto& model = w.los_model;
     const double sure = model.threshold() *
                         std::pow(10.0, std::min(o_.snr_margin_db, o_.rollout_margin_db) / 10);
-    return [this, &w, st, cruise, energy, chances, &model, sure](const env::Env& e) -> env::Action {
-      const Vec3 q = e.position();
-      auto& r = st->route;
-      st->next = plan::next_waypoint(e, r, st->next);
-      const int i = e.step_index() - st->base;
-      bool deviated =
-          i > 0 && (i > static_cast<int>(st->predicted.size()) ||
-                    st->predicted[i - 1] != e.served_count());
-      if (o_.search) {
-        for (int k = 0; k < e.gt_count(); ++k) {
-          if (e.served(k) || e.step_index() == 0) continue;
-          const bool searched = st->search[k] >= 0;
-          st->missed[k] += searched ? dist2(q, *st->sight->search_point(k)) < 1.0
-                                    : model.rho1_los_only(q, k, w.city.sees(k, q)) >= sure;
-          if (st->missed[k] < (searched ? 1 : chances)) continue;
-          // k slept at every chance it was given: search for it (next point).
-          if (!st->world) {
-            const auto* base = dynamic_cast<const plan::BelievedSight*>(w.city.sight());
-            st->sight = std::make_shared<plan::BelievedSight>(
-                w.city.gts(), base ? base->probability() : std::nullopt,
-                base ? base->p_min() : 0.0, base ? base->map() : std::nullopt,
-                base ? base->slack_m() : 0.0);
-            st->world = std::make_unique<env::World>(w.params, w.city.with_sight(st->sight));
-            st->world->map_known = w.map_known;
-          }
-          const double z = w.params.uav.z_max_m;
-          st->sight->set_search(k, plan::search_point(w.city.gt(k), ++st->search[k], z,
-                                                      plan::search_ring_m(e, z),
-                                                      w.params.city.area_m));
-          st->missed[k] = 0;
-          deviated = true;
-        }
+    const Vec3 q = e.position();
+    bool moved = false;
+    for (int k = 0; k < e.gt_count(); ++k) {
+      if (e.served(k)) continue;
+      const bool searched = st.search[k] >= 0;
+      st.missed[k] += searched ? dist2(q, *st.sight->search_point(k)) < 1.0
+                               : model.rho1_los_only(q, k, w.city.sees(k, q)) >= sure;
+      if (st.missed[k] < (searched ? 1 : o_.search_after)) continue;
+      if (!st.world) {
+        // The mission's own model world: w's, with a sight rule of its own.
+        const auto* base = dynamic_cast<const plan::BelievedSight*>(w.city.sight());
+        st.sight = std::make_shared<plan::BelievedSight>(
+            w.city.gts(), base ? base->probability() : std::nullopt, base ? base->p_min() : 0.0,
+            base ? base->map() : std::nullopt, base ? base->slack_m() : 0.0);
+        st.world = std::make_unique<env::World>(w.params, w.city.with_sight(st.sight));
+        st.world->map_known = w.map_known;
       }
-      if (deviated) {
-        const env::World& m = st->world ? *st->world : w;
-        plan::LosStart from{q, std::vector<char>(e.gt_count()), e.step_index()};
-        for (int k = 0; k < e.gt_count(); ++k) from.served[k] = e.served(k);
-        plan::Route rest(r.begin() + static_cast<std::ptrdiff_t>(st->next), r.end());
-        auto old = plan::fly_los_only(m, from, rest, -1, cruise);
-        // The hover plan is for the GTs neither served nor searched for; each searched GT's
-        // point is inserted where it lengthens the plan least.
-        plan::LosStart from_plan = from;
-        for (int k = 0; k < e.gt_count(); ++k)
-          if (st->search[k] >= 0) from_plan.served[k] = 1;
-        auto fresh_plan = hover_->plan(from_plan, o_.replan_ils);
-        if (st->sight) add_searches(fresh_plan, q, e, *st->sight);
-        // Common seeds for the fading flights of every route compared, drawn from the state
-        // (not the realization).
-        const std::uint64_t seed = util::hash_draw(
-            static_cast<std::uint64_t>(e.step_index()), std::bit_cast<std::uint64_t>(q.x),
-            std::bit_cast<std::uint64_t>(q.y));
-        if (fading_choice_) {
-          // The route being flown and the new plan's alternatives, by fading flights.
-          auto c = choose(m, from, fresh_plan, Current{&rest, &old}, seed);
-          if (c.planned) {
-            rest = std::move(c.planned->route);
-            old = std::move(c.planned->sim);
-          }
-        } else {
-          Planned fresh = plan_route(m, from, fresh_plan);
-          bool better = fresh.sim.served_count > old.served_count ||
-                        (fresh.sim.served_count == old.served_count &&
-                         (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
-                                 : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
-          if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
-            const auto a = plan::mean_flight(m, from, fresh.route, o_.replan_samples, seed, cruise);
-            const auto b = plan::mean_flight(m, from, rest, o_.replan_samples, seed, cruise);
-            better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
-          }
-          if (better) {
-            rest = std::move(fresh.route);
-            old = std::move(fresh.sim);
-          }
-        }
-        // The rollout polishes a route for a model it can trust; once a GT slept where the
-        // model said it would wake, the mission stops polishing (measured: GTs +-50 m, K = 25,
-        // 1.0 s less planning per realization, no slower).
-        if (!st->world)
-          if (auto alt = rolled_out(m, from, rest, old, seed ^ 0x7011, nullptr))
-            rest = std::move(alt->route), old = std::move(alt->sim);
-        st->route = std::move(rest);
-        st->next = 0;
-        st->predicted = std::move(old.served_by_step);
-        st->base = e.step_index();
-        st->follow = plan::follow_route(st->route, std::numeric_limits<double>::quiet_NaN(),
-                                        cruise, st->tail);
+      const double z = w.params.uav.z_max_m;
+      st.sight->set_search(k, plan::search_point(w.city.gt(k), ++st.search[k], z,
+                                                 plan::search_ring_m(e, z), w.params.city.area_m));
+      st.missed[k] = 0;
+      moved = true;
+    }
+    return moved;
+  }
+
+  // The replan at e's state: the GTs neither served nor searched for planned from where the UAV
+  // is (HoverPlanner::plan with replan_ils), each searched GT's point inserted where it
+  // lengthens the plan least, and the route of that plan flown if it beats the rest of the
+  // current one (fading flights, or the los_only flight), then improved by rollout while the
+  // mission has not searched. Sets st's route, prediction and follower.
+  void replan(const env::World& w, Mission& st, const env::Env& e) const {
+    const double cruise = hover_->cruise_mps();
+    const bool energy = o_.objective == "energy";
+    const env::World& m = st.world ? *st.world : w;
+    const Vec3 q = e.position();
+    plan::LosStart from{q, std::vector<char>(e.gt_count()), e.step_index()};
+    for (int k = 0; k < e.gt_count(); ++k) from.served[k] = e.served(k);
+    plan::Route rest(st.route.begin() + static_cast<std::ptrdiff_t>(st.next), st.route.end());
+    auto old = plan::fly_los_only(m, from, rest, -1, cruise);
+    plan::LosStart from_plan = from;
+    for (int k = 0; k < e.gt_count(); ++k)
+      if (st.search[k] >= 0) from_plan.served[k] = 1;
+    auto fresh_plan = hover_->plan(from_plan, o_.replan_ils);
+    if (st.sight) add_searches(fresh_plan, q, e, *st.sight);
+    // Common seeds for the fading flights of every route compared, drawn from the state (not
+    // the realization).
+    const std::uint64_t seed =
+        util::hash_draw(static_cast<std::uint64_t>(e.step_index()),
+                        std::bit_cast<std::uint64_t>(q.x), std::bit_cast<std::uint64_t>(q.y));
+    if (fading_choice_) {
+      // The route being flown and the new plan's alternatives, by fading flights.
+      auto c = choose(m, from, fresh_plan, Current{&rest, &old}, seed);
+      if (c.planned) {
+        rest = std::move(c.planned->route);
+        old = std::move(c.planned->sim);
       }
-      return st->follow(e);
-    };
+    } else {
+      Planned fresh = plan_route(m, from, fresh_plan);
+      bool better = fresh.sim.served_count > old.served_count ||
+                    (fresh.sim.served_count == old.served_count &&
+                     (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
+                             : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
+      if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
+        const auto a = plan::mean_flight(m, from, fresh.route, o_.replan_samples, seed, cruise);
+        const auto b = plan::mean_flight(m, from, rest, o_.replan_samples, seed, cruise);
+        better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
+      }
+      if (better) {
+        rest = std::move(fresh.route);
+        old = std::move(fresh.sim);
+      }
+    }
+    // The rollout polishes a route for a model it can trust; once a GT slept where the model
+    // said it would wake, the mission stops polishing (measured: GTs +-50 m, K = 25, 1.0 s less
+    // planning per realization, no slower).
+    if (!st.world)
+      if (auto alt = rolled_out(m, from, rest, old, seed ^ 0x7011, nullptr))
+        rest = std::move(alt->route), old = std::move(alt->sim);
+    st.route = std::move(rest);
+    st.next = 0;
+    st.predicted = std::move(old.served_by_step);
+    st.base = e.step_index();
+    st.follow =
+        plan::follow_route(st.route, std::numeric_limits<double>::quiet_NaN(), cruise, st.tail);
   }
 
   // The search point of each GT searched for (sight) and not yet served, inserted into hp's
