@@ -1,9 +1,9 @@
 #!/usr/bin/python3
-"""DIR/README.md and DIR/fig_belief.{png,svg} from the comparisons of scripts/belief.
+"""DIR/README.md and DIR/fig_belief*.png from the comparisons of scripts/belief.
 
   scripts/belief_report.py DIR
 
-DIR holds K<k>/{drop,none,gt}/runs.csv. Per K: a table of every solver at every belief
+DIR holds K<k>/{drop,none,gt}/runs.csv (or runs.csv.gz) and meta.json (or meta.json.gz). Per K: a table of every solver at every belief
 (successes, mean mission time [95 % CI] over the successful runs), the planning time of
 `ompl` per realization (its plan and every replan during the flight), and the paired
 difference of the learned row (`ddpg`) against the best planner at each belief, over the
@@ -11,6 +11,7 @@ realizations both completed; then statements read from those numbers.
 """
 import csv
 import glob
+import gzip
 import json
 import math
 import os
@@ -67,9 +68,13 @@ def mean_ci(xs):
     return m, m - h, m + h
 
 
+def opened(path):
+    return gzip.open(path, "rt", newline="") if path.endswith(".gz") else open(path, newline="")
+
+
 runs = {}  # (K, level, solver) -> {realization: row}
-for path in sorted(glob.glob(os.path.join(out, "K*", "*", "runs.csv"))):
-    with open(path, newline="") as f:
+for path in sorted(glob.glob(os.path.join(out, "K*", "*", "runs.csv*"))):
+    with opened(path) as f:
         for r in csv.DictReader(f):
             name = r["solver"].split(":")[0]
             if name not in SOLVERS:
@@ -123,9 +128,9 @@ def plan_time(k, lv):
 
 
 meta = {}
-mp = sorted(glob.glob(os.path.join(out, "K*", "*", "meta.json")))
+mp = sorted(glob.glob(os.path.join(out, "K*", "*", "meta.json*")))
 if mp:
-    with open(mp[0]) as f:
+    with opened(mp[0]) as f:
         meta = json.load(f)
 lines = ["# What each solver is told, and what that knowledge is worth", "",
          "<!-- written by scripts/belief_report.py from the runs.csv files below; do not edit by hand -->",
@@ -249,8 +254,7 @@ for k in ks:
     axes[0][0].legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     stem = "fig_belief" if k == (25 if 25 in ks else ks[0]) else f"fig_belief_K{k}"
-    for ext in ("png", "svg"):
-        fig.savefig(os.path.join(out, f"{stem}.{ext}"), dpi=110)
+    fig.savefig(os.path.join(out, f"{stem}.png"), dpi=90)
     plt.close(fig)
     lines += [f"![mission time and success against each error, K = {k}]({stem}.png)", ""]
 
