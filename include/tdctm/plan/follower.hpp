@@ -47,7 +47,8 @@ double search_ring_m(const env::Env& e, double z);
 // tail_altitude_m (NaN: the current altitude): first the point above it, and for a GT that is
 // still unserved once the UAV reached that point, the next point of its search pattern. Each
 // returned policy has its own progress state; `search` (if given) holds the tail's search
-// point per GT instead, so that a caller that replaces its follower keeps the search's progress. follow_route({}, z_max) is the greedy yardstick: nearest unserved GT, at z_max.
+// point per GT instead, so that a caller that replaces its follower keeps the search's
+// progress. follow_route({}, z_max) is the greedy yardstick: nearest unserved GT, at z_max.
 // cruise_mps caps the speed of every step (NaN: v_max), e.g. the speed of least energy per
 // metre for a plan made for energy.
 env::Policy follow_route(Route route,
