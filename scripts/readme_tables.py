@@ -205,8 +205,9 @@ def general_block(path):
 S_BEGIN, S_END = "<!-- general-summary:begin -->", "<!-- general-summary:end -->"
 
 
-def general_summary(path):
-    """The bullets of the "What the tables say" section of results/general/README.md."""
+def summary_bullets(path, begin, end):
+    """The bullets of the "What the tables say" section of a results README, between begin and
+    end."""
     with open(path) as f:
         text = f.read().split("\n")
     out, on = [], False
@@ -216,25 +217,11 @@ def general_summary(path):
             continue
         if on and line.startswith("- "):
             out.append(line)
-    return "\n".join([S_BEGIN] + out + [S_END])
+    return "\n".join([begin] + out + [end])
 
 
 BELIEF = os.path.join("results", "belief", "README.md")
 B_BEGIN, B_END = "<!-- belief-summary:begin -->", "<!-- belief-summary:end -->"
-
-
-def belief_summary(path):
-    """The bullets of the "What the tables say" section of results/belief/README.md."""
-    with open(path) as f:
-        text = f.read().split("\n")
-    out, on = [], False
-    for line in text:
-        if line.startswith("## "):
-            on = line.startswith("## What the tables say")
-            continue
-        if on and line.startswith("- "):
-            out.append(line)
-    return "\n".join([B_BEGIN] + out + [B_END])
 
 
 def replace_block(path, begin, end, new_block, check):
@@ -271,13 +258,13 @@ def main():
     rc = replace_block(a.readme, BEGIN, END, new_block, a.check)
     general = os.path.join(ROOT, GENERAL)
     if rc == 0 and os.path.exists(general):
-        rc = replace_block(a.readme, S_BEGIN, S_END, general_summary(general), a.check)
+        rc = replace_block(a.readme, S_BEGIN, S_END, summary_bullets(general, S_BEGIN, S_END), a.check)
     if rc == 0 and os.path.exists(general):
         rc = replace_block(os.path.join(ROOT, GENERAL_DOC), G_BEGIN, G_END, general_block(general),
                            a.check)
     belief = os.path.join(ROOT, BELIEF)
     if rc == 0 and os.path.exists(belief):
-        rc = replace_block(a.readme, B_BEGIN, B_END, belief_summary(belief), a.check)
+        rc = replace_block(a.readme, B_BEGIN, B_END, summary_bullets(belief, B_BEGIN, B_END), a.check)
     return rc
 
 if __name__ == "__main__":

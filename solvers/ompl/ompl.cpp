@@ -735,6 +735,24 @@ class Ompl final : public Solver {
         if (!served[k]) out.push_back(k);
       return out;
     };
+    // A leg into the route: its waypoints, its hover waypoint tagged with gts and (with
+    // fallbacks) the fallback waypoints; then the UAV's position and the GTs served once the
+    // follower has passed them (the los_only flight). True when that flight ended the episode.
+    auto append = [&](Leg leg, const std::vector<int>& gts, bool fallbacks) {
+      for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
+      prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
+      prev_first = static_cast<int>(route.size());
+      route.push_back({leg.path.back(), gts});
+      if (fallbacks)
+        for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
+      prev_end = static_cast<int>(route.size());
+      prev_tagged = true;
+      legs.push_back(std::move(leg));
+      const auto f = plan::fly_los_only(w, from, route, prev_end - 1, cruise);
+      pos = f.position;
+      served = f.served;
+      return f.done;
+    };
     for (size_t hi = 0; hi < hp.points.size(); ++hi) {
       const auto& h = hp.points[hi];
       std::vector<int> gts = unserved(h);
@@ -747,16 +765,7 @@ class Ompl final : public Solver {
         leg.method = "search";
         leg.path = {target};
         leg.length_m = dist(pos, target);
-        prev_first = static_cast<int>(route.size());
-        prev_from = pos;
-        route.push_back({target, gts});
-        prev_end = static_cast<int>(route.size());
-        prev_tagged = true;
-        legs.push_back(std::move(leg));
-        const auto f = plan::fly_los_only(w, from, route, prev_end - 1, cruise);
-        pos = f.position;
-        served = f.served;
-        if (f.done) break;
+        if (append(std::move(leg), gts, false)) break;
         continue;
       }
       if (landing && !energy && obs_->segment_free(pos, target)) {
@@ -806,18 +815,7 @@ class Ompl final : public Solver {
           prev_end = static_cast<int>(route.size());
         }
       }
-      for (size_t i = 0; i + 1 < leg.path.size(); ++i) route.push_back({leg.path[i], {}});
-      prev_from = leg.path.size() > 1 ? leg.path[leg.path.size() - 2] : pos;
-      prev_first = static_cast<int>(route.size());
-      route.push_back({leg.path.back(), gts});
-      for (auto& d : fallback_points(gts, leg.path.back())) route.push_back(std::move(d));
-      prev_end = static_cast<int>(route.size());
-      prev_tagged = true;
-      legs.push_back(std::move(leg));
-      const auto f = plan::fly_los_only(w, from, route, prev_end - 1, cruise);
-      pos = f.position;
-      served = f.served;
-      if (f.done) break;
+      if (append(std::move(leg), gts, true)) break;
     }
     const auto sim = plan::fly_los_only(w, from, route, -1, cruise);
     return Planned{std::move(route), std::move(legs), replanned, sim};
