@@ -1,9 +1,12 @@
 #!/usr/bin/python3
-"""DIR/README.md and DIR/fig_belief*.png from the comparisons of scripts/belief.
+"""OUT/README.md, OUT/fig_belief*.png, OUT/runs.csv and OUT/meta.json from the comparisons of
+scripts/belief.
 
-  scripts/belief_report.py DIR
+  scripts/belief_report.py WORK OUT
 
-DIR holds K<k>/{drop,none,gt}/runs.csv (or runs.csv.gz) and meta.json (or meta.json.gz). Per K: a table of every solver at every belief
+WORK holds the comparison folders K<k>/{drop,none,gt}/ (runs.csv, meta.json; under out/).
+OUT/runs.csv keeps the columns the tables need of every run, OUT/meta.json where they came
+from; with no folders in WORK the tables are drawn again from OUT/runs.csv alone. Per K: a table of every solver at every belief
 (successes, mean mission time [95 % CI] over the successful runs), the planning time of
 `ompl` per realization (its plan and every replan during the flight), and the paired
 difference of the learned row (`ddpg`) against the best planner at each belief, over the
@@ -23,7 +26,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-out = sys.argv[1]
+work, out = sys.argv[1], sys.argv[2]
+KEEP = ["scenario", "scenario_hash", "K", "solver", "realization", "success", "mission_time_s",
+        "steps", "served", "plan_s", "act_s", "belief", "belief_hash"]
 SOLVERS = ["ddpg", "ompl", "aco", "greedy", "scan"]
 PLANNERS = ["ompl", "aco", "greedy", "scan"]
 # The belief levels, in table order: (key, label, axis, x on that axis).
@@ -73,7 +78,12 @@ def opened(path):
 
 
 runs = {}  # (K, level, solver) -> {realization: row}
-for path in sorted(glob.glob(os.path.join(out, "K*", "*", "runs.csv*"))):
+paths = sorted(glob.glob(os.path.join(work, "K*", "*", "runs.csv*")))
+fresh = bool(paths)
+if not fresh:
+    paths = [os.path.join(out, "runs.csv")]
+kept = []
+for path in paths:
     with opened(path) as f:
         for r in csv.DictReader(f):
             name = r["solver"].split(":")[0]
@@ -81,6 +91,7 @@ for path in sorted(glob.glob(os.path.join(out, "K*", "*", "runs.csv*"))):
                 continue
             key = (int(r["K"]), level_of(r["scenario"]), name)
             runs.setdefault(key, {})[r["realization"]] = r
+            kept.append({c: r[c] for c in KEEP})
 ks = sorted({k for k, _, _ in runs})
 levels = [lv for lv in LEVELS if any((k, lv[0], s) in runs for k in ks for s in SOLVERS)]
 
@@ -127,15 +138,33 @@ def plan_time(k, lv):
     return (sum(t) / len(t), max(t)) if t else (math.nan, math.nan)
 
 
-meta = {}
-mp = sorted(glob.glob(os.path.join(out, "K*", "*", "meta.json*")))
-if mp:
-    with opened(mp[0]) as f:
-        meta = json.load(f)
+os.makedirs(out, exist_ok=True)
+if fresh:
+    with open(os.path.join(out, "runs.csv"), "w", newline="") as f:
+        wr = csv.DictWriter(f, fieldnames=KEEP)
+        wr.writeheader()
+        wr.writerows(kept)
+    # Where the runs came from: each comparison's command, commit and scenario hashes.
+    prov = {"command": os.environ.get("CMDLINE", "scripts/belief"), "comparisons": []}
+    for mp in sorted(glob.glob(os.path.join(work, "K*", "*", "meta.json*"))):
+        with opened(mp) as f:
+            m = json.load(f)
+        prov["comparisons"].append({
+            "folder": os.path.relpath(os.path.dirname(mp), work),
+            "command": m.get("command"), "git_commit": m.get("git_commit"),
+            "tdctm_version": m.get("tdctm_version"), "realizations": m.get("realizations"),
+            "scenarios": [{k: sc.get(k) for k in ("label", "scenario_hash", "world_hash", "belief",
+                                                  "belief_hash") if k in sc}
+                          for sc in m.get("scenarios", [])]})
+    with open(os.path.join(out, "meta.json"), "w") as f:
+        json.dump(prov, f, indent=1)
+with open(os.path.join(out, "meta.json")) as f:
+    prov = json.load(f)
+meta = prov["comparisons"][0] if prov.get("comparisons") else {}
 lines = ["# What each solver is told, and what that knowledge is worth", "",
          "<!-- written by scripts/belief_report.py from the runs.csv files below; do not edit by hand -->",
          "",
-         f"`{os.environ.get('CMDLINE', 'scripts/belief')}` (tdctm commit "
+         f"`{prov.get('command', 'scripts/belief')}` (tdctm commit "
          f"{str(meta.get('git_commit', '?'))[:12]}): the paper's city, Rician fading, every solver planning on "
          "what it is told and every run flown and scored in the truth (docs/model.md section 10). "
          "`ddpg` flies the per-world actor in the truth and the planner-free general actor under "
