@@ -9,6 +9,7 @@
 #include <numbers>
 #include <utility>
 
+#include "tdctm/plan/subset_dp.hpp"
 #include "tdctm/plan/tour.hpp"
 
 namespace tdctm::plan {
@@ -145,9 +146,7 @@ struct CoverTable {
   std::uint64_t serial = 0;
   std::vector<int> U;  // GT indices, bit i = U[i]
   std::vector<Vec3> pool;
-  std::vector<unsigned> cov;
-  std::vector<float> h;  // h[S * P + p]
-  bool servable = false;
+  SubsetTour tour;  // over the pool, serving U; empty when some GT of U has no spot
 };
 
 }  // namespace
@@ -163,8 +162,9 @@ struct GtOrders::Impl {
 
   std::array<CoverTable, 4> cover_tables;
   int cover_replace = 0;
-  std::vector<int> unserved, next;
-  std::vector<float> d, tail;
+  std::vector<int> unserved;
+  std::vector<std::uint32_t> cov;
+  std::vector<float> d;
 
   // The path's inputs and its last answer: the UAV's position, the metric, the unserved GTs'
   // indices and (x, y). A step asks twice for the same state (the observation, then the
@@ -227,17 +227,14 @@ struct GtOrders::Impl {
   }
 
   // The least 3D flight from the UAV through spots that together serve every unserved GT.
-  // The pool is the spots of the GTs of the unserved set U, spot p serving cov[p] (bits over
-  // U: in its approach range, with a micrometre of slack, and in sight); h[S][p] is the least
-  // flight from spot p that serves U \ S, S a set of GTs served, by dynamic programming over S
-  // from U down: h[U][p] = 0, h[S][p] = min over q with cov[q] not in S of |p q| +
-  // h[S | cov[q]][q] (S | cov[q] > S as a number, so it is done first). It does not depend on
-  // the UAV, so one table serves every step until a GT is served. A table is used only for
-  // exactly its U: one of a larger set would answer with the spots of GTs already served in
-  // its pool, so the tour would depend on what was asked before. Writes the unserved GTs in
-  // the order the tour first serves them (lower index first within a spot) and, with at, each
-  // one's spot; returns their count (at most m), or 0 when some unserved GT has no spot that
-  // serves it.
+  // The pool is the spots of the GTs of the unserved set U, spot p serving the GTs of U in its
+  // approach range (with a micrometre of slack) and in sight; the SubsetTour over it (no
+  // visiting cost, nothing at the end) does not depend on the UAV, so one table serves every
+  // step until a GT is served. A table is used only for exactly its U: one of a larger set
+  // would answer with the spots of GTs already served in its pool, so the tour would depend on
+  // what was asked before. Writes the unserved GTs in the order the tour first serves them
+  // (lower index first within a spot) and, with at, each one's spot; returns their count (at
+  // most m), or 0 when some unserved GT has no spot that serves it.
   int cover_tour(const env::Env& e, SpotTable& spots, int* out, int m, Vec3* at) {
     unserved.clear();
     for (int k = 0; k < e.gt_count(); ++k)
@@ -246,26 +243,22 @@ struct GtOrders::Impl {
     bool fresh = false;
     CoverTable* t = &cached_table(cover_tables, cover_replace, holds, &fresh);
     if (fresh) fill_cover(e, spots, *t);
-    if (!t->servable) return 0;
-    const int P = static_cast<int>(t->pool.size()), n = static_cast<int>(t->U.size());
-    const unsigned full = (1u << n) - 1;
-    unsigned S = 0;  // the table's U is the unserved set
+    if (t->tour.empty()) return 0;
+    const int n = static_cast<int>(t->U.size());
+    const std::uint32_t full = t->tour.full();
+    std::uint32_t S = 0;  // the table's U is the unserved set
     Vec3 from = e.position();
+    auto flight = [&](int q) {
+      const Vec3& y = t->pool[q];
+      return static_cast<float>(std::sqrt((from.x - y.x) * (from.x - y.x) +
+                                          (from.y - y.y) * (from.y - y.y) +
+                                          (from.z - y.z) * (from.z - y.z)));
+    };
     int count = 0;
     while (S != full && count < m) {
-      int pick = -1;
-      float best = std::numeric_limits<float>::infinity();
-      for (int q = 0; q < P; ++q) {
-        if (!(t->cov[q] & ~S)) continue;
-        const Vec3& y = t->pool[q];
-        const float v = static_cast<float>(std::sqrt((from.x - y.x) * (from.x - y.x) +
-                                                     (from.y - y.y) * (from.y - y.y) +
-                                                     (from.z - y.z) * (from.z - y.z))) +
-                        t->h[static_cast<size_t>(S | t->cov[q]) * P + q];
-        if (v < best) best = v, pick = q;
-      }
+      const int pick = t->tour.next(S, flight, kNoVisit);
       if (pick < 0) break;  // not reached: every GT of U has a spot that serves it
-      const unsigned fresh_gts = t->cov[pick] & ~S;
+      const std::uint32_t fresh_gts = t->tour.cover(pick) & ~S;
       for (int i = 0; i < n && count < m; ++i)
         if (fresh_gts >> i & 1u) {
           if (at) at[count] = t->pool[pick];
@@ -277,26 +270,23 @@ struct GtOrders::Impl {
     return count;
   }
 
+  static float kNoVisit(int, std::uint32_t) { return 0.0f; }
+
   void fill_cover(const env::Env& e, const SpotTable& spots, CoverTable& t) {
     t.serial = spots.serial;
     t.U = unserved;
     t.pool.clear();
-    t.cov.clear();
+    cov.clear();
     const int n = static_cast<int>(t.U.size());
     for (int k : t.U)
       for (const Vec3& s : spots.spots[k]) t.pool.push_back(s);
-    unsigned any = 0;
     for (const Vec3& s : t.pool) {
-      unsigned c = 0;
+      std::uint32_t c = 0;
       for (int i = 0; i < n; ++i)
         if (in_approach_range(e, e.city().gt(t.U[i]), s, 1e-6)) c |= 1u << i;
-      t.cov.push_back(c);
-      any |= c;
+      cov.push_back(c);
     }
-    const unsigned full = (1u << n) - 1;
-    t.servable = any == full;
     const int P = static_cast<int>(t.pool.size());
-    if (!t.servable) return;
     d.resize(static_cast<size_t>(P) * P);
     for (int a = 0; a < P; ++a)
       for (int b = 0; b < P; ++b) {
@@ -304,27 +294,7 @@ struct GtOrders::Impl {
         d[static_cast<size_t>(a) * P + b] = static_cast<float>(std::sqrt(
             (x.x - y.x) * (x.x - y.x) + (x.y - y.y) * (x.y - y.y) + (x.z - y.z) * (x.z - y.z)));
       }
-    t.h.assign(static_cast<size_t>(full + 1) * P, std::numeric_limits<float>::infinity());
-    std::fill_n(t.h.begin() + static_cast<std::ptrdiff_t>(full) * P, P, 0.0f);
-    for (unsigned S = full; S-- > 0;) {
-      // The spots that serve a GT not in S, and the rest of the tour from each.
-      next.clear();
-      tail.clear();
-      for (int q = 0; q < P; ++q)
-        if (t.cov[q] & ~S) {
-          next.push_back(q);
-          tail.push_back(t.h[static_cast<size_t>(S | t.cov[q]) * P + q]);
-        }
-      float* hs = &t.h[static_cast<size_t>(S) * P];
-      for (int p = 0; p < P; ++p) {
-        // h[S][p] is read only where S holds cov[p] (the tour left p with its GTs served).
-        if (t.cov[p] & ~S) continue;
-        const float* dp = &d[static_cast<size_t>(p) * P];
-        float best = std::numeric_limits<float>::infinity();
-        for (size_t j = 0; j < next.size(); ++j) best = std::min(best, dp[next[j]] + tail[j]);
-        hs[p] = best;
-      }
-    }
+    t.tour.fill(n, cov, d, kNoVisit, [](int) { return 0.0f; });
   }
 
   int path(const env::Env& e, const GtOrderOptions& o, int* out, int m) {

@@ -1,4 +1,5 @@
 #include "tdctm/plan/hover.hpp"
+#include "tdctm/plan/subset_dp.hpp"
 
 #include <algorithm>
 #include <array>
@@ -705,8 +706,8 @@ struct HoverPlanner::Search {
     if (m == 0 || m > 16) return false;
     const std::vector<int> pool = exact_pool(gts, seed);
     const int n = static_cast<int>(pool.size());
-    // Memory: (sets x pool) entries of 8 bytes and (pool x pool) of 4; refused above 2^25 and
-    // 2^24 entries (256 and 64 MiB).
+    // Memory: (sets x pool) and (pool x pool) entries of 4 bytes; refused above 2^25 and 2^24
+    // entries (128 and 64 MiB).
     if (n > 32767 || (size_t{1} << m) * static_cast<size_t>(n) > (size_t{1} << 25) ||
         static_cast<size_t>(n) * n > (size_t{1} << 24))
       return false;
@@ -733,19 +734,33 @@ struct HoverPlanner::Search {
       }
       return static_cast<double>(h);
     };
-    // leg[j * n + i]: the flight from pool point i to pool point j (column j contiguous).
+    // leg[i * n + j]: the flight from pool point i to pool point j.
     std::vector<float> leg(static_cast<size_t>(n) * n);
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        leg[static_cast<size_t>(j) * n + i] =
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        leg[static_cast<size_t>(i) * n + j] =
             static_cast<float>(hp.leg_s(hp.pos_[pool[i]], hp.pos_[pool[j]]));
-    const std::uint32_t full = (1u << m) - 1;
-    const size_t sets = size_t{1} << m;
-    std::vector<float> cost(sets * n, std::numeric_limits<float>::infinity());
-    std::vector<std::uint16_t> from_set(sets * n, 0);
-    std::vector<std::int16_t> from_pt(sets * n, -1);
-    fill_exact_table(a0, pool, mask, leg, hover, full, cost, from_set, from_pt);
-    return trace_exact_plan(b0, gts, pool, full, cost, from_set, from_pt, p);
+    auto visit = [&](int i, std::uint32_t fresh) { return static_cast<float>(hover(i, fresh)); };
+    auto end = [&](int i) { return b0 ? static_cast<float>(hp.leg_s(hp.pos_[pool[i]], *b0)) : 0.0f; };
+    SubsetTour tour;
+    if (!tour.fill(m, mask, leg, visit, end)) return false;
+    // The plan: from a0, the table's next point each time, until every GT is served.
+    Pts out;
+    const Vec3* from = &a0;
+    auto flight = [&](int q) { return static_cast<float>(hp.leg_s(*from, hp.pos_[pool[q]])); };
+    for (std::uint32_t S = 0; S != tour.full();) {
+      const int q = tour.next(S, flight, visit);
+      if (q < 0) return false;  // every plan from a0 has an infinite cost
+      const std::uint32_t fresh = mask[q] & ~S;
+      std::vector<int> mine;
+      for (int a = 0; a < m; ++a)
+        if (fresh >> a & 1) mine.push_back(gts[a]);
+      out.push_back({hp.pos_[pool[q]], mine, hover_of(pool[q], mine), pool[q]});
+      S |= fresh;
+      from = &hp.pos_[pool[q]];
+    }
+    p = std::move(out);
+    return true;
   }
 
   // The pool of exact_between for the GTs `gts` (1 to 16 of them): candidate indices, each once.
@@ -805,81 +820,6 @@ struct HoverPlanner::Search {
     }
     for (const auto& h : seed) take(h.candidate);
     return pool;
-  }
-
-  // The dynamic program of exact_between over (S, j), S a set of GTs (bit a = gts[a]) served by
-  // a plan from a0 ending at pool point j: cost[S * n + j] its least cost (+inf: none), reached
-  // from set from_set and point from_pt (-1: j is the plan's first point). mask: each pool
-  // point's GTs; leg: the flights between pool points; hover(i, sub): the hover time of the GTs
-  // sub at pool point i.
-  template <class Hover>
-  void fill_exact_table(const Vec3& a0, const std::vector<int>& pool,
-                        const std::vector<std::uint32_t>& mask, const std::vector<float>& leg,
-                        Hover& hover, std::uint32_t full, std::vector<float>& cost,
-                        std::vector<std::uint16_t>& from_set, std::vector<std::int16_t>& from_pt) {
-    const int n = static_cast<int>(pool.size());
-    for (int j = 0; j < n; ++j) {
-      const size_t at = static_cast<size_t>(mask[j]) * n + j;
-      const float c = static_cast<float>(hp.leg_s(a0, hp.pos_[pool[j]]) + hover(j, mask[j]));
-      if (c < cost[at]) cost[at] = c, from_set[at] = 0, from_pt[at] = -1;
-    }
-    std::vector<int> live;
-    // Sets only grow along a plan, so increasing order visits every predecessor first.
-    for (std::uint32_t S = 1; S < full; ++S) {
-      // A point i can end set S only if its GTs lie in S: the reached ones, listed.
-      const float* row = &cost[static_cast<size_t>(S) * n];
-      live.clear();
-      for (int i = 0; i < n; ++i)
-        if (row[i] < std::numeric_limits<float>::infinity()) live.push_back(i);
-      if (live.empty()) continue;
-      for (int j = 0; j < n; ++j) {
-        const std::uint32_t fresh = mask[j] & ~S;
-        if (!fresh) continue;
-        const float* col = &leg[static_cast<size_t>(j) * n];
-        float best = std::numeric_limits<float>::infinity();
-        int arg = -1;
-        for (int i : live)
-          if (const float v = row[i] + col[i]; v < best) best = v, arg = i;
-        if (arg < 0) continue;
-        const std::uint32_t T = S | fresh;
-        const size_t at = static_cast<size_t>(T) * n + j;
-        const float c = best + static_cast<float>(hover(j, fresh));
-        if (c < cost[at])
-          cost[at] = c, from_set[at] = static_cast<std::uint16_t>(S),
-          from_pt[at] = static_cast<std::int16_t>(arg);
-      }
-    }
-  }
-
-  // exact_between's plan from the table of fill_exact_table: the cheapest entry of the full set
-  // (with the leg to b0 when given), followed back to the first point. False (p untouched) when
-  // no entry is finite.
-  bool trace_exact_plan(const Vec3* b0, const std::vector<int>& gts, const std::vector<int>& pool,
-                        std::uint32_t full, std::vector<float>& cost,
-                        const std::vector<std::uint16_t>& from_set,
-                        const std::vector<std::int16_t>& from_pt, Pts& p) {
-    const int m = static_cast<int>(gts.size());
-    const int n = static_cast<int>(pool.size());
-    float* last = &cost[static_cast<size_t>(full) * n];
-    if (b0)
-      for (int j = 0; j < n; ++j) last[j] += static_cast<float>(hp.leg_s(hp.pos_[pool[j]], *b0));
-    const int end = static_cast<int>(std::min_element(last, last + n) - last);
-    if (!(last[end] < std::numeric_limits<float>::infinity())) return false;
-    Pts out;
-    std::uint32_t S = full;
-    for (int j = end; j >= 0;) {
-      const size_t at = static_cast<size_t>(S) * n + j;
-      const std::uint32_t prev = from_set[at];
-      std::vector<int> mine;
-      for (int a = 0; a < m; ++a)
-        if ((S & ~prev) >> a & 1) mine.push_back(gts[a]);
-      out.push_back({hp.pos_[pool[j]], mine, hover_of(pool[j], mine), pool[j]});
-      j = from_pt[at];
-      S = prev;
-    }
-    std::reverse(out.begin(), out.end());
-    p = std::move(out);
-    return true;
   }
 
   struct Run;  // plan()'s run on this search (defined before plan())
