@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Writes the headline table of README.md from results/compare/summary.csv, the summaries of
-results/general/README.md and results/belief/README.md into README.md, and the results block
+results/general/README.md, results/belief/README.md and results/cetsp/README.md into
+README.md, and the results block
 of docs/general.md from results/general/README.md.
 
   python3 scripts/readme_tables.py            rewrite the block in README.md
@@ -224,6 +225,10 @@ BELIEF = os.path.join("results", "belief", "README.md")
 B_BEGIN, B_END = "<!-- belief-summary:begin -->", "<!-- belief-summary:end -->"
 
 
+CETSP = os.path.join("results", "cetsp", "README.md")
+C_BEGIN, C_END = "<!-- cetsp-summary:begin -->", "<!-- cetsp-summary:end -->"
+
+
 def replace_block(path, begin, end, new_block, check):
     with open(path) as f:
         text = f.read()
@@ -265,6 +270,9 @@ def main():
     belief = os.path.join(ROOT, BELIEF)
     if rc == 0 and os.path.exists(belief):
         rc = replace_block(a.readme, B_BEGIN, B_END, summary_bullets(belief, B_BEGIN, B_END), a.check)
+    cetsp = os.path.join(ROOT, CETSP)
+    if rc == 0 and os.path.exists(cetsp):
+        rc = replace_block(a.readme, C_BEGIN, C_END, summary_bullets(cetsp, C_BEGIN, C_END), a.check)
     return rc
 
 if __name__ == "__main__":

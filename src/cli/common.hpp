@@ -56,6 +56,7 @@ void register_compare(CLI::App& app, const std::string& command_line);
 void register_solvers(CLI::App& app);
 void register_train(CLI::App& app, const std::string& command_line);
 void register_report(CLI::App& app);
+void register_cetsp(CLI::App& app);
 
 // Draws a compare folder's figures (scripts/plot.py) and its HTML report (scripts/report.py);
 // false with the reason in *why when a script fails (no matplotlib or plotly, say).

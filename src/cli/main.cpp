@@ -63,6 +63,7 @@ int run(int argc, char** argv) {
   tdctm::cli::register_solvers(app);
   tdctm::cli::register_train(app, command_line);
   tdctm::cli::register_report(app);
+  tdctm::cli::register_cetsp(app);
   try {
     app.parse(argc, argv);
     if (app.get_subcommands().empty()) {
