@@ -295,6 +295,7 @@ class Search {
     return dist(c, nearest_on_segment(c, a, b)) <= r;
   }
   void settle(Tour& t, int lo = 0, int hi = -1, double rel_gap = 1e-7);
+  int cheapest_edge(const Tour& t, int k, int skip, double& best, Pt2& q) const;
   void two_opt(Tour& t, int lo, int hi);
   void reinsert(Tour& t, int lo, int hi);
   void drop(Tour& t, int lo, int hi);
@@ -333,6 +334,28 @@ bool Search::touched(const Tour& t, int k) const {
   return false;
 }
 
+// The edge of t where disk k's best touching point costs least, if less than best (then
+// lowered to that cost, with q the point); -1 when none does. skip >= 0: the visit at skip,
+// whose two edges are left out.
+int Search::cheapest_edge(const Tour& t, int k, int skip, double& best, Pt2& q) const {
+  const CetspDisk& d = in_.disks[k];
+  const Pt2 c{d.x, d.y};
+  const int m = static_cast<int>(t.seq.size());
+  int slot = -1;
+  Pt2 p;
+  for (int e = 0; e <= m; ++e) {
+    if (skip >= 0 && (e == skip || e == skip + 1)) continue;
+    const Pt2 x = at(t, e - 1), y = at(t, e);
+    // A bound first: a point h from an edge of length l lengthens it by at least
+    // 2 h^2 / (l + h) (the ellipse of that detour reaches no farther from the edge).
+    const double h = dist(c, nearest_on_segment(c, x, y)) - d.r;
+    if (h > 0 && 2 * h * h / (dist(x, y) + h) > best) continue;
+    const double cst = best_touch(x, y, d, &p) - dist(x, y);
+    if (cst < best) best = cst, slot = e, q = p;
+  }
+  return slot;
+}
+
 // The touching points of the order, then every disk the tour misses inserted where it costs
 // least (with its best point, the others fixed), until the tour touches every disk. With a
 // window [lo, hi), only the points of the window and kPad visits on either side are solved
@@ -357,15 +380,9 @@ void Search::settle(Tour& t, int lo, int hi, double rel_gap) {
     if (pass > n_) throw std::logic_error("cetsp: the tour does not settle");
     for (int k : missed) {
       if (touched(t, k)) continue;  // an earlier insertion reached it
-      const int mm = static_cast<int>(t.seq.size());
       double best = kInf;
-      int slot = 0;
-      Pt2 q, qb;
-      for (int e = 0; e <= mm; ++e) {
-        const Pt2 x = at(t, e - 1), y = at(t, e);
-        const double c = best_touch(x, y, in_.disks[k], &q) - dist(x, y);
-        if (c < best) best = c, slot = e, qb = q;
-      }
+      Pt2 qb;
+      const int slot = cheapest_edge(t, k, -1, best, qb);
       t.seq.insert(t.seq.begin() + slot, k);
       t.pts.insert(t.pts.begin() + slot, qb);
       if (hi >= 0) {
@@ -409,25 +426,11 @@ void Search::reinsert(Tour& t, int lo, int hi) {
   bool any = false;
   const std::vector<int> disks(t.seq.begin() + lo, t.seq.begin() + hi);
   for (int k : disks) {
-    const int m = static_cast<int>(u.seq.size());
     const int i = static_cast<int>(std::find(u.seq.begin(), u.seq.end(), k) - u.seq.begin());
     const Pt2 a = at(u, i - 1), p = u.pts[i], b = at(u, i + 1);
-    const double gain = dist(a, p) + dist(p, b) - dist(a, b);
-    double best = gain - 1e-9 * scale_;
-    int slot = -1;
-    Pt2 q, qb;
-    const CetspDisk& d = in_.disks[k];
-    const Pt2 c{d.x, d.y};
-    for (int e = 0; e <= m; ++e) {
-      if (e == i || e == i + 1) continue;  // the edges at the visit itself
-      const Pt2 x = at(u, e - 1), y = at(u, e);
-      // A bound first: a point h from an edge of length l lengthens it by at least
-      // 2 h^2 / (l + h) (the ellipse of that detour reaches no farther from the edge).
-      const double h = dist(c, nearest_on_segment(c, x, y)) - d.r;
-      if (h > 0 && 2 * h * h / (dist(x, y) + h) > best) continue;
-      const double cst = best_touch(x, y, d, &q) - dist(x, y);
-      if (cst < best) best = cst, slot = e, qb = q;
-    }
+    double best = dist(a, p) + dist(p, b) - dist(a, b) - 1e-9 * scale_;  // the visit's own cost
+    Pt2 qb;
+    int slot = cheapest_edge(u, k, i, best, qb);
     if (slot < 0) continue;
     u.seq.erase(u.seq.begin() + i);
     u.pts.erase(u.pts.begin() + i);
