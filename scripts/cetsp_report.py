@@ -11,7 +11,6 @@ import json
 import math
 import os
 import statistics
-import subprocess
 import sys
 
 
@@ -51,11 +50,13 @@ def main():
     work, instances, best_path, out = sys.argv[1:5]
     best = {r["instance"]: r for r in csv.DictReader(open(best_path))}
     rows = []
+    commit_of = {}
     for name in sorted(best):
         path = os.path.join(work, name + ".json")
         if not os.path.exists(path):
             continue
         j = json.load(open(path))
+        commit_of[name] = j.get("commit", "unknown")
         bk = float(best[name]["best_known_length"])
         length, miss = check(j["points"], read_disks(os.path.join(instances, name + ".txt")))
         if abs(length - j["length"]) > 1e-6 * length or miss > 1e-6:
@@ -83,10 +84,11 @@ def main():
     gaps = [r["gap_pct"] for r in rows]
     worst = max(rows, key=lambda r: r["gap_pct"])
     slowest = max(rows, key=lambda r: r["seconds"])
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
-    dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                           capture_output=True, text=True).stdout.strip()
+    # The commit of the binary that made the tours (each JSON's own), "-dirty" when it was
+    # built from uncommitted changes.
+    commits = sorted({c for c in commit_of.values()})
+    commit = commits[0] if len(commits) == 1 else "several: " + ", ".join(commits)
+    dirty = any(c.endswith("-dirty") for c in commits)
     cmd = os.environ.get("CMDLINE", "scripts/cetsp")
     within = sum(1 for g in gaps if g <= 0.1)
     below = [r for r in rows if r["gap_pct"] < -0.005]
@@ -108,8 +110,7 @@ def main():
         "# The tour planner on the close-enough TSP benchmark",
         "",
         f"`tdctm cetsp` on Mennell's planar instances, against the best-known tour lengths "
-        f"(Lei and Hao 2024). Made by `{cmd}` at commit {commit}"
-        f"{' (with uncommitted changes)' if dirty else ''}; time limit "
+        f"(Lei and Hao 2024). Made by `{cmd}` with the tdctm of commit {commit}; time limit "
         f"{os.environ.get('TIME_LIMIT', '60')} s, seed {os.environ.get('SEED', '1')}, one core.",
         "Every tour was checked by the tool, and again by this report from the printed points",
         "and the instance file, to touch every disk (to 1e-6 of its radius); `worst_miss` in",
@@ -129,7 +130,7 @@ def main():
                      f"{r['length']:.3f} | {r['gap_pct']:+.2f} | {r['visits']} | "
                      f"{r['seconds']:.1f}{' (limit)' if r['timed_out'] else ''} |")
     open(os.path.join(out, "README.md"), "w").write("\n".join(lines) + "\n")
-    json.dump({"command": cmd, "commit": commit, "dirty": bool(dirty),
+    json.dump({"command": cmd, "commit": commit, "dirty": dirty,
                "time_limit_s": float(os.environ.get("TIME_LIMIT", "60")),
                "seed": int(os.environ.get("SEED", "1")),
                "best_known": os.path.relpath(best_path),
