@@ -73,6 +73,7 @@ TEST(CetspFile, RefusesAMalformedFileNamingTheLine) {
   EXPECT_NE(error_of(depot + "1 2 0 1 4\n//Depot is 1, 1, 0\n").find("line 3: a second depot (the first is on line 1)"),
             std::string::npos);
   EXPECT_NE(error_of("//Depot is 1; 1\n1 2 0 1 4\n").find("line 1: the depot needs"), std::string::npos);
+  EXPECT_NE(error_of(depot + "1e300 2 0 1 4\n").find("line 2: x 1e300 is too large"), std::string::npos);
 }
 
 TEST(CetspFile, ToolExitsTwoOnABadFile) {
@@ -171,4 +172,18 @@ TEST(Cetsp, SolvedTourTouchesEveryDiskAndIsReproducible) {
   EXPECT_EQ(j["points"].front()[0], 50.0);
   EXPECT_GT(j["length"].get<double>(), 0);
   EXPECT_LE(j["worst_miss"].get<double>(), 1e-6);
+}
+
+// Targets of radius 0 (a TSP through them), far apart: the tour passes through each centre.
+TEST(Cetsp, ZeroRadiiArePassedThrough) {
+  const auto in = make(0, 0, {{10000, 0, 0}, {0, 10000, 0}, {5000, 5000, 0}, {5000, 5000, 300}});
+  std::vector<Pt2> pts;
+  // The order 0, 2, 1: 10000 + 5000 sqrt 2 + 5000 sqrt 2 + 10000.
+  EXPECT_NEAR(tdctm::plan::touch_points(in, {0, 2, 1}, pts), 20000 + 10000 * std::sqrt(2.0), 1e-6);
+  EXPECT_EQ(pts[1].x, 5000);
+  tdctm::plan::CetspOptions o;
+  o.rounds = 20;
+  const auto r = tdctm::plan::solve_cetsp(in, o);
+  EXPECT_LE(r.worst_miss, 1e-6);
+  EXPECT_NEAR(r.length, 20000 + 10000 * std::sqrt(2.0), 1e-6);
 }

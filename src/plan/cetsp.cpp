@@ -124,8 +124,7 @@ double touch_chain(const CetspInstance& in, const int* seq, int m, const Pt2& fi
   for (int i = 0; i < m; ++i) {
     const CetspDisk& d = in.disks[seq[i]];
     c[i] = {d.x, d.y};
-    const double r = std::max(d.r, 1e-9 * scale);
-    r2[i] = r * r;
+    r2[i] = d.r * d.r;  // d.r > 1e-9 * scale (touch_split fixes the smaller ones)
     pts[i] = c[i];  // strictly inside
   }
   auto P = [&](const std::vector<Pt2>& p, int i) { return i < 0 ? first : i >= m ? last : p[i]; };
@@ -236,6 +235,25 @@ double touch_chain(const CetspInstance& in, const int* seq, int m, const Pt2& fi
   return length(pts);
 }
 
+// touch_chain with the points of disks of radius at most 1e-9 of the extent (a target to
+// pass through) fixed at their centres: they split the chain into chains solved apart (a
+// barrier on a disk that small would be ill-conditioned, and the check would miss its point).
+double touch_split(const CetspInstance& in, const int* seq, int m, const Pt2& first,
+                   const Pt2& last, Pt2* out, double rel_gap, double scale) {
+  double len = 0;
+  Pt2 from = first;
+  int start = 0;
+  for (int i = 0; i < m; ++i) {
+    const CetspDisk& d = in.disks[seq[i]];
+    if (d.r > 1e-9 * scale) continue;
+    out[i] = {d.x, d.y};
+    len += touch_chain(in, seq + start, i - start, from, out[i], out + start, rel_gap, scale);
+    from = out[i];
+    start = i + 1;
+  }
+  return len + touch_chain(in, seq + start, m - start, from, last, out + start, rel_gap, scale);
+}
+
 }  // namespace
 
 double touch_points(const CetspInstance& in, const std::vector<int>& seq, std::vector<Pt2>& pts,
@@ -243,7 +261,7 @@ double touch_points(const CetspInstance& in, const std::vector<int>& seq, std::v
   const Pt2 depot{in.depot_x, in.depot_y};
   pts.assign(seq.size(), Pt2{});
   if (seq.empty()) return 0;
-  return touch_chain(in, seq.data(), static_cast<int>(seq.size()), depot, depot, pts.data(),
+  return touch_split(in, seq.data(), static_cast<int>(seq.size()), depot, depot, pts.data(),
                      rel_gap, extent(in));
 }
 
@@ -368,7 +386,7 @@ void Search::settle(Tour& t, int lo, int hi, double rel_gap) {
       t.length = touch_points(in_, t.seq, t.pts, rel_gap);
     } else {
       const int a = std::max(0, lo - kPad), b = std::min(m, hi + kPad);
-      touch_chain(in_, t.seq.data() + a, b - a, at(t, a - 1), at(t, b), t.pts.data() + a,
+      touch_split(in_, t.seq.data() + a, b - a, at(t, a - 1), at(t, b), t.pts.data() + a,
                   rel_gap, scale_);
       t.length = 0;
       for (int e = 0; e <= m; ++e) t.length += dist(at(t, e - 1), at(t, e));

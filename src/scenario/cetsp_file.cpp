@@ -13,6 +13,10 @@ namespace tdctm::scenario {
 
 namespace {
 
+// Coordinates and radii beyond this (in the instance's unit) are refused: the tour's lengths
+// would overflow or lose every digit.
+constexpr double kMaxMagnitude = 1e9;
+
 [[noreturn]] void fail(const std::string& source, int line, const std::string& what) {
   throw ScenarioError(source + (line > 0 ? ": line " + std::to_string(line) : "") + ": " + what);
 }
@@ -25,6 +29,8 @@ double number(const std::string& tok, const std::string& source, int line, const
   if (tok.empty() || *end != '\0' || errno == ERANGE)
     fail(source, line, what + ": \"" + tok + "\" is not a number");
   if (!std::isfinite(v)) fail(source, line, what + ": \"" + tok + "\": NaN and infinity are not allowed");
+  if (std::abs(v) > kMaxMagnitude)
+    fail(source, line, what + " " + tok + " is too large (allowed: at most 1e9 in magnitude)");
   return v;
 }
 

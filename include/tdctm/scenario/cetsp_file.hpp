@@ -5,7 +5,7 @@
 //   - every other non-blank line is a target "x y z radius demand" (whitespace-separated;
 //     z and demand are read and ignored: the problem is planar and has no capacities).
 // Anything else (no depot or a second one, a line of the wrong length, a non-number, NaN, a
-// negative radius, no target) is refused with a ScenarioError naming the file and the line.
+// value above 1e9 in magnitude, a negative radius, no target) is refused with a ScenarioError naming the file and the line.
 #pragma once
 #include <string>
 #include <vector>
