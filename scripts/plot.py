@@ -67,11 +67,12 @@ def caption(fig, meta):
     return caption_text(fig, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}")
 
 
-def save(fig, path_noext):
-    for ext in ("png", "svg"):
+def save(fig, path_noext, svg=True):
+    exts = ("png", "svg") if svg else ("png",)
+    for ext in exts:
         fig.savefig(f"{path_noext}.{ext}", dpi=150)
     plt.close(fig)
-    print(f"wrote {path_noext}.png/.svg")
+    print(f"wrote {path_noext}." + "/.".join(exts))
 
 
 def draw_city(ax, city):
@@ -367,7 +368,8 @@ def plot_train(args):
         bottom = caption_text(fig, f"tdctm commit {commits}; {', '.join(labels)}; "
                                    "each run's command and world are in its meta.json")
     fig.tight_layout(rect=(0, bottom, 1, 0.97))
-    save(fig, args.out or os.path.join(args.dirs[0], "fig_training"))
+    # PNG only: the SVG would hold every episode's point of every training (0.6 MB at 7 K).
+    save(fig, args.out or os.path.join(args.dirs[0], "fig_training"), svg=False)
 
 
 def main():

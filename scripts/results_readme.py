@@ -127,7 +127,8 @@ def main():
                     ("fig_served", "share of GTs served against K, every run (failed missions too)"),
                     ("fig_success", "success rates, Wilson 95 % intervals")]:
         if os.path.exists(os.path.join(out, "compare", f + ".png")):
-            L.append(f"- {what}: [PNG](compare/{f}.png), [SVG](compare/{f}.svg)")
+            svg = os.path.exists(os.path.join(out, "compare", f + ".svg"))
+            L.append(f"- {what}: [PNG](compare/{f}.png)" + (f", [SVG](compare/{f}.svg)" if svg else ""))
     L.append("\nTables: `compare/summary.csv` and `compare/runs.csv` (one row per solver and "
              "realization); training logs: `train/K*/train.csv.gz` (one row per episode), "
              "`train/K*/eval.csv`; `compare/results.sqlite` and `compare/trajectories/` are written "
