@@ -125,7 +125,8 @@ def main():
                     ("fig_mission_time", "Fig. 3(a): mean mission time against K, 95 % confidence bars"),
                     ("fig_training", "Fig. 3(b), as curves a reader can judge: share of training episodes completed and of GTs served against episodes and wall time, and the noise-free evaluation on fixed held-out starts, per K (and the paper profile)"),
                     ("fig_served", "share of GTs served against K, every run (failed missions too)"),
-                    ("fig_success", "success rates, Wilson 95 % intervals")]:
+                    ("fig_success", "success rates, Wilson 95 % intervals"),
+                    ("fig_energy", "mission energy against K, successful runs")]:
         if os.path.exists(os.path.join(out, "compare", f + ".png")):
             svg = os.path.exists(os.path.join(out, "compare", f + ".svg"))
             L.append(f"- {what}: [PNG](compare/{f}.png)" + (f", [SVG](compare/{f}.svg)" if svg else ""))

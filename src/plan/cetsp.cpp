@@ -150,7 +150,6 @@ double touch_chain(const CetspInstance& in, const int* seq, int m, const Pt2& fi
   };
   std::vector<Sym2> D(m), E(m);  // E[i] couples points i and i + 1
   std::vector<V2> g(m), dx(m);
-  std::vector<M2> L(m);
   std::vector<Pt2> trial(m);
   double t = m / (0.1 * std::max(length(pts), 1e-9 * scale));
   for (int outer = 0; outer < 60; ++outer) {
@@ -320,6 +319,16 @@ class Search {
   void descend(Tour& t, int lo, int hi);
   void descend(Tour& t) { descend(t, 0, static_cast<int>(t.seq.size())); }
   std::vector<std::pair<int, int>> kick(Tour& t);
+  // cost_ for an open path from pt(0) over pt(1..w) to pt(w + 1), a fixed end: the end's costs
+  // carry a penalty larger than any edge, so plan/tour.hpp's searches keep it last.
+  template <class Point>
+  void path_costs(int w, const Point& pt) {
+    const double big = 2 * scale_ + 1;
+    cost_.reset(w + 1);
+    for (int i = 0; i <= w + 1; ++i)
+      for (int j = i + 1; j <= w + 1; ++j)
+        cost_.set(i, j, dist(pt(i), pt(j)) + (j == w + 1 ? big : 0));
+  }
   Tour initial();
   bool out_of_time() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() >
@@ -418,12 +427,7 @@ void Search::settle(Tour& t, int lo, int hi, double rel_gap) {
 void Search::two_opt(Tour& t, int lo, int hi) {
   const int w = hi - lo;
   if (w < 3) return;
-  const double big = 2 * scale_ + 1;
-  cost_.reset(w + 1);
-  auto pt = [&](int i) { return i == 0 ? at(t, lo - 1) : i <= w ? t.pts[lo + i - 1] : at(t, hi); };
-  for (int i = 0; i <= w + 1; ++i)
-    for (int j = i + 1; j <= w + 1; ++j)
-      cost_.set(i, j, dist(pt(i), pt(j)) + (j == w + 1 ? big : 0));
+  path_costs(w, [&](int i) { return i == 0 ? at(t, lo - 1) : i <= w ? t.pts[lo + i - 1] : at(t, hi); });
   std::vector<int> order(w + 1);
   for (int i = 0; i <= w; ++i) order[i] = i;
   LocalSearchOptions o;
@@ -547,11 +551,9 @@ std::vector<std::pair<int, int>> Search::kick(Tour& t) {
 // The TSP over the centres (nearest neighbour, 2-opt and Or-opt, as a tour from the depot to
 // its copy), settled.
 Tour Search::initial() {
-  const double big = 2 * scale_ + 1;
-  cost_.reset(n_ + 1);
-  auto pt = [&](int i) { return i == 0 || i == n_ + 1 ? depot_ : Pt2{in_.disks[i - 1].x, in_.disks[i - 1].y}; };
-  for (int i = 0; i <= n_ + 1; ++i)
-    for (int j = i + 1; j <= n_ + 1; ++j) cost_.set(i, j, dist(pt(i), pt(j)) + (j == n_ + 1 ? big : 0));
+  path_costs(n_, [&](int i) {
+    return i == 0 || i == n_ + 1 ? depot_ : Pt2{in_.disks[i - 1].x, in_.disks[i - 1].y};
+  });
   TourOptions to;
   to.exact_max_points = 0;
   std::vector<int> order(n_ + 1);

@@ -40,7 +40,7 @@ class SubsetTour {
     h_.clear();
     std::uint32_t any = 0;
     for (std::uint32_t c : cover) any |= c;
-    full_ = n >= 32 ? ~0u : (1u << n) - 1;
+    full_ = (1u << n) - 1;  // n <= kMaxTargets
     if (any != full_) return false;
     const size_t P = static_cast<size_t>(P_);
     h_.assign(static_cast<size_t>(full_ + 1) * P, kInf);
