@@ -345,8 +345,17 @@ TEST(Agent, Td3DelaysActorAndTargets) {
 
 // One-step bandit: reward -||a - a*||^2, every transition terminal. The critic fits Q(s, a) and
 // the actor must climb it to a*.
-TEST(Agent, LearnsOneStepBandit) {
+// Every algorithm learns the bandit's one best action (TD3 and SAC: the same test, the
+// same budget).
+class AgentLearns : public ::testing::TestWithParam<Variant> {};
+INSTANTIATE_TEST_SUITE_P(Variants, AgentLearns,
+                         ::testing::Values(Variant::kDdpg, Variant::kTd3, Variant::kSac),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
+
+TEST_P(AgentLearns, OneStepBandit) {
   AgentOptions o;
+  o.variant = GetParam();
+  o.policy_delay = 1;
   o.state_dim = 2;
   o.action_dim = 3;
   o.hidden = {64, 64};
@@ -390,8 +399,10 @@ TEST(Agent, LearnsOneStepBandit) {
     sum += d;
   }
   EXPECT_LT(sum / 20, 0.15f);
-  // The critic agrees that the actor's actions are worth about 0, the best reward.
-  EXPECT_NEAR(agent.last_actor_loss(), 0.0f, 0.05f);
+  // The critic agrees that the actor's actions are worth about 0, the best reward (SAC's
+  // actor loss also holds alpha log pi, small once alpha has been tuned down).
+  EXPECT_NEAR(agent.last_actor_loss(), 0.0f, GetParam() == Variant::kSac ? 0.15f : 0.05f);
+  if (GetParam() == Variant::kSac) EXPECT_LT(agent.alpha(), 0.5) << "alpha starts at 1";
 }
 
 // Q of a constant reward 1 with gamma 0.5: 1 if every step is terminal, 1 / (1 - 0.5) = 2 if
@@ -454,7 +465,7 @@ TEST(Agent, TerminalStopsBootstrapping) {
 // Determinism, checkpoints
 
 TEST(Agent, DeterministicGivenSeedAndTransitions) {
-  for (Variant v : {Variant::kDdpg, Variant::kTd3}) {
+  for (Variant v : {Variant::kDdpg, Variant::kTd3, Variant::kSac}) {
     DdpgAgent x(small_options(v)), y(small_options(v));
     Transitions tx(6, 3, 11), ty(6, 3, 11);
     std::vector<float> ax(3), ay(3);
@@ -479,7 +490,7 @@ TEST(Agent, DeterministicGivenSeedAndTransitions) {
 }
 
 TEST(Agent, SaveLoadContinuesBitForBit) {
-  for (Variant v : {Variant::kDdpg, Variant::kTd3}) {
+  for (Variant v : {Variant::kDdpg, Variant::kTd3, Variant::kSac}) {
     DdpgAgent a(small_options(v));
     Transitions t(6, 3, 12);
     std::vector<float> act(3);
@@ -606,7 +617,7 @@ TEST(Agent, NoAllocationInUpdateActStore) {
 #if !TDCTM_COUNT_MALLOC
   GTEST_SKIP() << "allocation counting is off under AddressSanitizer";
 #else
-  for (Variant v : {Variant::kDdpg, Variant::kTd3}) {
+  for (Variant v : {Variant::kDdpg, Variant::kTd3, Variant::kSac}) {
     AgentOptions o;
     o.state_dim = 84;
     o.replay_capacity = 3000;

@@ -55,6 +55,45 @@ TEST(DdpgSolver, BeatsRandomClearlyOnASmallScenario) {
   EXPECT_LT(d.time_mean, 0.6 * rnd.time_mean);
 }
 
+// TD3 and SAC share ddpg's observation, action, reward and training loop: the same test, the
+// same budget.
+TEST(LearnerSolvers, Td3AndSacBeatRandomClearlyOnASmallScenario) {
+  for (const char* name : {"td3", "sac"}) {
+    const auto r = small_against_random(std::string(name) + ":episodes=150:warmup=500");
+    ASSERT_EQ(r.summary.size(), 2u);
+    const auto& d = r.summary[0];
+    const auto& rnd = r.summary[1];
+    EXPECT_EQ(r.solvers[0][0].summary.status, harness::Status::kSolved) << name;
+    EXPECT_EQ(r.solvers[0][0].options.value("profile", ""), "tdctm") << name;
+    EXPECT_GE(d.successes, rnd.successes + 4) << name << ": " << d.successes << " vs " << rnd.successes;
+    EXPECT_LT(d.time_mean, 0.6 * rnd.time_mean) << name;
+  }
+}
+
+// The algorithm is the solver's name: ddpg takes no variant, and a file trained by one
+// algorithm is not flown under another's name.
+TEST(LearnerSolvers, TheAlgorithmIsTheSolversName) {
+  try {
+    harness::registry().create({"ddpg", {{"variant", "td3"}}});
+    ADD_FAILURE() << "ddpg:variant=td3 accepted";
+  } catch (const harness::OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("td3 or sac"), std::string::npos) << e.what();
+  }
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  auto d = harness::registry().create(
+      {"ddpg", {{"episodes", "2"}, {"out", dir}, {"cache_dir", ""}, {"models_dir", ""}, {"progress", "false"}}});
+  d->prepare(w, harness::Budget());
+  for (const char* name : {"td3", "sac"}) {
+    auto s = harness::registry().create(
+        {name, {{"checkpoint", dir + "/actor.bin"}, {"cache_dir", ""}, {"progress", "false"}}});
+    const auto m = s->preflight(w);
+    EXPECT_NE(m.find("variant is \"ddpg\" in the file, \"" + std::string(name) + "\" here"),
+              std::string::npos)
+        << m;
+  }
+}
+
 TEST(DdpgSolver, FourEnvironmentsAlsoBeatRandomOnASmallScenario) {
   const auto r = small_against_random("ddpg:episodes=400:envs=4:warmup=500");
   ASSERT_EQ(r.summary.size(), 2u);
@@ -285,11 +324,18 @@ TEST(DdpgSolver, UsesAShippedActorOfItsWorldTrainedWithOtherOptionsUnlessOptions
                                         {{"models_dir", models},
                                          {"cache_dir", ""},
                                          {"progress", "false"},
-                                         {"variant", "td3"},
+                                         {"gamma", "0.9"},
                                          {"episodes", "1"}}});
   const auto sum2 = s2->prepare(w, harness::Budget());
   EXPECT_EQ(sum2.message.find("shipped"), std::string::npos) << sum2.message;
   EXPECT_EQ(sum2.status, harness::Status::kSolved);
+  // Nor does another algorithm's solver with its defaults: td3 and sac train their own.
+  for (const char* name : {"td3", "sac"}) {
+    auto s4 = harness::registry().create(
+        {name, {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}, {"episodes", "1"}}});
+    const auto sum4 = s4->prepare(w, harness::Budget());
+    EXPECT_EQ(sum4.message.find("shipped"), std::string::npos) << name << ": " << sum4.message;
+  }
   // Another world never takes it.
   auto p4 = small();
   p4.gts.count = 4;

@@ -67,6 +67,75 @@ TEST(Stats, InterquartileMeanBootstrapAndProbabilityOfImprovement) {
   EXPECT_TRUE(std::isnan(stratified_bootstrap({{}}, iqm).lo));
 }
 
+// The table over training seeds, against a case computed by hand: a learner over two seeds
+// (4 realizations each, one failure) beside aco.
+TEST(Seeds, TableOverSeedsMatchesAHandComputedCase) {
+  CompareConfig cfg;
+  cfg.scenarios = {scenario::Params{}};
+  cfg.scenario_labels = {"K=25"};
+  CompareResult r;
+  r.solvers.resize(1);
+  auto add = [&](const std::string& name, long seed) {
+    SolverRecord rec;
+    rec.spec.name = name;
+    if (seed >= 0) rec.spec.options = {{"episodes", "9"}, {"seed", std::to_string(seed)}};
+    rec.caps.needs_training = seed >= 0;
+    rec.options = {{"seed", seed >= 0 ? seed : 1}};  // aco's seed is no training seed
+    r.solvers[0].push_back(rec);
+  };
+  add("sac", 1);
+  add("sac", 2);
+  add("aco", -1);
+  const std::vector<std::vector<double>> t = {{100, 110, 120, -1}, {90, 100, 130, 140}, {105, 115, 125, 135}};
+  for (int so = 0; so < 3; ++so)
+    for (int i = 0; i < 4; ++i) {
+      RunRecord x;
+      x.solver = so;
+      x.realization = i;
+      x.metrics.success = t[so][i] > 0;
+      x.metrics.mission_time_s = t[so][i] > 0 ? t[so][i] : 999;
+      r.runs.push_back(x);
+    }
+  const auto rows = seed_table(cfg, r);
+  ASSERT_EQ(rows.size(), 2u);
+  const auto& l = rows[0];
+  EXPECT_EQ(l.solver, "sac:episodes=9");
+  EXPECT_EQ(l.seeds, (std::vector<long>{1, 2}));
+  EXPECT_EQ(l.runs, 8);
+  EXPECT_EQ(l.successes, 7);
+  EXPECT_EQ(l.seed_successes, (std::vector<int>{3, 4}));
+  EXPECT_DOUBLE_EQ(l.seed_means[0], 110.0);
+  EXPECT_DOUBLE_EQ(l.seed_means[1], 115.0);
+  // Sorted: 90 100 100 110 120 130 140 inf; two cut from each end: (100 + 110 + 120 + 130) / 4.
+  EXPECT_DOUBLE_EQ(l.iqm, 115.0);
+  EXPECT_LE(l.iqm_lo, 115.0);
+  EXPECT_GE(l.iqm_hi, 115.0);
+  // Pairs against aco's 105 115 125 135: wins 90: 4, 100: 4 + 4, 110: 3, 120: 2, 130: 1,
+  // 140: 0, the failure: 0; of 32.
+  EXPECT_DOUBLE_EQ(l.poi_aco, 18.0 / 32.0);
+  EXPECT_TRUE(std::isnan(l.poi_ompl));
+  const auto& a = rows[1];
+  EXPECT_EQ(a.seeds, (std::vector<long>{-1}));
+  EXPECT_DOUBLE_EQ(a.iqm, 120.0);
+  EXPECT_DOUBLE_EQ(a.poi_aco, 0.5);
+  // seeds.csv: the seeds listed, aco's empty.
+  const auto csv = seeds_csv(cfg, r);
+  EXPECT_NE(csv.find("K=25,25,sac:episodes=9,1 2,2,8,7,0.875"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("K=25,25,aco,,1,4,4,1"), std::string::npos) << csv;
+}
+
+TEST(Seeds, ExpandGivesEachLearnerOneRowPerSeed) {
+  const auto specs = parse_solver_list("aco,sac:episodes=5:seed=9,ddpg");
+  const auto out = expand_seeds(specs, {1, 2});
+  ASSERT_EQ(out.size(), 5u);
+  EXPECT_EQ(out[0].label(), "aco");
+  EXPECT_EQ(out[1].label(), "sac:episodes=5:seed=1");
+  EXPECT_EQ(out[2].label(), "sac:episodes=5:seed=2");
+  EXPECT_EQ(out[4].label(), "ddpg:seed=2");
+  EXPECT_EQ(label_without_seed(out[2]), "sac:episodes=5");
+  EXPECT_EQ(expand_seeds(specs, {}).size(), 3u);
+}
+
 TEST(Stats, StudentTIntervalKnownValues) {
   EXPECT_NEAR(student_t_quantile(0.975, 4), 2.7764451051977987, 1e-12);
   EXPECT_NEAR(student_t_quantile(0.975, 24), 2.0638985616280205, 1e-12);

@@ -167,12 +167,15 @@ std::string read_file(std::istream& in, const char (&magic)[16], const char (&ot
   return payload;
 }
 
+// DDPG and TD3: a tanh layer of action_dim; SAC: a linear layer of the means and raw log
+// standard deviations (2 action_dim), squashed by sac_sample.
 Mlp make_actor(const AgentOptions& o) {
+  const bool sac = o.variant == Variant::kSac;
   std::vector<Index> sizes = {o.state_dim};
   sizes.insert(sizes.end(), o.hidden.begin(), o.hidden.end());
-  sizes.push_back(o.action_dim);
+  sizes.push_back(sac ? 2 * o.action_dim : o.action_dim);
   std::vector<Activation> acts(o.hidden.size(), Activation::kRelu);
-  acts.push_back(Activation::kTanh);
+  acts.push_back(sac ? Activation::kIdentity : Activation::kTanh);
   return Mlp(sizes, acts);
 }
 
@@ -199,6 +202,8 @@ const char* to_string(Variant v) {
       return "ddpg";
     case Variant::kTd3:
       return "td3";
+    case Variant::kSac:
+      return "sac";
   }
   return "?";
 }
@@ -234,8 +239,14 @@ bool AgentOptions::is_valid(std::string* error) const {
   if (warmup >= replay_capacity)
     return fail("warmup = " + num(warmup) + ", must be < replay_capacity = " +
                 num(replay_capacity) + " (updates start once the buffer holds more than warmup)");
-  if (variant != Variant::kDdpg && variant != Variant::kTd3)
-    return fail("variant = " + num(static_cast<int>(variant)) + " is not ddpg or td3");
+  if (variant != Variant::kDdpg && variant != Variant::kTd3 && variant != Variant::kSac)
+    return fail("variant = " + num(static_cast<int>(variant)) + " is not ddpg, td3 or sac");
+  if (!(init_alpha > 0.0 && std::isfinite(init_alpha)))
+    return fail("init_alpha = " + num(init_alpha) + ", must be > 0");
+  if (!(alpha_lr >= 0.0 && std::isfinite(alpha_lr)))
+    return fail("alpha_lr = " + num(alpha_lr) + ", must be >= 0 (0 keeps alpha fixed)");
+  if (std::isinf(target_entropy))
+    return fail("target_entropy = " + num(target_entropy) + ", must be finite (NaN: -action_dim)");
   if (!(target_noise_std >= 0.0f))
     return fail("target_noise_std = " + num(target_noise_std) + ", must be >= 0");
   if (!(target_noise_clip >= 0.0f))
@@ -293,8 +304,19 @@ DdpgAgent::DdpgAgent(const AgentOptions& options)
       dones_(Matrix::Zero(1, options.batch_size)),
       y_(Matrix::Zero(1, options.batch_size)),
       dq_(Matrix::Zero(1, options.batch_size)),
+      log_alpha_(Vector::Constant(1, static_cast<float>(std::log(options.init_alpha)))),
+      alpha_opt_(1, AdamOptions{options.alpha_lr > 0 ? options.alpha_lr : 1.0}),
       last_critic_loss_(std::numeric_limits<float>::quiet_NaN()),
       last_actor_loss_(std::numeric_limits<float>::quiet_NaN()) {
+  if (options_.variant == Variant::kSac) {
+    eps_ = Matrix::Zero(action_dim_, options_.batch_size);
+    a_pi_ = Matrix::Zero(action_dim_, options_.batch_size);
+    logp_ = Matrix::Zero(1, options_.batch_size);
+    da_ = Matrix::Zero(action_dim_, options_.batch_size);
+    dout_ = Matrix::Zero(2 * action_dim_, options_.batch_size);
+    dq2_ = Matrix::Zero(1, options_.batch_size);
+    act_eps_ = Matrix::Zero(action_dim_, 1);
+  }
   // Initialisation has its own stream (0), so it does not shift sampling or noise.
   util::Rng init_rng(options_.seed, 0);
   actor_.init_uniform_fan_in(init_rng, options_.final_layer_init);
@@ -327,15 +349,37 @@ void smooth_target_actions(const Matrix& a_next, const std::vector<float>& noise
     }
 }
 
+void deterministic_action(const Mlp& actor, const float* y, float* u) {
+  const Index n = action_dim_of(actor);
+  if (actor.activations().back() == Activation::kTanh)
+    std::copy(y, y + n, u);
+  else
+    for (Index i = 0; i < n; ++i) u[i] = std::tanh(y[i]);
+}
+
 void DdpgAgent::act(const float* state, float* action_out) {
   const Eigen::Map<const Matrix> s(state, state_dim_, 1);
   const Matrix& a = forward(actor_, act_ws_, s);
-  std::copy(a.data(), a.data() + action_dim_, action_out);
+  deterministic_action(actor_, a.data(), action_out);
 }
 
 void DdpgAgent::act_explore(const float* state, float noise_std, float* action_out) {
+  if (options_.variant == Variant::kSac) {
+    // SAC explores by its own policy: a sample of pi(.|s); noise_std plays no part.
+    const Eigen::Map<const Matrix> s(state, state_dim_, 1);
+    const Matrix& out = forward(actor_, act_ws_, s);
+    for (Index i = 0; i < action_dim_; ++i) act_eps_(i, 0) = static_cast<float>(explore_rng_.normal());
+    Eigen::Map<Matrix> a(action_out, action_dim_, 1);
+    float logp = 0;
+    sac_sample(out, act_eps_, a, Eigen::Map<Matrix>(&logp, 1, 1));
+    return;
+  }
   act(state, action_out);
   add_noise(noise_std, action_out);
+}
+
+double DdpgAgent::alpha() const {
+  return options_.variant == Variant::kSac ? std::exp(static_cast<double>(log_alpha_[0])) : 0.0;
 }
 
 void DdpgAgent::add_noise(float noise_std, float* action) {
@@ -355,6 +399,10 @@ bool DdpgAgent::ready() const { return replay_.size() > options_.warmup; }
 
 bool DdpgAgent::update() {
   if (!ready()) return false;
+  return options_.variant == Variant::kSac ? update_sac() : update_ddpg_td3();
+}
+
+bool DdpgAgent::update_ddpg_td3() {
   const Index s_dim = state_dim_, a_dim = action_dim_;
   const bool td3 = options_.variant == Variant::kTd3;
   replay_.sample(rng_, critic_in_.topRows(s_dim), critic_in_.bottomRows(a_dim), rewards_,
@@ -411,6 +459,13 @@ double DdpgAgent::flops_per_update() const {
   const double actor_step = actor_.forward_flops(b) + c.forward_flops(b) +
                             c.backward_flops(b, false, action_dim_) +
                             actor_.backward_flops(b, true, 0);
+  if (options_.variant == Variant::kSac) {
+    // pi(s') and both Q'(s', a'); the critic steps; the actor step through both critics.
+    const double sac_actor = actor_.forward_flops(b) + 2 * c.forward_flops(b) +
+                             2 * c.backward_flops(b, false, action_dim_) +
+                             actor_.backward_flops(b, true, 0);
+    return f + sac_actor;
+  }
   const int delay = options_.variant == Variant::kTd3 ? options_.policy_delay : 1;
   return f + actor_step / delay;
 }
@@ -449,6 +504,10 @@ void DdpgAgent::save(std::ostream& out) const {
     net(target_critics_[i]);
     opt(critic_opts_[i]);
   }
+  if (options_.variant == Variant::kSac) {
+    w.floats(log_alpha_.data(), 1);
+    opt(alpha_opt_);
+  }
   const Index n = replay_.size();
   w.u64(static_cast<std::uint64_t>(n));
   w.u64(static_cast<std::uint64_t>(replay_.position()));
@@ -469,8 +528,11 @@ void DdpgAgent::load(std::istream& in) {
                                                Index{num_critics()} * 4 * critics_[0].num_params());
   // Counters, losses, two random streams, Adam step counts, networks, replay fill and position.
   constexpr std::uint64_t kWord = 8, kFloat = 4;
-  const std::uint64_t adam_steps = 1 + static_cast<std::uint64_t>(num_critics());
-  const std::uint64_t fixed = (2 + 6 + adam_steps + 2) * kWord + (2 + nets) * kFloat;
+  // SAC: log alpha, its Adam step count and moments.
+  const bool sac = options_.variant == Variant::kSac;
+  const std::uint64_t adam_steps = 1 + static_cast<std::uint64_t>(num_critics()) + (sac ? 1 : 0);
+  const std::uint64_t fixed =
+      (2 + 6 + adam_steps + 2) * kWord + (2 + nets + (sac ? 3 : 0)) * kFloat;
   const std::uint64_t per_transition =
       static_cast<std::uint64_t>(replay_floats_per_transition(replay_)) * 4;
   const std::uint64_t max_payload =
@@ -517,6 +579,10 @@ void DdpgAgent::load(std::istream& in) {
     net(critics_[i]);
     net(target_critics_[i]);
     opt(critic_opts_[i]);
+  }
+  if (sac) {
+    r.floats(log_alpha_.data(), 1);
+    opt(alpha_opt_);
   }
   r.u64();
   r.u64();

@@ -1,11 +1,15 @@
-// DDPG (Lillicrap et al. 2016; Algorithm 1 of the paper, docs/model.md section 7) and its TD3 variant
-// (Fujimoto et al. 2018) on the hand-written network module in nn.hpp. No environment code: the
-// caller acts, stores transitions and calls update() once per environment step.
+// The off-policy actor-critic learners on the hand-written network module in nn.hpp: DDPG
+// (Lillicrap et al. 2016; Algorithm 1 of the paper, docs/model.md section 7), TD3 (Fujimoto et
+// al. 2018) and SAC (Haarnoja et al. 2018, with automatic entropy tuning). They share the
+// replay, the networks, the checkpoints and the actor files; each algorithm's update is its own
+// function (agent.cpp: DDPG and TD3, sac.cpp: SAC). No environment code: the caller acts,
+// stores transitions and calls update() once per environment step.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <iosfwd>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,6 +23,8 @@ namespace tdctm::ddpg {
 enum class Variant {
   kDdpg,  // one critic; critic step, actor step and soft target update every update
   kTd3,   // twin critics (min target), target policy smoothing, delayed actor and targets
+  kSac,   // a squashed Gaussian actor, twin critics (min target) with the entropy term, a
+          // temperature alpha tuned towards a target entropy; every update steps all three
 };
 const char* to_string(Variant v);
 
@@ -50,6 +56,11 @@ struct AgentOptions {
   float target_noise_std = 0.2f;
   float target_noise_clip = 0.5f;
   int policy_delay = 2;
+  // SAC only: the temperature alpha at the start, the Adam learning rate of log alpha, and the
+  // target entropy (NaN: -action_dim, Haarnoja et al.'s heuristic).
+  double init_alpha = 1.0;
+  double alpha_lr = 3e-4;
+  double target_entropy = std::numeric_limits<double>::quiet_NaN();
   // Last layers of actor and critic start uniform in +-final_layer_init (DDPG's 3e-3, so the
   // first policy is near u = 0: half speed, level flight, and the first Q near 0); 0 gives
   // them the fan-in bound of the other layers.
@@ -81,6 +92,29 @@ float actor_loss_and_grad(const Mlp& actor, MlpWorkspace& actor_ws, const Mlp& c
 void smooth_target_actions(const Matrix& a_next, const std::vector<float>& noise_scale,
                            float sigma, float clip, util::Rng& rng, MatrixRef out);
 
+// SAC's squashed Gaussian policy (as CleanRL writes it). The actor's output holds, per sample,
+// action_dim means m, then action_dim raw values r whose log standard deviations are
+// l = kSacLogStdMin + (kSacLogStdMax - kSacLogStdMin) (tanh r + 1) / 2. A sample is
+// a = tanh(m + exp(l) eps) for standard normal eps, and its log density (of a on (-1, 1)^n)
+//   log pi = sum_i [ -eps_i^2 / 2 - l_i - log(2 pi) / 2 - log(1 - a_i^2 + kSacSquashEps) ].
+inline constexpr float kSacLogStdMin = -5.0f, kSacLogStdMax = 2.0f, kSacSquashEps = 1e-6f;
+// out: 2 action_dim x batch (the actor's output); eps: action_dim x batch. Writes a and log pi
+// (1 x batch).
+void sac_sample(const ConstMatrixRef& out, const ConstMatrixRef& eps, MatrixRef a, MatrixRef logp);
+// The gradient with respect to the actor's output of a loss L(a, log pi) with the sample's
+// noise eps held fixed (the reparameterisation): from da = dL/da (action_dim x batch) and
+// dlogp = dL/dlog pi (1 x batch) into dout (2 action_dim x batch).
+void sac_sample_backward(const ConstMatrixRef& out, const ConstMatrixRef& eps,
+                         const ConstMatrixRef& a, const ConstMatrixRef& da,
+                         const ConstMatrixRef& dlogp, MatrixRef dout);
+// The deterministic action of an actor's output y (one sample): y itself for an actor whose
+// last layer is tanh (DDPG, TD3), tanh of the means for SAC's Gaussian head (the last layer is
+// linear, and out_dim / 2 actions). Writes action_dim(actor) floats.
+void deterministic_action(const Mlp& actor, const float* y, float* u);
+inline Index action_dim_of(const Mlp& actor) {
+  return actor.activations().back() == Activation::kTanh ? actor.out_dim() : actor.out_dim() / 2;
+}
+
 // One agent is used by one thread at a time (its networks share one GEMM scratch). With OpenMP
 // its matrix products use Eigen::nbThreads() threads; results do not depend on that number.
 class DdpgAgent {
@@ -108,6 +142,11 @@ class DdpgAgent {
   // If ready(): samples a batch, takes one critic step (both critics for TD3) towards
   // y = r + gamma (1 - done) Q'(s', mu'(s')), then (every update for DDPG, every
   // policy_delay-th for TD3) one actor step on -Q(s, mu(s)) and a soft update of all targets.
+  // SAC: both critics towards y = r + gamma (1 - done) (min_i Q'_i(s', a') - alpha log pi(a'|s'))
+  // with a' ~ pi(s'), one actor step on mean(alpha log pi(a|s) - min_i Q_i(s, a)) with
+  // a ~ pi(s) reparameterised, one step of log alpha on -mean(log alpha (log pi + H)) (H the
+  // target entropy), and a soft update of the target critics (SAC has no target actor; the
+  // agent's target actor stays a copy of the initial one and is unused).
   // Returns whether it updated. Allocates nothing.
   bool update();
 
@@ -115,6 +154,8 @@ class DdpgAgent {
   // (-mean Q); NaN before the first.
   float last_critic_loss() const { return last_critic_loss_; }
   float last_actor_loss() const { return last_actor_loss_; }
+  // SAC's temperature alpha = exp(log alpha) (0 for DDPG and TD3).
+  double alpha() const;
   std::int64_t num_updates() const { return updates_; }
   std::int64_t num_actor_updates() const { return actor_updates_; }
   // Floating-point operations of the matrix products of one update (averaged over the TD3
@@ -138,7 +179,7 @@ class DdpgAgent {
   void load_actor(std::istream& in);
 
   const AgentOptions& options() const { return options_; }
-  int num_critics() const { return options_.variant == Variant::kTd3 ? 2 : 1; }
+  int num_critics() const { return options_.variant == Variant::kDdpg ? 1 : 2; }
   const Mlp& actor() const { return actor_; }
   const Mlp& target_actor() const { return target_actor_; }
   const Mlp& critic(int i = 0) const { return critics_[i]; }
@@ -177,6 +218,14 @@ class DdpgAgent {
   Matrix dones_;
   Matrix y_;
   Matrix dq_;
+  // SAC: log alpha and its optimiser; the noise of a batch, the sampled actions, their log
+  // densities, dL/da, the gradient at the actor's output, and a second dq.
+  Vector log_alpha_;
+  Adam alpha_opt_;
+  Matrix eps_, a_pi_, logp_, da_, dout_, dq2_;
+  Matrix act_eps_;  // one sample's noise (act_explore)
+  bool update_ddpg_td3();
+  bool update_sac();
   std::int64_t updates_ = 0;
   std::int64_t actor_updates_ = 0;
   float last_critic_loss_;

@@ -2,9 +2,11 @@
 // a given file, one shipped under results/models/, or one cached by an earlier run), and its
 // policy is the actor without noise.
 //
-// Two solvers share this class, so that a row's name says what decided:
+// Four solvers share this class, so that a row's name says what decided and how it learnt:
 //   ddpg       the network decides from an observation of the UAV's own state and the GTs'
 //              positions and service flags: no planner output, no map query.
+//   td3, sac   the same observation, action map, reward, shaping, replay, networks, training
+//              loop and actor files; trained by TD3 or SAC instead of DDPG (agent.hpp).
 //   ddpg+path  the observation is built by planning pieces at every decision (the order of a
 //              path over the unserved GTs, approach points and spots that see a GT on the city
 //              map, the spot tour); a hybrid of a planner and a network. Its network-free rule
@@ -56,7 +58,6 @@ std::string default_models_dir() {
 
 struct DdpgSolverOptions {
   ddpg::TrainOptions train;
-  std::string variant = "ddpg";
   int hidden = 200;
   long seed = 1;
   std::string out;         // training folder (train.csv, checkpoints); "" = none
@@ -92,12 +93,28 @@ bool planner_free(const nlohmann::json& h) { return planner_fields(h).empty(); }
 class Ddpg final : public Solver {
  public:
   enum class Kind { kNetwork, kPathAssisted };
-  explicit Ddpg(Kind kind = Kind::kNetwork)
-      : kind_(kind), set_(kind == Kind::kPathAssisted ? "ddpg+path" : "ddpg") {
+  // algorithm: the learner of solver ddpg, td3 or sac (ddpg+path: DDPG).
+  explicit Ddpg(Kind kind = Kind::kNetwork, ddpg::Variant algorithm = ddpg::Variant::kDdpg)
+      : kind_(kind),
+        algorithm_(algorithm),
+        set_(kind == Kind::kPathAssisted ? "ddpg+path" : ddpg::to_string(algorithm)) {
     auto& t = o_.train;
     auto& a = t.agent;
     set_.add("episodes", &t.episodes, 0, 100000000, "training episodes M (paper: 8000)");
-    set_.add("variant", &o_.variant, {"ddpg", "td3"}, "DDPG (the paper's) or TD3 (twin critics, delayed actor)");
+    set_.refuse("variant", "the learning algorithm is the solver's name: ddpg, td3 or sac");
+    if (algorithm == ddpg::Variant::kSac) {
+      // CleanRL's SAC defaults for what is SAC's own: the policy's learning rate 3e-4 and the
+      // temperature's 1e-3 (its q_lr), alpha from 1. Everything else is ddpg's.
+      a.actor_lr = 3e-4;
+      a.alpha_lr = 1e-3;
+      set_.add("init_alpha", &a.init_alpha, 1e-9, 1e9, "SAC: the entropy temperature at the start");
+      set_.add("alpha_lr", &a.alpha_lr, 0, 1, "SAC: learning rate of log alpha (0 = alpha fixed)");
+    }
+    if (algorithm == ddpg::Variant::kTd3) {
+      set_.add("target_noise", &target_noise_, 0, 10, "TD3: target policy smoothing noise std");
+      set_.add("target_clip", &target_clip_, 0, 10, "TD3: clip of the smoothing noise");
+      set_.add("policy_delay", &a.policy_delay, 1, 1000, "TD3: critic updates per actor update");
+    }
     set_.add("noise", &t.noise_std, 0, 10, "exploration noise std on u (paper: 0.6)");
     set_.add("noise_decay", &t.noise_decay, 0, 1, "noise factor per episode (paper: 0.999)");
     set_.add("actor_lr", &a.actor_lr, 1e-12, 1, "actor learning rate (Adam)");
@@ -344,12 +361,12 @@ class Ddpg final : public Solver {
     if (o_.resume) {
       trainer.load_checkpoint(o_.out + "/checkpoint.bin");
       if (o_.progress)
-        std::cerr << "ddpg: resuming at episode " << trainer.episodes_done() << " from "
+        std::cerr << set_.solver() << ": resuming at episode " << trainer.episodes_done() << " from "
                   << o_.out << "/checkpoint.bin\n";
     }
     const std::string because = o_.resume ? "" : why_no_actor(w, id);
     if (!o_.resume && o_.progress) {
-      std::cerr << "ddpg: training " << o_.train.episodes << " episodes for world " << w.world_hash
+      std::cerr << set_.solver() << ": training " << o_.train.episodes << " episodes for world " << w.world_hash
                 << ", since " << because
                 << ". The bar shows the time left; to fly without training, cap it with --budget "
                    "SECONDS, choose a planner (greedy, aco, ompl), or give an actor with "
@@ -410,7 +427,7 @@ class Ddpg final : public Solver {
       if (!differs.empty()) {
         r.message += "; trained with " + differs;
         r.extra["trained_with"] = differs;
-        if (o_.progress) std::cerr << "ddpg: the shipped actor was trained with " << differs << "\n";
+        if (o_.progress) std::cerr << set_.solver() << ": the shipped actor was trained with " << differs << "\n";
       }
       return r;
     }
@@ -487,7 +504,7 @@ class Ddpg final : public Solver {
     s.extra["trained_episodes"] = h.value("episode", -1);
     s.extra["model_key"] = key;
     record_flown(s);
-    if (o_.progress) std::cerr << "ddpg: " << s.message << "\n";
+    if (o_.progress) std::cerr << set_.solver() << ": " << s.message << "\n";
     return s;
   }
 
@@ -522,7 +539,7 @@ class Ddpg final : public Solver {
   }
 
   Episode episode(const env::World& w, const env::Realization&) const override {
-    if (!actor_) throw std::runtime_error("ddpg: prepare() has not produced an actor");
+    if (!actor_) throw std::runtime_error(set_.solver() + ": prepare() has not produced an actor");
     // The mission's own learner (a copy: its planning tables are this mission's workspace).
     struct State {
       std::shared_ptr<const ddpg::Mlp> actor;
@@ -539,7 +556,9 @@ class Ddpg final : public Solver {
     ep.policy = [st](const env::Env& e) {
       st->learner.observe(e, st->x.data());
       const auto& y = ddpg::forward(*st->actor, st->ws, st->x);
-      return st->learner.action(e, y.data());
+      float u[3];
+      ddpg::deterministic_action(*st->actor, y.data(), u);  // SAC: tanh of the means
+      return st->learner.action(e, u);
     };
     return ep;
   }
@@ -583,7 +602,9 @@ class Ddpg final : public Solver {
   ddpg::TrainOptions resolved_train() const {
     ddpg::TrainOptions t = o_.train;
     auto& a = t.agent;
-    a.variant = o_.variant == "td3" ? ddpg::Variant::kTd3 : ddpg::Variant::kDdpg;
+    a.variant = algorithm_;
+    a.target_noise_std = static_cast<float>(target_noise_);
+    a.target_noise_clip = static_cast<float>(target_clip_);
     a.hidden = {o_.hidden, o_.hidden};
     a.batch_size = batch_;
     a.gamma = static_cast<float>(gamma_);
@@ -614,7 +635,7 @@ class Ddpg final : public Solver {
   // differs from this solver's default. Flight options (path_exact, path_cover) and the run's
   // plumbing do not count: a shipped actor is flown with any value of them.
   bool training_options_default() const {
-    const Ddpg def(kind_);
+    const Ddpg def(kind_, algorithm_);
     const auto mine = set_.to_json(), theirs = def.set_.to_json();
     for (const auto& [k, v] : mine.items()) {
       const auto kind = set_.kind(k);
@@ -749,6 +770,7 @@ class Ddpg final : public Solver {
   }
 
   Kind kind_;
+  ddpg::Variant algorithm_;
   DdpgSolverOptions o_;
   long batch_ = 256, replay_ = 125000, warmup_ = 2000;
   int threads_ = 1;
@@ -756,6 +778,7 @@ class Ddpg final : public Solver {
               potential_ = "nearest", cities_ = "paper+urban";
   std::shared_ptr<const ddpg::Learner> learner_;
   double gamma_ = 0.99, tau_ = 0.005, final_init_ = 3e-3;
+  double target_noise_ = 0.2, target_clip_ = 0.5;  // TD3's (Fujimoto et al.)
   OptionSet set_;
   std::shared_ptr<const ddpg::Mlp> actor_;
 };
@@ -770,6 +793,15 @@ void register_solver_ddpg(Registry& r) {
         "no map); loads a shipped or cached actor, or trains one (profile=paper: the paper's "
         "Algorithm 1)",
         [] { return std::make_unique<Ddpg>(Ddpg::Kind::kNetwork); });
+  r.add("td3",
+        "TD3 (twin critics, target smoothing, delayed actor) with ddpg's observation, action, "
+        "reward and training loop: its network alone decides (no planner, no map)",
+        [] { return std::make_unique<Ddpg>(Ddpg::Kind::kNetwork, ddpg::Variant::kTd3); });
+  r.add("sac",
+        "SAC (squashed Gaussian actor, twin critics, automatic entropy tuning) with ddpg's "
+        "observation, action, reward and training loop: its network alone decides (no planner, "
+        "no map)",
+        [] { return std::make_unique<Ddpg>(Ddpg::Kind::kNetwork, ddpg::Variant::kSac); });
   r.add("ddpg+path",
         "Hybrid: DDPG whose observation is a planner's path over the unserved GTs and approach "
         "points from the city map, recomputed every step (rule baseline: path-rule)",

@@ -105,7 +105,7 @@ void write_file_atomic(const std::string& path, const std::string& content) {
 }
 
 const nlohmann::json& identity_defaults() {
-  static const nlohmann::json d = {{"envs", 1},
+  static const nlohmann::json d = {{"envs", 1}, {"variant", "ddpg"},
                                    {"state", "paper"},   {"nearest", 8},
                                    {"action", "polar"},  {"vertical_scale", 0.5},
                                    {"shaping", 0.0},
@@ -130,7 +130,7 @@ std::string definition_mismatch(const nlohmann::json& header, const nlohmann::js
   auto field = [&](const nlohmann::json& j, const char* k) {
     return j.contains(k) ? j[k] : d.contains(k) ? d[k] : nlohmann::json();
   };
-  for (const char* k : {"state", "nearest", "stall", "los", "rotate", "path", "path_spots", "approach",
+  for (const char* k : {"variant", "state", "nearest", "stall", "los", "rotate", "path", "path_spots", "approach",
                         "lookahead", "action", "vertical_scale", "stay_inside", "state_dim", "hidden"}) {
     if (std::string(k) == "nearest" && field(mine, "state") != "nearest") continue;
     const auto a = field(header, k), b = field(mine, k);
@@ -340,6 +340,17 @@ nlohmann::json Trainer::identity() const {
     if (v != d[k]) id[k] = v;
   };
   put_if("envs", o_.envs);
+  // The algorithm's own hyper-parameters (none for DDPG, so its identities are unchanged).
+  const auto& ag = o_.agent;
+  if (ag.variant == Variant::kTd3) {
+    id["target_noise"] = ag.target_noise_std;
+    id["target_clip"] = ag.target_noise_clip;
+    id["policy_delay"] = ag.policy_delay;
+  } else if (ag.variant == Variant::kSac) {
+    id["init_alpha"] = ag.init_alpha;
+    id["alpha_lr"] = ag.alpha_lr;
+    if (!std::isnan(ag.target_entropy)) id["target_entropy"] = ag.target_entropy;
+  }
   const auto& ns = o_.agent.noise_scale;
   const auto& l = o_.learner;
   const int vertical = l.action == ActionKind::kCartesian ? 2 : 1;

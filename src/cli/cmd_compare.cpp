@@ -19,6 +19,7 @@ struct CompareArgs {
   ScenarioArgs s;
   std::string solvers = "scan,aco";
   std::string sweep;
+  std::string seeds;  // training seeds of the learning solvers
   int jobs = 0;
   std::string out = "out/compare";
   double budget_s = 0;
@@ -90,6 +91,7 @@ void run_compare_cmd(const CompareArgs& a, const std::string& command_line) {
       spec.options = opts;
       harness::registry().create(spec);
     }
+    if (!a.seeds.empty()) cfg.solvers = harness::expand_seeds(cfg.solvers, seed_list(a.seeds));
   } catch (const harness::OptionError& e) {
     throw UsageError(e.what());
   }
@@ -195,6 +197,10 @@ void register_compare(CLI::App& app, const std::string& command_line) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   add_scenario_options(sub, a->s, true);
   sub->add_option("--sweep", a->sweep, "Sweep one parameter: N_t=4,8,12 or channel.antennas=4,8");
+  sub->add_option("--seeds", a->seeds,
+                  "Training seeds: each learning solver (ddpg, td3, sac) flies one actor per seed "
+                  "as its own rows (runs.csv train_seed; seeds.csv and summary.md the table over "
+                  "seeds), e.g. 1,2,3");
   sub->add_option("--jobs", a->jobs, "Threads (0 = every core); results do not depend on it");
   sub->add_option("--out", a->out, "Output folder (default out/compare)");
   sub->add_option("--budget", a->budget_s, "Wall-clock budget per solver preparation, s (0 = none)");

@@ -1,4 +1,4 @@
-// tdctm train: train a learning solver (DDPG) with a progress bar, logs and checkpoints.
+// tdctm train: train a learning solver (ddpg, td3, sac) with a progress bar, logs and checkpoints.
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,9 +21,26 @@ struct TrainArgs {
   bool resume = false;
   double budget_s = 0;
   std::vector<std::string> set;
+  std::string seeds;  // one training per seed, into OUT/seed-N
 };
 
+void train_one(const TrainArgs& a, const std::string& command_line);
+
 void run_train(const TrainArgs& a, const std::string& command_line) {
+  if (a.seeds.empty()) return train_one(a, command_line);
+  const auto seeds = seed_list(a.seeds);
+  for (size_t i = 0; i < seeds.size(); ++i) {
+    TrainArgs one = a;
+    one.seeds.clear();
+    one.out = a.out + "/seed-" + std::to_string(seeds[i]);
+    one.set.push_back("seed=" + std::to_string(seeds[i]));
+    std::cout << "training seed " << seeds[i] << " (" << i + 1 << " of " << seeds.size()
+              << ") into " << one.out << "\n" << std::flush;
+    train_one(one, command_line);
+  }
+}
+
+void train_one(const TrainArgs& a, const std::string& command_line) {
   const auto p = load(a.s);
   harness::SolverSpec spec;
   try {
@@ -92,7 +109,7 @@ void run_train(const TrainArgs& a, const std::string& command_line) {
 
 void register_train(CLI::App& app, const std::string& command_line) {
   auto a = std::make_shared<TrainArgs>();
-  auto* sub = app.add_subcommand("train", "Train a learning solver (DDPG) with checkpoints");
+  auto* sub = app.add_subcommand("train", "Train a learning solver (ddpg, td3, sac) with checkpoints");
   sub->add_option("--solver", a->solver, "Solver to train, with options (default ddpg)");
   add_scenario_options(sub, a->s);
   sub->add_option("--episodes", a->episodes, "Training episodes (paper: 8000)");
@@ -100,6 +117,9 @@ void register_train(CLI::App& app, const std::string& command_line) {
   sub->add_flag("--resume", a->resume, "Continue from OUT/checkpoint.bin");
   sub->add_option("--budget", a->budget_s, "Wall-clock limit in seconds (0 = none)");
   sub->add_option("--set", a->set, "Solver option KEY=VALUE (repeatable)");
+  sub->add_option("--seeds", a->seeds,
+                  "Train one actor per training seed, each into OUT/seed-N (e.g. 1,2,3; "
+                  "--resume continues each)");
   sub->callback([a, command_line] { run_train(*a, command_line); });
 }
 

@@ -1,5 +1,7 @@
 #include "common.hpp"
 
+#include <algorithm>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -42,6 +44,19 @@ double parse_real(const std::string& flag, const std::string& v) {
   if (v.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(x))
     throw UsageError(flag + " = \"" + v + "\": must be a finite number");
   return x;
+}
+
+std::vector<long> seed_list(const std::string& text) {
+  std::vector<long> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    const long seed = static_cast<long>(parse_int("--seeds", item, 0, 1LL << 62));
+    if (std::find(out.begin(), out.end(), seed) != out.end())
+      throw UsageError("--seeds = \"" + text + "\": seed " + item + " is listed twice");
+    out.push_back(seed);
+  }
+  if (out.empty()) throw UsageError("--seeds = \"" + text + "\": give one or more seeds, e.g. 1,2,3");
+  return out;
 }
 
 std::vector<int> k_values(const ScenarioArgs& a) {

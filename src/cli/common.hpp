@@ -40,6 +40,8 @@ void add_scenario_options(CLI::App* app, ScenarioArgs& a, bool k_list = false);
 scenario::Overrides overrides_of(const ScenarioArgs& a);
 // The list of K values of --K (empty when not given).
 std::vector<int> k_values(const ScenarioArgs& a);
+// --seeds 1,2,3: training seeds (each in [0, 2^62]); throws UsageError naming the bad item.
+std::vector<long> seed_list(const std::string& text);
 // The scenario the flags describe (for --K lists: with the first value).
 scenario::Params load(const ScenarioArgs& a);
 

@@ -80,7 +80,7 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
   os << "scenario,scenario_hash,K,solver,realization,start_x,start_y,start_z,fading_seed,status,"
         "error,success,mission_time_s,steps,flight_distance_m,hover_time_s,served,gts,"
         "violations,energy_j,lower_bound_s,ratio_to_bound,prepare_s,plan_s,act_s,decision_us,rank,"
-        "belief,belief_hash\n";
+        "belief,belief_hash,train_seed\n";
   for (const auto& x : r.runs) {
     const auto& sr = r.solvers[x.scenario][x.solver];
     const auto& p = cfg.scenarios[x.scenario];
@@ -93,7 +93,10 @@ std::string runs_csv(const CompareConfig& cfg, const CompareResult& r) {
        << x.metrics.served << ',' << p.gts.count << ',' << x.metrics.violations << ','
        << num(x.metrics.energy_j) << ',' << num(x.lower_bound_s) << ',' << num(x.ratio_to_bound()) << ',' << num(sr.summary.wall_s) << ',' << num(x.plan_s) << ',' << num(x.act_s) << ','
        << num(x.decision_us) << ',' << x.rank << ',' << csv_field(belief_of(r, x.scenario)) << ','
-       << belief_hash_of(r, x.scenario) << '\n';
+       << belief_hash_of(r, x.scenario) << ',';
+    // The training seed of a learner's run; empty for a solver that does not train.
+    if (const long seed = train_seed(sr); seed >= 0) os << seed;
+    os << '\n';
   }
   return os.str();
 }
@@ -304,11 +307,13 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
                      {"decided_by", x.summary.decided_by},
                      {"uses_city_map", x.caps.uses_city_map},
                      {"prepare_s", x.summary.wall_s}, {"iterations", x.summary.iterations},
-                     {"extra", x.summary.extra}, {"rank", x.rank}});
+                     {"extra", x.summary.extra}, {"rank", x.rank},
+                     {"train_seed", train_seed(x) >= 0 ? nlohmann::json(train_seed(x)) : nlohmann::json()}});
     scs.push_back(s);
   }
   write_atomic(dir / "runs.csv", runs_csv(cfg, r));
   write_atomic(dir / "summary.csv", summary_csv(cfg, r));
+  write_atomic(dir / "seeds.csv", seeds_csv(cfg, r));
   std::string md = "# tdctm compare\n\n`" + cfg.command_line + "`\n\n";
   md += "tdctm " + std::string(TDCTM_VERSION) + ", commit " + TDCTM_COMMIT + "; scenarios: ";
   for (size_t sc = 0; sc < cfg.scenarios.size(); ++sc)
@@ -317,6 +322,16 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
         summary_markdown(cfg, r) +
         "\nSuccess: every GT served within N_max steps; failures and errors count as failures. "
         "Mission time, distance, hover, steps and violations: over successful runs.\n";
+  // A learner flown with several training seeds: the table over seeds (seeds.csv has it always).
+  bool several = false;
+  for (const auto& row : seed_table(cfg, r)) several = several || row.members.size() > 1;
+  if (several)
+    md += "\n## Over training seeds\n\n" + seeds_markdown(cfg, r) +
+          "\nEvery run of every seed: a failed run ranks behind every success (time +inf), so the "
+          "interquartile mean (IQM) is finite while under a quarter of the runs fail. The 95 % "
+          "interval is a stratified bootstrap (2000 resamples of the realizations within each "
+          "seed); P(better than X) is the share of pairs of runs, one of each row, in which this "
+          "row's is faster (a tie counts one half).\n";
   write_atomic(dir / "summary.md", md);
   if (cfg.write_trajectories) {
     fs::create_directories(dir / "trajectories");

@@ -53,6 +53,8 @@ double quantile(std::vector<double> x, double q) {
   const double h = (x.size() - 1) * q;
   const size_t lo = static_cast<size_t>(std::floor(h));
   const size_t hi = std::min(lo + 1, x.size() - 1);
+  // Equal neighbours (also two +inf) need no interpolation, which would give inf - inf.
+  if (x[hi] == x[lo] || h == static_cast<double>(lo)) return x[lo];
   return x[lo] + (h - lo) * (x[hi] - x[lo]);
 }
 

@@ -104,6 +104,38 @@ struct CompareResult {
   size_t reused_runs = 0;    // taken from the journal (resume)
 };
 
+// --seeds: every learning solver of `specs` (one that trains) once per training seed, with
+// option seed=N (replacing any seed it was given); every other solver once, as given. Throws
+// OptionError for an unknown solver or a bad option.
+std::vector<SolverSpec> expand_seeds(const std::vector<SolverSpec>& specs, const std::vector<long>& seeds);
+
+// The training seed of a solver record: its resolved `seed` option when it trains, else -1.
+long train_seed(const SolverRecord& r);
+// The solver's label without its seed option: the rows of one learner over its seeds share it.
+std::string label_without_seed(const SolverSpec& s);
+
+// One scenario and solver over its training seeds (every run of every seed), after Agarwal et
+// al. (NeurIPS 2021). A failed run ranks behind every successful one (its time counts as +inf),
+// so the interquartile mean is finite while fewer than a quarter of the runs fail, and the
+// probability of improvement counts a failure as the worse of any pair. The bootstrap interval
+// resamples the realizations within each seed (strata = seeds; a planner is one stratum).
+struct SeedRow {
+  int scenario = 0;
+  std::string solver;          // label_without_seed
+  std::vector<int> members;    // solver indices, one per seed
+  std::vector<long> seeds;     // -1 for a solver that does not train
+  std::vector<double> seed_means;  // mean mission time of each seed's successful runs (NaN: none)
+  std::vector<int> seed_successes;
+  int runs = 0, successes = 0;
+  double success_lo = 0, success_hi = 0;  // Wilson 95 %
+  double iqm = 0, iqm_lo = 0, iqm_hi = 0;  // s; +inf when a quarter or more of the runs failed
+  double poi_aco = 0, poi_ompl = 0;        // P(a run beats one of aco / ompl); NaN: no such row
+};
+std::vector<SeedRow> seed_table(const CompareConfig& cfg, const CompareResult& r);
+// seed_table as CSV (seeds.csv) and as a Markdown table.
+std::string seeds_csv(const CompareConfig& cfg, const CompareResult& r);
+std::string seeds_markdown(const CompareConfig& cfg, const CompareResult& r);
+
 // Runs the comparison; throws ResumeError (before any work) when cfg.resume cannot be honoured.
 CompareResult run_compare(const CompareConfig& cfg);
 

@@ -35,8 +35,8 @@ double student_t_quantile(double p, double dof);
 // of the sorted values (scipy.stats.trim_mean(x, 0.25)). NaN for no value.
 double iqm(std::vector<double> x);
 
-// A percentile bootstrap interval of a statistic over strata (for example, one stratum per
-// realization holding its runs over the training seeds): each of `reps` resamples draws
+// A percentile bootstrap interval of a statistic over strata (compare's seed table: one
+// stratum per training seed holding its runs over the realizations): each of `reps` resamples draws
 // every stratum's values with replacement, to the stratum's own size, pools them and takes
 // the statistic; the interval is the resamples' (1 - level) / 2 and (1 + level) / 2
 // quantiles. Reproducible from `seed`. Empty strata are skipped; NaN bounds when none is

@@ -1,0 +1,199 @@
+// Training seeds as an axis of a comparison: the expansion of a learner into one row per seed,
+// and the table over seeds (interquartile mean, stratified bootstrap, probability of
+// improvement; Agarwal et al., NeurIPS 2021).
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/stats.hpp"
+
+namespace tdctm::harness {
+
+std::vector<SolverSpec> expand_seeds(const std::vector<SolverSpec>& specs, const std::vector<long>& seeds) {
+  std::vector<SolverSpec> out;
+  for (const auto& spec : specs) {
+    if (seeds.empty() || !registry().create(spec)->capabilities().needs_training) {
+      out.push_back(spec);
+      continue;
+    }
+    for (long seed : seeds) {
+      SolverSpec s = spec;
+      std::erase_if(s.options, [](const auto& kv) { return kv.first == "seed"; });
+      s.options.emplace_back("seed", std::to_string(seed));
+      registry().create(s);  // the seed is in range
+      out.push_back(std::move(s));
+    }
+  }
+  return out;
+}
+
+long train_seed(const SolverRecord& r) {
+  if (!r.caps.needs_training || !r.options.contains("seed") || !r.options["seed"].is_number_integer())
+    return -1;
+  return r.options["seed"].get<long>();
+}
+
+std::string label_without_seed(const SolverSpec& s) {
+  SolverSpec t = s;
+  std::erase_if(t.options, [](const auto& kv) { return kv.first == "seed"; });
+  return t.label();
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
+// Each member's runs as mission times, a failure as +inf, in realization order.
+std::vector<std::vector<double>> times_by_member(const CompareResult& r, int scenario,
+                                                 const std::vector<int>& members) {
+  std::vector<std::vector<double>> out(members.size());
+  for (const auto& x : r.runs) {
+    if (x.scenario != scenario) continue;
+    for (size_t m = 0; m < members.size(); ++m)
+      if (x.solver == members[m]) out[m].push_back(x.success() ? x.metrics.mission_time_s : kInf);
+  }
+  return out;
+}
+
+std::vector<double> pooled(const std::vector<std::vector<double>>& v) {
+  std::vector<double> out;
+  for (const auto& s : v) out.insert(out.end(), s.begin(), s.end());
+  return out;
+}
+
+std::string fmt(double v, const char* f = "%.1f") {
+  if (std::isnan(v)) return "-";
+  if (std::isinf(v)) return "inf";
+  char b[32];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return std::isinf(v) ? "inf" : "";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+}  // namespace
+
+std::vector<SeedRow> seed_table(const CompareConfig& cfg, const CompareResult& r) {
+  std::vector<SeedRow> rows;
+  for (size_t sc = 0; sc < r.solvers.size(); ++sc) {
+    // Rows of this scenario in the order their first seed appears.
+    std::map<std::string, size_t> at;
+    const size_t first = rows.size();
+    for (size_t so = 0; so < r.solvers[sc].size(); ++so) {
+      const auto& rec = r.solvers[sc][so];
+      const std::string key = label_without_seed(rec.spec);
+      auto it = at.find(key);
+      if (it == at.end()) {
+        it = at.emplace(key, rows.size()).first;
+        SeedRow row;
+        row.scenario = static_cast<int>(sc);
+        row.solver = key;
+        rows.push_back(row);
+      }
+      rows[it->second].members.push_back(static_cast<int>(so));
+      rows[it->second].seeds.push_back(train_seed(rec));
+    }
+    // Each row's statistics, then its probability of improvement over the plain aco and ompl rows.
+    std::vector<std::vector<double>> all(rows.size() - first);
+    for (size_t i = first; i < rows.size(); ++i) {
+      auto& row = rows[i];
+      const auto by = times_by_member(r, row.scenario, row.members);
+      for (const auto& t : by) {
+        int ok = 0;
+        double sum = 0;
+        for (double v : t)
+          if (std::isfinite(v)) ++ok, sum += v;
+        row.seed_successes.push_back(ok);
+        row.seed_means.push_back(ok ? sum / ok : kNan);
+        row.successes += ok;
+        row.runs += static_cast<int>(t.size());
+      }
+      const auto w = wilson(row.successes, row.runs);
+      row.success_lo = w.lo;
+      row.success_hi = w.hi;
+      all[i - first] = pooled(by);
+      row.iqm = iqm(all[i - first]);
+      const auto ci = stratified_bootstrap(by, iqm, 2000, 0.95, 1);
+      row.iqm_lo = ci.lo;
+      row.iqm_hi = ci.hi;
+    }
+    auto find = [&](const char* name) -> int {
+      for (size_t i = first; i < rows.size(); ++i)
+        if (rows[i].solver == name) return static_cast<int>(i - first);
+      return -1;
+    };
+    const int aco = find("aco"), ompl = find("ompl");
+    for (size_t i = first; i < rows.size(); ++i) {
+      rows[i].poi_aco = aco < 0 ? kNan : probability_of_improvement(all[i - first], all[aco]);
+      rows[i].poi_ompl = ompl < 0 ? kNan : probability_of_improvement(all[i - first], all[ompl]);
+    }
+  }
+  (void)cfg;
+  return rows;
+}
+
+std::string seeds_csv(const CompareConfig& cfg, const CompareResult& r) {
+  std::ostringstream os;
+  os << "scenario,K,solver,train_seeds,seeds,runs,successes,success_rate,success_ci_lo,success_ci_hi,"
+        "iqm_mission_time_s,iqm_ci_lo_s,iqm_ci_hi_s,seed_mean_mission_time_s,seed_successes,"
+        "poi_vs_aco,poi_vs_ompl\n";
+  for (const auto& row : seed_table(cfg, r)) {
+    std::string seeds, means, oks;
+    for (size_t m = 0; m < row.members.size(); ++m) {
+      const char* sep = m ? " " : "";
+      if (row.seeds[m] >= 0) seeds += sep + std::to_string(row.seeds[m]);
+      means += sep + fmt(row.seed_means[m], "%.3f");
+      oks += sep + std::to_string(row.seed_successes[m]);
+    }
+    os << csv_field(cfg.scenario_labels[row.scenario]) << ',' << cfg.scenarios[row.scenario].gts.count
+       << ',' << csv_field(row.solver) << ',' << seeds << ',' << row.members.size() << ',' << row.runs
+       << ',' << row.successes << ',' << num(row.runs ? double(row.successes) / row.runs : kNan)
+       << ',' << num(row.success_lo) << ',' << num(row.success_hi) << ',' << num(row.iqm) << ','
+       << num(row.iqm_lo) << ',' << num(row.iqm_hi) << ',' << means << ',' << oks << ','
+       << num(row.poi_aco) << ',' << num(row.poi_ompl) << '\n';
+  }
+  return os.str();
+}
+
+std::string seeds_markdown(const CompareConfig& cfg, const CompareResult& r) {
+  std::string s =
+      "| scenario | solver | seeds | success (95 % CI) | IQM mission time s [95 % CI] | "
+      "per-seed mean s | P(better than aco) | P(better than ompl) |\n"
+      "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  char buf[256];
+  for (const auto& row : seed_table(cfg, r)) {
+    std::string seeds, means;
+    for (size_t m = 0; m < row.members.size(); ++m) {
+      if (row.seeds[m] >= 0) seeds += (seeds.empty() ? "" : " ") + std::to_string(row.seeds[m]);
+      means += (m ? " / " : "") + fmt(row.seed_means[m]);
+    }
+    std::snprintf(buf, sizeof buf, "%d/%d [%.2f, %.2f]", row.successes, row.runs, row.success_lo,
+                  row.success_hi);
+    s += "| " + cfg.scenario_labels[row.scenario] + " | " + row.solver + " | " +
+         (seeds.empty() ? "-" : seeds) + " | " + buf + " | " + fmt(row.iqm) + " [" +
+         fmt(row.iqm_lo) + ", " + fmt(row.iqm_hi) + "] | " + means + " | " +
+         fmt(row.poi_aco, "%.2f") + " | " + fmt(row.poi_ompl, "%.2f") + " |\n";
+  }
+  return s;
+}
+
+}  // namespace tdctm::harness

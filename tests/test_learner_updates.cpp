@@ -1,0 +1,342 @@
+// One update of each learning algorithm (DDPG, TD3, SAC) against the step computed here by
+// hand, in double precision: a tiny network, a batch of one transition, the targets written out,
+// every gradient by central differences, and Adam's first step (p -= lr g / (|g| + eps), since
+// the bias-corrected moments of one step are g and g^2). The draws of the update stream are
+// replayed in the order agent.hpp / sac.cpp state. Then SAC's squashed Gaussian on its own: its
+// log density against the change of variables, and its gradient against finite differences.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <vector>
+
+#include "ddpg/agent.hpp"
+#include "tdctm/util/rng.hpp"
+
+namespace tdctm::ddpg {
+namespace {
+
+using Md = Eigen::MatrixXd;
+using Vd = Eigen::VectorXd;
+
+// Forward pass in double from a parameter vector laid out as Mlp::params().
+Md ref_forward(const Mlp& net, const Vd& p, const Md& x) {
+  Md a = x;
+  for (int l = 0; l < net.num_layers(); ++l) {
+    const Eigen::Map<const Md> w(p.data() + net.weight_offset(l), net.layer_out(l), net.layer_in(l));
+    const Eigen::Map<const Vd> b(p.data() + net.bias_offset(l), net.layer_out(l));
+    Md z = w * a;
+    z.colwise() += b;
+    if (net.activation(l) == Activation::kRelu) z = z.cwiseMax(0.0);
+    if (net.activation(l) == Activation::kTanh) z = z.array().tanh().matrix();
+    a = z;
+  }
+  return a;
+}
+
+Vd fd_grad(const std::function<double(const Vd&)>& f, Vd p, double h = 1e-6) {
+  Vd g(p.size());
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    const double keep = p[i];
+    p[i] = keep + h;
+    const double fp = f(p);
+    p[i] = keep - h;
+    const double fm = f(p);
+    p[i] = keep;
+    g[i] = (fp - fm) / (2 * h);
+  }
+  return g;
+}
+
+// Adam's first step from p with gradient g (PyTorch's form, default betas and eps).
+Vd adam_first_step(const Vd& p, const Vd& g, double lr) {
+  // m = (1 - b1) g and v = (1 - b2) g^2, corrected by 1 - b1 and 1 - b2: g and |g|.
+  const double eps = 1e-8;
+  Vd out = p;
+  for (Eigen::Index i = 0; i < p.size(); ++i) out[i] -= lr * g[i] / (std::abs(g[i]) + eps);
+  return out;
+}
+
+// The agent's parameters against the expected ones. Where the gradient is tiny its sign is
+// not resolved by the float agent nor by the differences, so those entries are not compared.
+void expect_params(const Vector& got, const Vd& want, const Vd& g, const char* what) {
+  ASSERT_EQ(got.size(), want.size()) << what;
+  int compared = 0;
+  for (Eigen::Index i = 0; i < want.size(); ++i) {
+    if (std::abs(g[i]) < 1e-4) continue;
+    ++compared;
+    EXPECT_NEAR(got[i], want[i], 2e-6) << what << " parameter " << i << ", gradient " << g[i];
+  }
+  EXPECT_GE(compared, 5) << what;  // (dead ReLU units have no gradient)
+}
+
+AgentOptions tiny(Variant v) {
+  AgentOptions o;
+  o.state_dim = 2;
+  o.action_dim = 2;
+  o.hidden = {5};
+  o.batch_size = 1;
+  o.replay_capacity = 4;
+  o.warmup = 0;
+  o.actor_lr = 1e-3;
+  o.critic_lr = 2e-3;
+  o.gamma = 0.9f;
+  o.tau = 0.1f;
+  o.variant = v;
+  o.policy_delay = 1;
+  o.final_layer_init = 0;  // fan-in bounds: gradients of a useful size everywhere
+  o.seed = 7;
+  return o;
+}
+
+struct Transition {
+  Vd s = (Vd(2) << 0.3, -0.8).finished();
+  Vd a = (Vd(2) << 0.5, -0.2).finished();
+  double r = -0.7;
+  Vd s2 = (Vd(2) << -0.4, 0.6).finished();
+};
+
+void store(DdpgAgent& agent, const Transition& t) {
+  const std::vector<float> s(t.s.data(), t.s.data() + 2), a(t.a.data(), t.a.data() + 2),
+      s2(t.s2.data(), t.s2.data() + 2);
+  agent.store(s.data(), a.data(), static_cast<float>(t.r), s2.data(), false);
+}
+
+Md column(const Vd& top, const Vd& bottom) {
+  Md x(top.size() + bottom.size(), 1);
+  x << top, bottom;
+  return x;
+}
+
+TEST(LearnerUpdate, DdpgMatchesAStepComputedByHand) {
+  const auto o = tiny(Variant::kDdpg);
+  DdpgAgent agent(o);
+  const Transition t;
+  store(agent, t);
+  const Mlp& actor = agent.actor();
+  const Mlp& critic = agent.critic();
+  const Vd phi0 = actor.params().cast<double>(), theta0 = critic.params().cast<double>();
+  ASSERT_TRUE(agent.update());
+  // y = r + gamma Q'(s', mu'(s')), the targets still the initial networks.
+  const double y = t.r + o.gamma * ref_forward(critic, theta0, column(t.s2, ref_forward(actor, phi0, t.s2)))(0, 0);
+  auto critic_loss = [&](const Vd& th) {
+    const double q = ref_forward(critic, th, column(t.s, t.a))(0, 0);
+    return (q - y) * (q - y);
+  };
+  const Vd gc = fd_grad(critic_loss, theta0);
+  const Vd theta1 = adam_first_step(theta0, gc, o.critic_lr);
+  // The actor step through the critic just updated.
+  auto actor_loss = [&](const Vd& ph) {
+    return -ref_forward(critic, theta1, column(t.s, ref_forward(actor, ph, t.s)))(0, 0);
+  };
+  const Vd ga = fd_grad(actor_loss, phi0);
+  const Vd phi1 = adam_first_step(phi0, ga, o.actor_lr);
+  // Adam's first step sees only the signs; the losses carry the magnitudes.
+  EXPECT_NEAR(agent.last_critic_loss(), critic_loss(theta0), 1e-5 * (1 + critic_loss(theta0)));
+  EXPECT_NEAR(agent.last_actor_loss(), actor_loss(phi0), 1e-5);
+  expect_params(agent.critic().params(), theta1, gc, "critic");
+  expect_params(agent.actor().params(), phi1, ga, "actor");
+  const double tau = o.tau;
+  expect_params(agent.target_critic().params(), tau * theta1 + (1 - tau) * theta0, gc, "target critic");
+  expect_params(agent.target_actor().params(), tau * phi1 + (1 - tau) * phi0, ga, "target actor");
+}
+
+TEST(LearnerUpdate, Td3MatchesAStepComputedByHand) {
+  const auto o = tiny(Variant::kTd3);
+  DdpgAgent agent(o);
+  const Transition t;
+  store(agent, t);
+  const Mlp& actor = agent.actor();
+  const Vd phi0 = actor.params().cast<double>();
+  const Vd th0[2] = {agent.critic(0).params().cast<double>(), agent.critic(1).params().cast<double>()};
+  ASSERT_TRUE(agent.update());
+  // The update stream: the replay index, then the smoothing noise of each action entry.
+  util::Rng rng(o.seed, 1);
+  rng.below(1);
+  Vd a2 = ref_forward(actor, phi0, t.s2);
+  for (int i = 0; i < 2; ++i) {
+    const double n = std::clamp(o.target_noise_std * rng.normal(), -double(o.target_noise_clip),
+                                double(o.target_noise_clip));
+    a2[i] = std::clamp(a2[i] + n, -1.0, 1.0);
+  }
+  const double q2a = ref_forward(agent.critic(0), th0[0], column(t.s2, a2))(0, 0);
+  const double q2b = ref_forward(agent.critic(1), th0[1], column(t.s2, a2))(0, 0);
+  const double y = t.r + o.gamma * std::min(q2a, q2b);
+  Vd th1[2], gc[2];
+  double loss_sum = 0;
+  for (int c = 0; c < 2; ++c) {
+    auto loss = [&](const Vd& th) {
+      const double q = ref_forward(agent.critic(c), th, column(t.s, t.a))(0, 0);
+      return (q - y) * (q - y);
+    };
+    loss_sum += loss(th0[c]);
+    gc[c] = fd_grad(loss, th0[c]);
+    th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
+    expect_params(agent.critic(c).params(), th1[c], gc[c], c == 0 ? "critic 1" : "critic 2");
+  }
+  EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));  // both critics
+  // policy_delay = 1: the actor steps on the first critic.
+  auto actor_loss = [&](const Vd& ph) {
+    return -ref_forward(agent.critic(0), th1[0], column(t.s, ref_forward(actor, ph, t.s)))(0, 0);
+  };
+  const Vd ga = fd_grad(actor_loss, phi0);
+  expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
+  EXPECT_NEAR(agent.last_actor_loss(), actor_loss(phi0), 1e-5);
+}
+
+// SAC's sample in double: means m and raw r; l = -5 + 3.5 (tanh r + 1); u = m + e^l eps;
+// a = tanh u; log pi = log N(u; m, e^l) - sum log(1 - a^2 + 1e-6).
+struct RefSample {
+  Vd a;
+  double logp = 0;
+};
+RefSample ref_sample(const Md& out, const Vd& eps) {
+  const Eigen::Index n = eps.size();
+  RefSample r;
+  r.a.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double m = out(i, 0), l = -5 + 3.5 * (std::tanh(out(n + i, 0)) + 1), sd = std::exp(l);
+    const double u = m + sd * eps[i];
+    r.a[i] = std::tanh(u);
+    r.logp += -(u - m) * (u - m) / (2 * sd * sd) - std::log(sd) - 0.5 * std::log(2 * M_PI) -
+              std::log(1 - r.a[i] * r.a[i] + 1e-6);
+  }
+  return r;
+}
+
+TEST(LearnerUpdate, SacMatchesAStepComputedByHand) {
+  auto o = tiny(Variant::kSac);
+  o.init_alpha = 0.3;
+  o.alpha_lr = 5e-3;
+  DdpgAgent agent(o);
+  const Transition t;
+  store(agent, t);
+  const Mlp& actor = agent.actor();
+  ASSERT_EQ(actor.out_dim(), 4);  // two means, two raw log standard deviations
+  const Vd phi0 = actor.params().cast<double>();
+  const Vd th0[2] = {agent.critic(0).params().cast<double>(), agent.critic(1).params().cast<double>()};
+  const double alpha0 = agent.alpha();
+  EXPECT_NEAR(alpha0, 0.3, 1e-7);
+  ASSERT_TRUE(agent.update());
+  // The update stream: the replay index, the noise of a' ~ pi(s'), the noise of a ~ pi(s).
+  util::Rng rng(o.seed, 1);
+  rng.below(1);
+  Vd eps_next(2), eps(2);
+  for (int i = 0; i < 2; ++i) eps_next[i] = rng.normal();
+  for (int i = 0; i < 2; ++i) eps[i] = rng.normal();
+  const auto next = ref_sample(ref_forward(actor, phi0, t.s2), eps_next);
+  const double q2a = ref_forward(agent.critic(0), th0[0], column(t.s2, next.a))(0, 0);
+  const double q2b = ref_forward(agent.critic(1), th0[1], column(t.s2, next.a))(0, 0);
+  const double y = t.r + o.gamma * (std::min(q2a, q2b) - alpha0 * next.logp);
+  Vd th1[2], gc[2];
+  double loss_sum = 0;
+  for (int c = 0; c < 2; ++c) {
+    auto loss = [&](const Vd& th) {
+      const double q = ref_forward(agent.critic(c), th, column(t.s, t.a))(0, 0);
+      return (q - y) * (q - y);
+    };
+    loss_sum += loss(th0[c]);
+    gc[c] = fd_grad(loss, th0[c]);
+    th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
+    expect_params(agent.critic(c).params(), th1[c], gc[c], c == 0 ? "critic 1" : "critic 2");
+    // Soft update of the target critics; SAC has no target actor to move.
+    expect_params(agent.target_critic(c).params(), o.tau * th1[c] + (1 - o.tau) * th0[c], gc[c],
+                  "target critic");
+  }
+  EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));
+  // Actor: alpha log pi(a|s) - min_c Q_c(s, a) by the updated critics, eps held fixed.
+  auto actor_loss = [&](const Vd& ph) {
+    const auto smp = ref_sample(ref_forward(actor, ph, t.s), eps);
+    const Md x = column(t.s, smp.a);
+    return alpha0 * smp.logp - std::min(ref_forward(agent.critic(0), th1[0], x)(0, 0),
+                                        ref_forward(agent.critic(1), th1[1], x)(0, 0));
+  };
+  const Vd ga = fd_grad(actor_loss, phi0);
+  expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
+  EXPECT_EQ((agent.target_actor().params().cast<double>() - phi0).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_NEAR(agent.last_actor_loss(), actor_loss(phi0), 1e-5);
+  // log alpha steps on -(log pi + H), H = -action_dim = -2, with the actor step's log pi.
+  const double logp = ref_sample(ref_forward(actor, phi0, t.s), eps).logp;
+  const double g_alpha = -(logp - 2.0);
+  const double log_alpha1 = std::log(alpha0) - o.alpha_lr * g_alpha / (std::abs(g_alpha) + 1e-8);
+  EXPECT_NEAR(std::log(agent.alpha()), log_alpha1, 1e-6);
+}
+
+// The density of a = tanh(u), u ~ N(m, s^2), on (-1, 1) integrates to 1: sac_sample's log pi
+// at a (found by inverting the squash for the noise) against the change of variables.
+TEST(SacSample, LogDensityIsTheSquashedGaussiansAndIntegratesToOne) {
+  Matrix out(2, 1);
+  out << 0.4f, -0.3f;  // mean 0.4, raw log std -0.3
+  const double l = -5 + 3.5 * (std::tanh(-0.3) + 1), sd = std::exp(l);
+  double integral = 0;
+  const int n = 20000;
+  for (int k = 0; k < n; ++k) {
+    const double a = -1 + (k + 0.5) * 2.0 / n;
+    const double u = std::atanh(a);
+    Matrix eps(1, 1), act(1, 1), logp(1, 1);
+    eps(0, 0) = static_cast<float>((u - 0.4) / sd);
+    sac_sample(out, eps, act, logp);
+    const double exact = -0.5 * std::pow((u - 0.4) / sd, 2) - std::log(sd) - 0.5 * std::log(2 * M_PI) -
+                         std::log(1 - a * a);
+    if (std::abs(a) < 0.9) {
+      EXPECT_NEAR(act(0, 0), a, 2e-5);
+      EXPECT_NEAR(logp(0, 0), exact, 2e-3) << "a = " << a;
+    }
+    integral += std::exp(exact) * 2.0 / n;
+  }
+  EXPECT_NEAR(integral, 1.0, 1e-3);
+}
+
+TEST(SacSample, BackwardMatchesFiniteDifferences) {
+  util::Rng rng(5);
+  const Index n = 3, b = 4;
+  Matrix out(2 * n, b), eps(n, b), wa(n, b), wl(1, b);
+  for (Index i = 0; i < out.size(); ++i) out.data()[i] = static_cast<float>(0.7 * rng.normal());
+  for (Index i = 0; i < eps.size(); ++i) eps.data()[i] = static_cast<float>(rng.normal());
+  for (Index i = 0; i < wa.size(); ++i) wa.data()[i] = static_cast<float>(rng.normal());
+  for (Index i = 0; i < wl.size(); ++i) wl.data()[i] = static_cast<float>(rng.normal());
+  // L = sum wa . a + sum wl log pi.
+  auto loss = [&](const Vd& p) {
+    double s = 0;
+    for (Index j = 0; j < b; ++j) {
+      Md o(2 * n, 1);
+      for (Index i = 0; i < 2 * n; ++i) o(i, 0) = p[j * 2 * n + i];
+      const auto smp = ref_sample(o, eps.col(j).cast<double>());
+      s += wa.col(j).cast<double>().dot(smp.a) + wl(0, j) * smp.logp;
+    }
+    return s;
+  };
+  const Vd p = Eigen::Map<const Vector>(out.data(), out.size()).cast<double>();
+  const Vd g_num = fd_grad(loss, p);
+  Matrix a(n, b), logp(1, b), dout(2 * n, b);
+  sac_sample(out, eps, a, logp);
+  sac_sample_backward(out, eps, a, wa, wl, dout);
+  const Vd g = Eigen::Map<const Vector>(dout.data(), dout.size()).cast<double>();
+  EXPECT_LT((g - g_num).norm() / g_num.norm(), 1e-3);
+}
+
+// The deterministic action of SAC's actor is tanh of its means; of DDPG's, its output.
+TEST(SacSample, DeterministicActionIsTanhOfTheMeans) {
+  DdpgAgent sac(tiny(Variant::kSac)), ddpg(tiny(Variant::kDdpg));
+  const float s[2] = {0.2f, -0.5f};
+  float a[2], b[2];
+  sac.act(s, a);
+  MlpWorkspace ws(sac.actor(), 1);
+  const Matrix& y = forward(sac.actor(), ws, Eigen::Map<const Matrix>(s, 2, 1));
+  EXPECT_FLOAT_EQ(a[0], std::tanh(y(0, 0)));
+  EXPECT_FLOAT_EQ(a[1], std::tanh(y(1, 0)));
+  EXPECT_EQ(action_dim_of(sac.actor()), 2);
+  ddpg.act(s, b);
+  MlpWorkspace wd(ddpg.actor(), 1);
+  const Matrix& yd = forward(ddpg.actor(), wd, Eigen::Map<const Matrix>(s, 2, 1));
+  EXPECT_EQ(b[0], yd(0, 0));
+  EXPECT_EQ(action_dim_of(ddpg.actor()), 2);
+}
+
+}  // namespace
+}  // namespace tdctm::ddpg
