@@ -62,20 +62,23 @@ void set_counters(benchmark::State& state, double flops_per_iteration, int threa
 #endif
 }
 
-// Args: threads, variant (0 ddpg, 1 td3).
+// Args: threads, algorithm (0 ddpg, 1 td3, 2 sac).
 void BM_Update(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
   Eigen::setNbThreads(threads);
-  DdpgAgent& agent = agent_for(state.range(1) ? Variant::kTd3 : Variant::kDdpg);
+  const Variant kAlgorithms[] = {Variant::kDdpg, Variant::kTd3, Variant::kSac};
+  DdpgAgent& agent = agent_for(kAlgorithms[state.range(1)]);
   for (auto _ : state) benchmark::DoNotOptimize(agent.update());
   set_counters(state, agent.flops_per_update(), Eigen::nbThreads());
 }
 BENCHMARK(BM_Update)
-    ->ArgNames({"threads", "td3"})
+    ->ArgNames({"threads", "algorithm"})
     ->Args({1, 0})
     ->Args({2, 0})
     ->Args({1, 1})
     ->Args({2, 1})
+    ->Args({1, 2})
+    ->Args({2, 2})
     ->UseRealTime()
     ->MinTime(2.0)
     ->Unit(benchmark::kMillisecond);

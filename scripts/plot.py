@@ -11,6 +11,10 @@
   scripts/plot.py train DIR [DIR ...] [--labels a,b] [--out PREFIX]
       share of training episodes completed and of GTs served against episodes and wall time,
       and the noise-free evaluation (success, GTs served) on the fixed held-out starts
+  scripts/plot.py curves ALGO=DIR[,DIR...] [ALGO=DIR,...] --out PREFIX [--title T]
+      sample efficiency: the noise-free actor's success rate and mean mission time on the
+      trainer's own held-out starts (eval.csv) against environment steps (summed from
+      train.csv), per algorithm the median over its training folders (seeds) and their range
 
 The trajectory figures draw the city of the scenario plotted: the one `tdctm compare` writes
 beside the paths (DIR/trajectories/LABEL.city.json), or CITY.json (`tdctm city --json` of the same
@@ -372,6 +376,71 @@ def plot_train(args):
     save(fig, args.out or os.path.join(args.dirs[0], "fig_training"), svg=False)
 
 
+def eval_against_steps(d):
+    """(environment steps, success rate, mean mission time) at each evaluation of a training."""
+    rows = read_csv(os.path.join(d, "train.csv"))
+    cum, total = {}, 0
+    for r in rows:
+        total += int(r["steps"])
+        cum[int(r["episode"])] = total
+    out = []
+    for r in read_csv(os.path.join(d, "eval.csv")):
+        e = int(r["episode"])  # evaluated after `e` episodes: episodes 0 .. e-1 were trained
+        if e - 1 in cum:
+            out.append((cum[e - 1], fnum(r["success_rate"]), fnum(r["mission_time_mean_s"])))
+    return out
+
+
+def plot_curves(args):
+    """Per algorithm, the median and the range over its seeds of the noise-free evaluation,
+    against the environment steps trained (each seed's evaluations at its own steps, read at
+    common points by holding the last evaluation)."""
+    fig, (a_s, a_t) = plt.subplots(1, 2, figsize=(9.5, 3.8))
+    metas = []
+    for item in args.runs:
+        algo, dirs = item.split("=", 1)
+        curves = [eval_against_steps(d) for d in dirs.split(",")]
+        for d in dirs.split(","):
+            if os.path.exists(os.path.join(d, "meta.json")):
+                metas.append(json.load(open(os.path.join(d, "meta.json"))))
+        curves = [c for c in curves if c]
+        if not curves:
+            continue
+        end = min(c[-1][0] for c in curves)
+        xs = [end * (i + 1) / 60 for i in range(60)]
+
+        def at(c, x, j):
+            v = math.nan
+            for st, *vals in c:
+                if st > x:
+                    break
+                v = vals[j]
+            return v
+        for ax, j in ((a_s, 0), (a_t, 1)):
+            med, lo, hi = [], [], []
+            for x in xs:
+                vs = sorted(v for v in (at(c, x, j) for c in curves) if not math.isnan(v))
+                med.append(vs[len(vs) // 2] if len(vs) % 2 else (0.5 * (vs[len(vs) // 2 - 1] + vs[len(vs) // 2]) if vs else math.nan))
+                lo.append(vs[0] if vs else math.nan)
+                hi.append(vs[-1] if vs else math.nan)
+            line, = ax.plot(xs, med, lw=1.5, label=f"{algo} ({len(curves)} seed{'s' if len(curves) > 1 else ''})")
+            if len(curves) > 1:
+                ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
+    a_s.set_ylabel("success rate (noise-free actor)")
+    a_s.set_ylim(-0.03, 1.03)
+    a_t.set_ylabel("mean mission time of its successes (s)")
+    for ax in (a_s, a_t):
+        ax.set_xlabel("environment steps trained")
+        ax.grid(alpha=0.3)
+    a_s.legend(fontsize=7)
+    fig.suptitle(args.title or "sample efficiency on the trainer's held-out starts (median, range over seeds)", fontsize=10)
+    commits = ", ".join(dict.fromkeys(m.get("git_commit", "?") for m in metas))
+    bottom = caption_text(fig, f"tdctm commit {commits}; evaluation every 100 episodes on the trainer's "
+                               "own 25 starts; each run's command and world are in its meta.json")
+    fig.tight_layout(rect=(0, bottom, 1, 0.95))
+    save(fig, args.out, svg=False)
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -385,9 +454,13 @@ def main():
     t.add_argument("dirs", nargs="+")
     t.add_argument("--labels")
     t.add_argument("--out")
+    u = sub.add_parser("curves")
+    u.add_argument("runs", nargs="+", help="ALGO=DIR[,DIR...]: one algorithm's training folders (seeds)")
+    u.add_argument("--out", required=True)
+    u.add_argument("--title")
     a = p.parse_args()
     try:
-        plot_compare(a) if a.cmd == "compare" else plot_train(a)
+        {"compare": plot_compare, "train": plot_train, "curves": plot_curves}[a.cmd](a)
     except FileNotFoundError as e:
         print(f"plot.py: error: {e.filename}: no such file (is this a tdctm output folder?)", file=sys.stderr)
         return 2

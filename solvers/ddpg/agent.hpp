@@ -1,9 +1,10 @@
 // The off-policy actor-critic learners on the hand-written network module in nn.hpp: DDPG
 // (Lillicrap et al. 2016; Algorithm 1 of the paper, docs/model.md section 7), TD3 (Fujimoto et
 // al. 2018) and SAC (Haarnoja et al. 2018, with automatic entropy tuning). They share the
-// replay, the networks, the checkpoints and the actor files; each algorithm's update is its own
-// function (agent.cpp: DDPG and TD3, sac.cpp: SAC). No environment code: the caller acts,
-// stores transitions and calls update() once per environment step.
+// replay, the networks, the checkpoints and the actor files (agent.cpp); each algorithm's
+// update is its own file (ddpg_td3.cpp: DDPG and TD3, which extends it; sac.cpp: SAC). No
+// environment code: the caller acts, stores transitions and calls update() once per
+// environment step.
 #pragma once
 
 #include <array>

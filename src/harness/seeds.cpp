@@ -65,16 +65,17 @@ std::vector<double> pooled(const std::vector<std::vector<double>>& v) {
   return out;
 }
 
+// NaN and +inf (an IQM with a quarter or more of the runs failed) print as "-" and as an
+// empty CSV cell, as every other table of compare does.
 std::string fmt(double v, const char* f = "%.1f") {
-  if (std::isnan(v)) return "-";
-  if (std::isinf(v)) return "inf";
+  if (!std::isfinite(v)) return "-";
   char b[32];
   std::snprintf(b, sizeof b, f, v);
   return b;
 }
 
 std::string num(double v) {
-  if (!std::isfinite(v)) return std::isinf(v) ? "inf" : "";
+  if (!std::isfinite(v)) return "";
   char b[40];
   std::snprintf(b, sizeof b, "%.17g", v);
   return b;

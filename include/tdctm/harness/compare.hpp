@@ -129,6 +129,7 @@ struct SeedRow {
   int runs = 0, successes = 0;
   double success_lo = 0, success_hi = 0;  // Wilson 95 %
   double iqm = 0, iqm_lo = 0, iqm_hi = 0;  // s; +inf when a quarter or more of the runs failed
+                                           // (seeds.csv: empty; Markdown: -)
   double poi_aco = 0, poi_ompl = 0;        // P(a run beats one of aco / ompl); NaN: no such row
 };
 std::vector<SeedRow> seed_table(const CompareConfig& cfg, const CompareResult& r);
