@@ -71,10 +71,10 @@ def caption(fig, meta):
     return caption_text(fig, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}")
 
 
-def save(fig, path_noext, svg=True):
+def save(fig, path_noext, svg=True, dpi=150):
     exts = ("png", "svg") if svg else ("png",)
     for ext in exts:
-        fig.savefig(f"{path_noext}.{ext}", dpi=150)
+        fig.savefig(f"{path_noext}.{ext}", dpi=dpi)
     plt.close(fig)
     print(f"wrote {path_noext}." + "/.".join(exts))
 
@@ -378,7 +378,13 @@ def plot_train(args):
 
 def eval_against_steps(d):
     """(environment steps, success rate, mean mission time) at each evaluation of a training."""
-    rows = read_csv(os.path.join(d, "train.csv"))
+    p = os.path.join(d, "train.csv")
+    if not os.path.exists(p) and os.path.exists(p + ".gz"):
+        import gzip
+        with gzip.open(p + ".gz", "rt", newline="") as f:
+            rows = list(csv.DictReader(f))
+    else:
+        rows = read_csv(p)
     cum, total = {}, 0
     for r in rows:
         total += int(r["steps"])
@@ -438,7 +444,7 @@ def plot_curves(args):
     bottom = caption_text(fig, f"tdctm commit {commits}; evaluation every 100 episodes on the trainer's "
                                "own 25 starts; each run's command and world are in its meta.json")
     fig.tight_layout(rect=(0, bottom, 1, 0.95))
-    save(fig, args.out, svg=False)
+    save(fig, args.out, svg=False, dpi=110)
 
 
 def main():
