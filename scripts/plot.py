@@ -377,7 +377,11 @@ def plot_train(args):
 
 
 def eval_against_steps(d):
-    """(environment steps, success rate, mean mission time) at each evaluation of a training."""
+    """(environment steps, success rate, mean mission time) at each evaluation of a training:
+    eval.csv's env_steps, or (older files) the steps summed from train.csv."""
+    ev = read_csv(os.path.join(d, "eval.csv"))
+    if ev and "env_steps" in ev[0]:
+        return [(int(r["env_steps"]), fnum(r["success_rate"]), fnum(r["mission_time_mean_s"])) for r in ev]
     p = os.path.join(d, "train.csv")
     if not os.path.exists(p) and os.path.exists(p + ".gz"):
         import gzip

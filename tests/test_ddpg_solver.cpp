@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "ddpg/trainer.hpp"
 #include "tdctm/harness/compare.hpp"
@@ -91,6 +92,39 @@ TEST(LearnerSolvers, TheAlgorithmIsTheSolversName) {
     EXPECT_NE(m.find("variant is \"ddpg\" in the file, \"" + std::string(name) + "\" here"),
               std::string::npos)
         << m;
+  }
+}
+
+// eval.csv's env_steps: the environment steps of the episodes before each evaluation, as
+// train.csv lists them (here with two environments side by side).
+TEST(DdpgTrainer, EvalLogCountsTheEnvironmentStepsTrainedBeforeIt) {
+  const auto dir = test::temp_dir();
+  auto o = quick(9);
+  o.envs = 2;
+  o.eval_every = 3;
+  const env::World w(small());  // the trainer keeps a reference
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), dir, false);
+  auto lines = [](const std::string& path) {
+    std::ifstream in(path);
+    std::vector<std::vector<std::string>> rows;
+    for (std::string l; std::getline(in, l);) {
+      std::vector<std::string> f;
+      std::stringstream ss(l);
+      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+      rows.push_back(f);
+    }
+    return rows;
+  };
+  const auto train = lines(dir + "/train.csv"), eval = lines(dir + "/eval.csv");
+  ASSERT_EQ(eval[0].back(), "env_steps");
+  ASSERT_GE(eval.size(), 3u);
+  for (size_t i = 1; i < eval.size(); ++i) {
+    long sum = 0;
+    for (size_t j = 1; j < train.size(); ++j)
+      if (std::stol(train[j][0]) < std::stol(eval[i][0])) sum += std::stol(train[j][2]);
+    EXPECT_EQ(std::stol(eval[i].back()), sum) << "evaluation after episode " << eval[i][0];
+    EXPECT_GT(sum, 0);
   }
 }
 

@@ -552,11 +552,18 @@ void Trainer::write_logs(const std::string& dir) const {
          "," + num(r.noise_std) + "," + num(r.critic_loss) + "," + num(r.wall_s) + "," +
          num(r.distance_m) + "," + std::to_string(r.gts) + "\n";
   write_file_atomic(dir + "/train.csv", t);
-  std::string e = "episode,success_rate,mission_time_mean_s,reward_mean,served_mean,wall_s\n";
-  for (const auto& r : evals_)
+  // env_steps: the environment steps trained before the evaluation (of the episodes before
+  // it, from the episode log), the axis of sample efficiency.
+  std::string e =
+      "episode,success_rate,mission_time_mean_s,reward_mean,served_mean,wall_s,env_steps\n";
+  std::int64_t steps = 0;
+  size_t at = 0;
+  for (const auto& r : evals_) {
+    while (at < log_.size() && log_[at].episode < r.episode) steps += log_[at++].steps;
     e += std::to_string(r.episode) + "," + num(r.success_rate) + "," +
          num(r.mission_time_mean_s) + "," + num(r.reward_mean) + "," + num(r.served_mean) + "," +
-         num(r.wall_s) + "\n";
+         num(r.wall_s) + "," + std::to_string(steps) + "\n";
+  }
   write_file_atomic(dir + "/eval.csv", e);
 }
 
