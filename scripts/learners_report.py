@@ -8,8 +8,8 @@ scripts/readme_tables.py copies into the README.
   scripts/learners_report.py OUT TRAIN [--algos ddpg,td3,sac]
 
 A failed run ranks behind every success (its time +inf), as in seeds.csv. The interval of a
-ratio of IQMs resamples the realizations (the same realizations for both rows, paired), within
-each training seed, 2000 times (seed 1).
+ratio of IQMs is a two-level bootstrap: the realizations resampled (the same for both rows,
+paired), then the learner's seeds within each, 2000 times (seed 1).
 """
 import argparse
 import csv
@@ -30,6 +30,18 @@ def iqm(xs):
     cut = len(xs) // 4
     mid = xs[cut:len(xs) - cut]
     return sum(mid) / len(mid) if mid else math.nan
+
+
+def ratio(a, b):
+    """a / b for IQMs: +inf when a is (too many failures), NaN when b is."""
+    if math.isinf(b) or math.isnan(a) or math.isnan(b):
+        return math.nan
+    return a / b
+
+
+def cell(v):
+    """A number of seeds.csv: an empty cell is an IQM or a bound with too many failures (+inf)."""
+    return math.inf if v == "" else float(v)
 
 
 def fmt(v, f="{:.1f}"):
@@ -80,24 +92,26 @@ def main():
         return {s: v for (kk, n, s), v in times.items() if kk == k and n == name}
 
     def ratio_ci(k, name, ref="ompl", reps=2000):
+        """The learner's IQM over ref's, with a two-level bootstrap interval: the realizations
+        resampled (the same ones for both rows, paired), then the learner's seeds within each."""
         mine, theirs = rows_of(k, name), rows_of(k, ref)
         if not mine or not theirs:
             return math.nan, math.nan, math.nan
         ref_runs = next(iter(theirs.values()))
         reals = sorted(ref_runs)
-        point = iqm([t for v in mine.values() for t in v.values()]) / iqm(list(ref_runs.values()))
+        seeds = sorted(mine)
+        point = ratio(iqm([mine[s][i] for s in seeds for i in reals]), iqm([ref_runs[i] for i in reals]))
         rng = random.Random(1)
         stats = []
         for _ in range(reps):
             num, den = [], []
-            for v in mine.values():  # within each seed, the same resampled realizations for both
-                pick = [rng.choice(reals) for _ in reals]
-                num += [v[i] for i in pick]
-                den += [ref_runs[i] for i in pick]
-            d = iqm(den)
-            stats.append(iqm(num) / d if d > 0 else math.nan)
-        stats = sorted(s for s in stats if not math.isnan(s))
-        q = lambda p: stats[min(len(stats) - 1, int(p * (len(stats) - 1) + 0.5))] if stats else math.nan
+            for _ in reals:
+                i = rng.choice(reals)
+                den.append(ref_runs[i])
+                num += [mine[rng.choice(seeds)][i] for _ in seeds]
+            stats.append(ratio(iqm(num), iqm(den)))
+        stats.sort()
+        q = lambda p: stats[min(len(stats) - 1, int(p * (len(stats) - 1) + 0.5))]
         return point, q(0.025), q(0.975)
 
     lines = ["# The learners over training seeds", "",
@@ -107,8 +121,8 @@ def main():
              "`ddpg`, `td3` and `sac` share the observation, action map, reward, shaping and training "
              "loop ([docs/ddpg.md](../../docs/ddpg.md)); each decides by its network alone. "
              "A failed run ranks behind every success (its time +inf), so an IQM is finite while "
-             "fewer than a quarter of the runs fail; `x ompl` is the learner's IQM over ompl's, "
-             "with a paired bootstrap 95 % interval (the realizations resampled within each seed).", ""]
+             "at most a quarter of the runs fail; `x ompl` is the learner's IQM over ompl's, "
+             "with a two-level bootstrap 95 % interval (the realizations resampled, paired with ompl's, then the seeds within each).", ""]
     best = {}
     for k in ks:
         rows = [r for r in seeds_rows if int(r["K"]) == k]
@@ -119,17 +133,16 @@ def main():
             name = base(r["solver"])
             rat = ratio_ci(k, name) if name in algos else (math.nan,) * 3
             lines.append(f"| `{name}` | {r['train_seeds'] or '-'} | {r['seed_successes'].replace(' ', ' / ')} of 25 | "
-                         f"{fmt(float(r['iqm_mission_time_s']) if r['iqm_mission_time_s'] else math.nan)} "
-                         f"[{fmt(float(r['iqm_ci_lo_s']) if r['iqm_ci_lo_s'] else math.nan)}, "
-                         f"{fmt(float(r['iqm_ci_hi_s']) if r['iqm_ci_hi_s'] else math.nan)}] | "
+                         f"{fmt(cell(r['iqm_mission_time_s']))} "
+                         f"[{fmt(cell(r['iqm_ci_lo_s']))}, {fmt(cell(r['iqm_ci_hi_s']))}] | "
                          f"{' / '.join(fmt(float(x)) if x != '-' else '-' for x in r['seed_mean_mission_time_s'].split())} | "
-                         + (f"{rat[0]:.3f} [{rat[1]:.3f}, {rat[2]:.3f}]" if not math.isnan(rat[0]) else "-") +
+                         + (f"{fmt(rat[0], '{:.3f}')} [{fmt(rat[1], '{:.3f}')}, {fmt(rat[2], '{:.3f}')}]" if not math.isnan(rat[0]) else "-") +
                          f" | {fmt(float(r['poi_vs_aco']) if r['poi_vs_aco'] else math.nan, '{:.2f}')} | "
                          f"{fmt(float(r['poi_vs_ompl']) if r['poi_vs_ompl'] else math.nan, '{:.2f}')} |")
             if name in algos and r["iqm_mission_time_s"]:
                 cur = best.get(k)
-                if cur is None or float(r["iqm_mission_time_s"]) < cur[1]:
-                    best[k] = (name, float(r["iqm_mission_time_s"]), rat, r)
+                if cur is None or cell(r["iqm_mission_time_s"]) < cur[1]:
+                    best[k] = (name, cell(r["iqm_mission_time_s"]), rat, r)
         fig = f"fig_curves_K{k}.png"
         if os.path.exists(os.path.join(a.out, fig)):
             lines += ["", f"![sample efficiency at K = {k}]({fig})"]
@@ -151,19 +164,21 @@ def main():
     lines += ["", "## What the tables say", ""]
     for k in ks:
         if k not in best:
-            lines.append(f"- At K = {k} no learner has an IQM (a quarter or more of its runs failed).")
+            lines.append(f"- At K = {k} no learner has an IQM (over a quarter of its runs failed).")
             continue
         name, v, rat, r = best[k]
         others = []
         for r2 in [x for x in seeds_rows if int(x["K"]) == k and base(x["solver"]) in algos and base(x["solver"]) != name]:
             if r2["iqm_mission_time_s"]:
-                lo2 = float(r2["iqm_ci_lo_s"])
-                sep = "its interval clear of the best's" if lo2 > float(r["iqm_ci_hi_s"]) else "the intervals overlap"
-                others.append(f"`{base(r2['solver'])}` {float(r2['iqm_mission_time_s']):.1f} s ({sep})")
+                sep = ("its interval clear of the best's" if cell(r2["iqm_ci_lo_s"]) > cell(r["iqm_ci_hi_s"])
+                       else "the intervals overlap")
+                others.append(f"`{base(r2['solver'])}` {fmt(cell(r2['iqm_mission_time_s']))} s ({sep})")
+            else:
+                others.append(f"`{base(r2['solver'])}` no IQM (over a quarter of its runs failed)")
         worst = min(int(x) for x in r["seed_successes"].split())
         lines.append(f"- At K = {k} the learner with the lowest IQM is `{name}`: {v:.1f} s "
-                     f"[{float(r['iqm_ci_lo_s']):.1f}, {float(r['iqm_ci_hi_s']):.1f}], {rat[0]:.3f} x `ompl`'s "
-                     f"[{rat[1]:.3f}, {rat[2]:.3f}], at least {worst}/25 for every seed ({r['train_seeds']})"
+                     f"[{fmt(cell(r['iqm_ci_lo_s']))}, {fmt(cell(r['iqm_ci_hi_s']))}], {fmt(rat[0], '{:.3f}')} x `ompl`'s "
+                     f"[{fmt(rat[1], '{:.3f}')}, {fmt(rat[2], '{:.3f}')}], at least {worst}/25 for every seed ({r['train_seeds']})"
                      + (f"; {', '.join(others)}." if others else "."))
     ms = [m for (algo, k), v in all_minutes.items() for m in v if k == max(ks) and not math.isnan(m)]
     if ms:

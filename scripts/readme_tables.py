@@ -225,6 +225,10 @@ BELIEF = os.path.join("results", "belief", "README.md")
 B_BEGIN, B_END = "<!-- belief-summary:begin -->", "<!-- belief-summary:end -->"
 
 
+LEARNERS = os.path.join("results", "learners", "README.md")
+L_BEGIN, L_END = "<!-- learners-summary:begin -->", "<!-- learners-summary:end -->"
+
+
 CETSP = os.path.join("results", "cetsp", "README.md")
 C_BEGIN, C_END = "<!-- cetsp-summary:begin -->", "<!-- cetsp-summary:end -->"
 
@@ -270,6 +274,9 @@ def main():
     belief = os.path.join(ROOT, BELIEF)
     if rc == 0 and os.path.exists(belief):
         rc = replace_block(a.readme, B_BEGIN, B_END, summary_bullets(belief, B_BEGIN, B_END), a.check)
+    learners = os.path.join(ROOT, LEARNERS)
+    if rc == 0 and os.path.exists(learners):
+        rc = replace_block(a.readme, L_BEGIN, L_END, summary_bullets(learners, L_BEGIN, L_END), a.check)
     cetsp = os.path.join(ROOT, CETSP)
     if rc == 0 and os.path.exists(cetsp):
         rc = replace_block(a.readme, C_BEGIN, C_END, summary_bullets(cetsp, C_BEGIN, C_END), a.check)

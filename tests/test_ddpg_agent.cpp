@@ -402,7 +402,9 @@ TEST_P(AgentLearns, OneStepBandit) {
   // The critic agrees that the actor's actions are worth about 0, the best reward (SAC's
   // actor loss also holds alpha log pi, small once alpha has been tuned down).
   EXPECT_NEAR(agent.last_actor_loss(), 0.0f, GetParam() == Variant::kSac ? 0.15f : 0.05f);
-  if (GetParam() == Variant::kSac) EXPECT_LT(agent.alpha(), 0.5) << "alpha starts at 1";
+  if (GetParam() == Variant::kSac) {
+    EXPECT_LT(agent.alpha(), 0.5) << "alpha starts at 1";
+  }
 }
 
 // Q of a constant reward 1 with gamma 0.5: 1 if every step is terminal, 1 / (1 - 0.5) = 2 if

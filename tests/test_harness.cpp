@@ -110,9 +110,9 @@ TEST(Seeds, TableOverSeedsMatchesAHandComputedCase) {
   EXPECT_DOUBLE_EQ(l.iqm, 115.0);
   EXPECT_LE(l.iqm_lo, 115.0);
   EXPECT_GE(l.iqm_hi, 115.0);
-  // Pairs against aco's 105 115 125 135: wins 90: 4, 100: 4 + 4, 110: 3, 120: 2, 130: 1,
-  // 140: 0, the failure: 0; of 32.
-  EXPECT_DOUBLE_EQ(l.poi_aco, 18.0 / 32.0);
+  // Per realization against aco's 105 115 125 135: (100, 90) vs 105: 1; (110, 100) vs 115: 1;
+  // (120, 130) vs 125: 1/2; (failed, 140) vs 135: 0; the mean 2.5 / 4.
+  EXPECT_DOUBLE_EQ(l.poi_aco, 0.625);
   EXPECT_TRUE(std::isnan(l.poi_ompl));
   const auto& a = rows[1];
   EXPECT_EQ(a.seeds, (std::vector<long>{-1}));
@@ -122,6 +122,34 @@ TEST(Seeds, TableOverSeedsMatchesAHandComputedCase) {
   const auto csv = seeds_csv(cfg, r);
   EXPECT_NE(csv.find("K=25,25,sac:episodes=9,1 2,2,8,7,0.875"), std::string::npos) << csv;
   EXPECT_NE(csv.find("K=25,25,aco,,1,4,4,1"), std::string::npos) << csv;
+}
+
+// The two-level bootstrap resamples the seeds too: runs that differ only between seeds (every
+// realization alike) still get an interval, which resampling the realizations alone would not
+// give; runs that differ only between realizations get one from the realizations.
+TEST(Stats, TwoLevelBootstrapResamplesRealizationsAndSeeds) {
+  auto mean = [](std::vector<double> x) {
+    double s = 0;
+    for (double v : x) s += v;
+    return s / static_cast<double>(x.size());
+  };
+  const auto same = two_level_bootstrap({{1, 1}, {1, 1}, {1, 1}}, +mean, 500);
+  EXPECT_DOUBLE_EQ(same.lo, 1.0);
+  EXPECT_DOUBLE_EQ(same.hi, 1.0);
+  const auto seeds = two_level_bootstrap({{1, 3}, {1, 3}, {1, 3}}, +mean, 2000);
+  EXPECT_LT(seeds.lo, 1.9);
+  EXPECT_GT(seeds.hi, 2.1);
+  EXPECT_DOUBLE_EQ(stratified_bootstrap({{1, 1, 1}, {3, 3, 3}}, +mean, 500).lo, 2.0);  // by seed: none
+  const auto reals = two_level_bootstrap({{1}, {3}, {1}, {3}}, +mean, 2000);
+  EXPECT_LT(reals.lo, 1.6);
+  EXPECT_GT(reals.hi, 2.4);
+  const auto again = two_level_bootstrap({{1, 3}, {1, 3}, {1, 3}}, +mean, 2000);
+  EXPECT_EQ(seeds.lo, again.lo);
+  EXPECT_THROW(two_level_bootstrap({{1}}, +mean, 0), std::invalid_argument);
+  EXPECT_TRUE(std::isnan(two_level_bootstrap({{}, {}}, +mean).lo));
+  // Paired probability of improvement: per task, then the mean over tasks.
+  EXPECT_DOUBLE_EQ(probability_of_improvement_by_task({{1, 3}, {5}}, {{2}, {4}}),
+                   0.25);  // task 0: 1/2, task 1: 0
 }
 
 TEST(Seeds, ExpandGivesEachLearnerOneRowPerSeed) {
@@ -134,6 +162,8 @@ TEST(Seeds, ExpandGivesEachLearnerOneRowPerSeed) {
   EXPECT_EQ(out[4].label(), "ddpg:seed=2");
   EXPECT_EQ(label_without_seed(out[2]), "sac:episodes=5");
   EXPECT_EQ(expand_seeds(specs, {}).size(), 3u);
+  // A given actor file is one training: refused.
+  EXPECT_THROW(expand_seeds(parse_solver_list("sac:checkpoint=a.actor"), {1, 2}), OptionError);
 }
 
 TEST(Stats, StudentTIntervalKnownValues) {
@@ -252,10 +282,12 @@ TEST_F(HarnessTest, SameResultsWhateverTheJobsAndFailuresRecorded) {
   const auto a = read_csv(dir + "/j1/runs.csv"), b = read_csv(dir + "/j2/runs.csv");
   // Header + scenarios x solvers x realizations rows.
   ASSERT_EQ(a.size(), 1u + 2 * 3 * 6);
-  EXPECT_EQ(a[0].size(), 29u);
+  EXPECT_EQ(a[0].size(), 30u);
   EXPECT_EQ(a[0][26], "rank");
-  EXPECT_EQ(a[0].back(), "belief_hash");
+  EXPECT_EQ(a[0][28], "belief_hash");
+  EXPECT_EQ(a[0].back(), "train_seed");
   EXPECT_EQ(a[1][27], "truth");  // what the solvers were told
+  EXPECT_EQ(a[1].back(), "");    // no solver here trains
   EXPECT_EQ(a[0][0], "scenario");
   EXPECT_EQ(a[0][12], "mission_time_s");
   EXPECT_EQ(deterministic_part(a), deterministic_part(b));

@@ -80,8 +80,8 @@ AgentOptions tiny(Variant v) {
   o.state_dim = 2;
   o.action_dim = 2;
   o.hidden = {5};
-  o.batch_size = 1;
-  o.replay_capacity = 4;
+  o.batch_size = 3;
+  o.replay_capacity = 8;
   o.warmup = 0;
   o.actor_lr = 1e-3;
   o.critic_lr = 2e-3;
@@ -94,45 +94,66 @@ AgentOptions tiny(Variant v) {
   return o;
 }
 
-struct Transition {
-  Vd s = (Vd(2) << 0.3, -0.8).finished();
-  Vd a = (Vd(2) << 0.5, -0.2).finished();
-  double r = -0.7;
-  Vd s2 = (Vd(2) << -0.4, 0.6).finished();
+// Three transitions (one column each), stored in the agent; then the batch the update drew
+// (the replay's three indices are the update stream's first three draws).
+struct Batch {
+  Md s, a, s2;
+  Vd r;
 };
-
-void store(DdpgAgent& agent, const Transition& t) {
-  const std::vector<float> s(t.s.data(), t.s.data() + 2), a(t.a.data(), t.a.data() + 2),
-      s2(t.s2.data(), t.s2.data() + 2);
-  agent.store(s.data(), a.data(), static_cast<float>(t.r), s2.data(), false);
+Batch store_three(DdpgAgent& agent) {
+  Batch t;
+  t.s = (Md(2, 3) << 0.3, -0.5, 0.9, -0.8, 0.2, 0.4).finished();
+  t.a = (Md(2, 3) << 0.5, -0.7, 0.1, -0.2, 0.6, -0.9).finished();
+  t.s2 = (Md(2, 3) << -0.4, 0.1, 0.8, 0.6, -0.3, 0.5).finished();
+  t.r = (Vd(3) << -0.7, 0.4, -1.3).finished();
+  for (int j = 0; j < 3; ++j) {
+    const std::vector<float> s = {float(t.s(0, j)), float(t.s(1, j))}, a = {float(t.a(0, j)), float(t.a(1, j))},
+                             s2 = {float(t.s2(0, j)), float(t.s2(1, j))};
+    agent.store(s.data(), a.data(), static_cast<float>(t.r[j]), s2.data(), false);
+  }
+  return t;
+}
+Batch drawn(const Batch& t, util::Rng& rng) {
+  Batch b{Md(2, 3), Md(2, 3), Md(2, 3), Vd(3)};
+  for (int j = 0; j < 3; ++j) {
+    const auto i = static_cast<Eigen::Index>(rng.below(3));
+    b.s.col(j) = t.s.col(i);
+    b.a.col(j) = t.a.col(i);
+    b.s2.col(j) = t.s2.col(i);
+    b.r[j] = t.r[i];
+  }
+  return b;
 }
 
-Md column(const Vd& top, const Vd& bottom) {
-  Md x(top.size() + bottom.size(), 1);
+Md stack(const Md& top, const Md& bottom) {
+  Md x(top.rows() + bottom.rows(), top.cols());
   x << top, bottom;
   return x;
+}
+
+// mean_j (Q(x_j) - y_j)^2 of a critic with parameters th.
+double critic_mse(const Mlp& critic, const Vd& th, const Md& x, const Vd& y) {
+  return (ref_forward(critic, th, x).row(0).transpose() - y).squaredNorm() / static_cast<double>(y.size());
 }
 
 TEST(LearnerUpdate, DdpgMatchesAStepComputedByHand) {
   const auto o = tiny(Variant::kDdpg);
   DdpgAgent agent(o);
-  const Transition t;
-  store(agent, t);
+  const Batch all = store_three(agent);
   const Mlp& actor = agent.actor();
   const Mlp& critic = agent.critic();
   const Vd phi0 = actor.params().cast<double>(), theta0 = critic.params().cast<double>();
   ASSERT_TRUE(agent.update());
+  util::Rng rng(o.seed, 1);
+  const Batch t = drawn(all, rng);
   // y = r + gamma Q'(s', mu'(s')), the targets still the initial networks.
-  const double y = t.r + o.gamma * ref_forward(critic, theta0, column(t.s2, ref_forward(actor, phi0, t.s2)))(0, 0);
-  auto critic_loss = [&](const Vd& th) {
-    const double q = ref_forward(critic, th, column(t.s, t.a))(0, 0);
-    return (q - y) * (q - y);
-  };
+  const Vd y = t.r + o.gamma * ref_forward(critic, theta0, stack(t.s2, ref_forward(actor, phi0, t.s2))).row(0).transpose();
+  auto critic_loss = [&](const Vd& th) { return critic_mse(critic, th, stack(t.s, t.a), y); };
   const Vd gc = fd_grad(critic_loss, theta0);
   const Vd theta1 = adam_first_step(theta0, gc, o.critic_lr);
   // The actor step through the critic just updated.
   auto actor_loss = [&](const Vd& ph) {
-    return -ref_forward(critic, theta1, column(t.s, ref_forward(actor, ph, t.s)))(0, 0);
+    return -ref_forward(critic, theta1, stack(t.s, ref_forward(actor, ph, t.s))).mean();
   };
   const Vd ga = fd_grad(actor_loss, phi0);
   const Vd phi1 = adam_first_step(phi0, ga, o.actor_lr);
@@ -149,31 +170,31 @@ TEST(LearnerUpdate, DdpgMatchesAStepComputedByHand) {
 TEST(LearnerUpdate, Td3MatchesAStepComputedByHand) {
   const auto o = tiny(Variant::kTd3);
   DdpgAgent agent(o);
-  const Transition t;
-  store(agent, t);
+  const Batch all = store_three(agent);
   const Mlp& actor = agent.actor();
   const Vd phi0 = actor.params().cast<double>();
   const Vd th0[2] = {agent.critic(0).params().cast<double>(), agent.critic(1).params().cast<double>()};
   ASSERT_TRUE(agent.update());
-  // The update stream: the replay index, then the smoothing noise of each action entry.
+  // The update stream: the replay indices, then the smoothing noise of each action entry
+  // (column by column).
   util::Rng rng(o.seed, 1);
-  rng.below(1);
-  Vd a2 = ref_forward(actor, phi0, t.s2);
-  for (int i = 0; i < 2; ++i) {
-    const double n = std::clamp(o.target_noise_std * rng.normal(), -double(o.target_noise_clip),
-                                double(o.target_noise_clip));
-    a2[i] = std::clamp(a2[i] + n, -1.0, 1.0);
-  }
-  const double q2a = ref_forward(agent.critic(0), th0[0], column(t.s2, a2))(0, 0);
-  const double q2b = ref_forward(agent.critic(1), th0[1], column(t.s2, a2))(0, 0);
-  const double y = t.r + o.gamma * std::min(q2a, q2b);
+  const Batch t = drawn(all, rng);
+  Md a2 = ref_forward(actor, phi0, t.s2);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 2; ++i) {
+      const double n = std::clamp(o.target_noise_std * rng.normal(), -double(o.target_noise_clip),
+                                  double(o.target_noise_clip));
+      a2(i, j) = std::clamp(a2(i, j) + n, -1.0, 1.0);
+    }
+  const Md x2 = stack(t.s2, a2);
+  const Vd y = t.r + o.gamma * ref_forward(agent.critic(0), th0[0], x2)
+                                   .row(0)
+                                   .cwiseMin(ref_forward(agent.critic(1), th0[1], x2).row(0))
+                                   .transpose();
   Vd th1[2], gc[2];
   double loss_sum = 0;
   for (int c = 0; c < 2; ++c) {
-    auto loss = [&](const Vd& th) {
-      const double q = ref_forward(agent.critic(c), th, column(t.s, t.a))(0, 0);
-      return (q - y) * (q - y);
-    };
+    auto loss = [&](const Vd& th) { return critic_mse(agent.critic(c), th, stack(t.s, t.a), y); };
     loss_sum += loss(th0[c]);
     gc[c] = fd_grad(loss, th0[c]);
     th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
@@ -182,7 +203,7 @@ TEST(LearnerUpdate, Td3MatchesAStepComputedByHand) {
   EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));  // both critics
   // policy_delay = 1: the actor steps on the first critic.
   auto actor_loss = [&](const Vd& ph) {
-    return -ref_forward(agent.critic(0), th1[0], column(t.s, ref_forward(actor, ph, t.s)))(0, 0);
+    return -ref_forward(agent.critic(0), th1[0], stack(t.s, ref_forward(actor, ph, t.s))).mean();
   };
   const Vd ga = fd_grad(actor_loss, phi0);
   expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
@@ -190,22 +211,22 @@ TEST(LearnerUpdate, Td3MatchesAStepComputedByHand) {
 }
 
 // SAC's sample in double: means m and raw r; l = -5 + 3.5 (tanh r + 1); u = m + e^l eps;
-// a = tanh u; log pi = log N(u; m, e^l) - sum log(1 - a^2 + 1e-6).
+// a = tanh u; log pi = log N(u; m, e^l) - sum log(1 - a^2 + 1e-6). One column per sample.
 struct RefSample {
-  Vd a;
-  double logp = 0;
+  Md a;
+  Vd logp;
 };
-RefSample ref_sample(const Md& out, const Vd& eps) {
-  const Eigen::Index n = eps.size();
-  RefSample r;
-  r.a.resize(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double m = out(i, 0), l = -5 + 3.5 * (std::tanh(out(n + i, 0)) + 1), sd = std::exp(l);
-    const double u = m + sd * eps[i];
-    r.a[i] = std::tanh(u);
-    r.logp += -(u - m) * (u - m) / (2 * sd * sd) - std::log(sd) - 0.5 * std::log(2 * M_PI) -
-              std::log(1 - r.a[i] * r.a[i] + 1e-6);
-  }
+RefSample ref_sample(const Md& out, const Md& eps) {
+  const Eigen::Index n = eps.rows();
+  RefSample r{Md(n, eps.cols()), Vd::Zero(eps.cols())};
+  for (Eigen::Index j = 0; j < eps.cols(); ++j)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double m = out(i, j), l = -5 + 3.5 * (std::tanh(out(n + i, j)) + 1), sd = std::exp(l);
+      const double u = m + sd * eps(i, j);
+      r.a(i, j) = std::tanh(u);
+      r.logp[j] += -(u - m) * (u - m) / (2 * sd * sd) - std::log(sd) - 0.5 * std::log(2 * M_PI) -
+                   std::log(1 - r.a(i, j) * r.a(i, j) + 1e-6);
+    }
   return r;
 }
 
@@ -214,8 +235,7 @@ TEST(LearnerUpdate, SacMatchesAStepComputedByHand) {
   o.init_alpha = 0.3;
   o.alpha_lr = 5e-3;
   DdpgAgent agent(o);
-  const Transition t;
-  store(agent, t);
+  const Batch all = store_three(agent);
   const Mlp& actor = agent.actor();
   ASSERT_EQ(actor.out_dim(), 4);  // two means, two raw log standard deviations
   const Vd phi0 = actor.params().cast<double>();
@@ -223,23 +243,26 @@ TEST(LearnerUpdate, SacMatchesAStepComputedByHand) {
   const double alpha0 = agent.alpha();
   EXPECT_NEAR(alpha0, 0.3, 1e-7);
   ASSERT_TRUE(agent.update());
-  // The update stream: the replay index, the noise of a' ~ pi(s'), the noise of a ~ pi(s).
+  // The update stream: the replay indices, the noise of a' ~ pi(s'), the noise of a ~ pi(s)
+  // (each column by column).
   util::Rng rng(o.seed, 1);
-  rng.below(1);
-  Vd eps_next(2), eps(2);
-  for (int i = 0; i < 2; ++i) eps_next[i] = rng.normal();
-  for (int i = 0; i < 2; ++i) eps[i] = rng.normal();
+  const Batch t = drawn(all, rng);
+  Md eps_next(2, 3), eps(2, 3);
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 2; ++i) eps_next(i, j) = rng.normal();
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 2; ++i) eps(i, j) = rng.normal();
   const auto next = ref_sample(ref_forward(actor, phi0, t.s2), eps_next);
-  const double q2a = ref_forward(agent.critic(0), th0[0], column(t.s2, next.a))(0, 0);
-  const double q2b = ref_forward(agent.critic(1), th0[1], column(t.s2, next.a))(0, 0);
-  const double y = t.r + o.gamma * (std::min(q2a, q2b) - alpha0 * next.logp);
+  const Md x2 = stack(t.s2, next.a);
+  const Vd qmin = ref_forward(agent.critic(0), th0[0], x2)
+                      .row(0)
+                      .cwiseMin(ref_forward(agent.critic(1), th0[1], x2).row(0))
+                      .transpose();
+  const Vd y = t.r + o.gamma * (qmin - alpha0 * next.logp);
   Vd th1[2], gc[2];
   double loss_sum = 0;
   for (int c = 0; c < 2; ++c) {
-    auto loss = [&](const Vd& th) {
-      const double q = ref_forward(agent.critic(c), th, column(t.s, t.a))(0, 0);
-      return (q - y) * (q - y);
-    };
+    auto loss = [&](const Vd& th) { return critic_mse(agent.critic(c), th, stack(t.s, t.a), y); };
     loss_sum += loss(th0[c]);
     gc[c] = fd_grad(loss, th0[c]);
     th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
@@ -249,19 +272,21 @@ TEST(LearnerUpdate, SacMatchesAStepComputedByHand) {
                   "target critic");
   }
   EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));
-  // Actor: alpha log pi(a|s) - min_c Q_c(s, a) by the updated critics, eps held fixed.
+  // Actor: mean_j (alpha log pi(a_j|s_j) - min_c Q_c(s_j, a_j)) by the updated critics, eps
+  // held fixed; the lesser critic of each sample.
   auto actor_loss = [&](const Vd& ph) {
     const auto smp = ref_sample(ref_forward(actor, ph, t.s), eps);
-    const Md x = column(t.s, smp.a);
-    return alpha0 * smp.logp - std::min(ref_forward(agent.critic(0), th1[0], x)(0, 0),
-                                        ref_forward(agent.critic(1), th1[1], x)(0, 0));
+    const Md x = stack(t.s, smp.a);
+    const Vd q = ref_forward(agent.critic(0), th1[0], x).row(0).cwiseMin(ref_forward(agent.critic(1), th1[1], x).row(0)).transpose();
+    return (alpha0 * smp.logp - q).mean();
   };
   const Vd ga = fd_grad(actor_loss, phi0);
   expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
   EXPECT_EQ((agent.target_actor().params().cast<double>() - phi0).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_NEAR(agent.last_actor_loss(), actor_loss(phi0), 1e-5);
-  // log alpha steps on -(log pi + H), H = -action_dim = -2, with the actor step's log pi.
-  const double logp = ref_sample(ref_forward(actor, phi0, t.s), eps).logp;
+  // log alpha steps on -(mean log pi + H), H = -action_dim = -2, with the actor step's log pi
+  // (Stable-Baselines3's form).
+  const double logp = ref_sample(ref_forward(actor, phi0, t.s), eps).logp.mean();
   const double g_alpha = -(logp - 2.0);
   const double log_alpha1 = std::log(alpha0) - o.alpha_lr * g_alpha / (std::abs(g_alpha) + 1e-8);
   EXPECT_NEAR(std::log(agent.alpha()), log_alpha1, 1e-6);
@@ -287,7 +312,9 @@ TEST(SacSample, LogDensityIsTheSquashedGaussiansAndIntegratesToOne) {
       EXPECT_NEAR(act(0, 0), a, 2e-5);
       EXPECT_NEAR(logp(0, 0), exact, 2e-3) << "a = " << a;
     }
-    integral += std::exp(exact) * 2.0 / n;
+    // Where the density is not negligible (|a| < 0.9 holds all of it for this mean and
+    // spread), sac_sample's own log pi is integrated.
+    if (std::abs(a) < 0.9) integral += std::exp(logp(0, 0)) * 2.0 / n;
   }
   EXPECT_NEAR(integral, 1.0, 1e-3);
 }
@@ -307,12 +334,13 @@ TEST(SacSample, BackwardMatchesFiniteDifferences) {
       Md o(2 * n, 1);
       for (Index i = 0; i < 2 * n; ++i) o(i, 0) = p[j * 2 * n + i];
       const auto smp = ref_sample(o, eps.col(j).cast<double>());
-      s += wa.col(j).cast<double>().dot(smp.a) + wl(0, j) * smp.logp;
+      s += wa.col(j).cast<double>().dot(smp.a.col(0)) + wl(0, j) * smp.logp[0];
     }
     return s;
   };
   const Vd p = Eigen::Map<const Vector>(out.data(), out.size()).cast<double>();
   const Vd g_num = fd_grad(loss, p);
+  EXPECT_GT(g_num.norm(), 1e-3);
   Matrix a(n, b), logp(1, b), dout(2 * n, b);
   sac_sample(out, eps, a, logp);
   sac_sample_backward(out, eps, a, wa, wl, dout);

@@ -501,6 +501,8 @@ class Ddpg final : public Solver {
     }
     s.extra["actor"] = path;
     s.extra["source"] = what;
+    // The seed that trained the actor flown (its header), which compare's train_seed reports.
+    if (h.contains("seed") && h["seed"].is_number_integer()) s.extra["train_seed"] = h["seed"];
     s.extra["trained_episodes"] = h.value("episode", -1);
     s.extra["model_key"] = key;
     record_flown(s);
@@ -529,7 +531,7 @@ class Ddpg final : public Solver {
     s.wall_s = budget.elapsed_s();
     for (const auto& r : trainer.log()) s.progress.push_back({r.wall_s, r.episode, r.reward});
     s.extra = {{"episodes", done}, {"env_steps_per_s", trainer.env_steps_per_s()},
-               {"model_key", key}};
+               {"model_key", key}, {"train_seed", o_.seed}};
     record_flown(s);
     if (!trainer.evals().empty()) {
       s.extra["last_eval_success_rate"] = trainer.evals().back().success_rate;

@@ -328,10 +328,11 @@ void write_outputs(const CompareConfig& cfg, const CompareResult& r) {
   if (several)
     md += "\n## Over training seeds\n\n" + seeds_markdown(cfg, r) +
           "\nEvery run of every seed: a failed run ranks behind every success (time +inf), so the "
-          "interquartile mean (IQM) is finite while under a quarter of the runs fail (else -). The 95 % "
-          "interval is a stratified bootstrap (2000 resamples of the realizations within each "
-          "seed); P(better than X) is the share of pairs of runs, one of each row, in which this "
-          "row's is faster (a tie counts one half).\n";
+          "interquartile mean (IQM) is finite while at most a quarter of the runs fail (else -). "
+          "The 95 % interval is a two-level bootstrap (2000 resamples of the realizations, and "
+          "of the seeds within each); P(better than X) is, per realization, the share of pairs of "
+          "runs, one of each row, in which this row's is faster (a tie one half), averaged over "
+          "the realizations.\n";
   write_atomic(dir / "summary.md", md);
   if (cfg.write_trajectories) {
     fs::create_directories(dir / "trajectories");

@@ -1,5 +1,5 @@
 // Training seeds as an axis of a comparison: the expansion of a learner into one row per seed,
-// and the table over seeds (interquartile mean, stratified bootstrap, probability of
+// and the table over seeds (interquartile mean, two-level bootstrap, probability of
 // improvement; Agarwal et al., NeurIPS 2021).
 #include <cmath>
 #include <cstdio>
@@ -19,6 +19,10 @@ std::vector<SolverSpec> expand_seeds(const std::vector<SolverSpec>& specs, const
       out.push_back(spec);
       continue;
     }
+    for (const auto& [k, v] : spec.options)
+      if (k == "checkpoint")
+        throw OptionError("--seeds: solver " + spec.label() + " flies one given actor file (checkpoint=" +
+                          v + "), one training; leave out checkpoint= or --seeds");
     for (long seed : seeds) {
       SolverSpec s = spec;
       std::erase_if(s.options, [](const auto& kv) { return kv.first == "seed"; });
@@ -31,8 +35,12 @@ std::vector<SolverSpec> expand_seeds(const std::vector<SolverSpec>& specs, const
 }
 
 long train_seed(const SolverRecord& r) {
-  if (!r.caps.needs_training || !r.options.contains("seed") || !r.options["seed"].is_number_integer())
-    return -1;
+  if (!r.caps.needs_training) return -1;
+  // The seed that trained the actor flown (a file's header), else the option's.
+  const auto& x = r.summary.extra;
+  if (x.is_object() && x.contains("train_seed") && x["train_seed"].is_number_integer())
+    return x["train_seed"].get<long>();
+  if (!r.options.contains("seed") || !r.options["seed"].is_number_integer()) return -1;
   return r.options["seed"].get<long>();
 }
 
@@ -47,14 +55,17 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 
-// Each member's runs as mission times, a failure as +inf, in realization order.
-std::vector<std::vector<double>> times_by_member(const CompareResult& r, int scenario,
-                                                 const std::vector<int>& members) {
-  std::vector<std::vector<double>> out(members.size());
+// The members' runs as mission times, a failure as +inf: out[realization][member].
+std::vector<std::vector<double>> times_by_realization(const CompareResult& r, int scenario,
+                                                      const std::vector<int>& members) {
+  std::vector<std::vector<double>> out;
   for (const auto& x : r.runs) {
     if (x.scenario != scenario) continue;
     for (size_t m = 0; m < members.size(); ++m)
-      if (x.solver == members[m]) out[m].push_back(x.success() ? x.metrics.mission_time_s : kInf);
+      if (x.solver == members[m]) {
+        if (static_cast<size_t>(x.realization) >= out.size()) out.resize(x.realization + 1);
+        out[x.realization].push_back(x.success() ? x.metrics.mission_time_s : kInf);
+      }
   }
   return out;
 }
@@ -114,26 +125,27 @@ std::vector<SeedRow> seed_table(const CompareConfig& cfg, const CompareResult& r
       rows[it->second].seeds.push_back(train_seed(rec));
     }
     // Each row's statistics, then its probability of improvement over the plain aco and ompl rows.
-    std::vector<std::vector<double>> all(rows.size() - first);
+    std::vector<std::vector<std::vector<double>>> by(rows.size() - first);
     for (size_t i = first; i < rows.size(); ++i) {
       auto& row = rows[i];
-      const auto by = times_by_member(r, row.scenario, row.members);
-      for (const auto& t : by) {
-        int ok = 0;
-        double sum = 0;
-        for (double v : t)
-          if (std::isfinite(v)) ++ok, sum += v;
-        row.seed_successes.push_back(ok);
-        row.seed_means.push_back(ok ? sum / ok : kNan);
-        row.successes += ok;
-        row.runs += static_cast<int>(t.size());
+      by[i - first] = times_by_realization(r, row.scenario, row.members);
+      std::vector<int> ok(row.members.size(), 0);
+      std::vector<double> sum(row.members.size(), 0.0);
+      for (const auto& real : by[i - first])
+        for (size_t m = 0; m < real.size() && m < ok.size(); ++m) {
+          ++row.runs;
+          if (std::isfinite(real[m])) ++ok[m], sum[m] += real[m];
+        }
+      for (size_t m = 0; m < ok.size(); ++m) {
+        row.seed_successes.push_back(ok[m]);
+        row.seed_means.push_back(ok[m] ? sum[m] / ok[m] : kNan);
+        row.successes += ok[m];
       }
       const auto w = wilson(row.successes, row.runs);
       row.success_lo = w.lo;
       row.success_hi = w.hi;
-      all[i - first] = pooled(by);
-      row.iqm = iqm(all[i - first]);
-      const auto ci = stratified_bootstrap(by, iqm, 2000, 0.95, 1);
+      row.iqm = iqm(pooled(by[i - first]));
+      const auto ci = two_level_bootstrap(by[i - first], iqm, 2000, 0.95, 1);
       row.iqm_lo = ci.lo;
       row.iqm_hi = ci.hi;
     }
@@ -144,8 +156,8 @@ std::vector<SeedRow> seed_table(const CompareConfig& cfg, const CompareResult& r
     };
     const int aco = find("aco"), ompl = find("ompl");
     for (size_t i = first; i < rows.size(); ++i) {
-      rows[i].poi_aco = aco < 0 ? kNan : probability_of_improvement(all[i - first], all[aco]);
-      rows[i].poi_ompl = ompl < 0 ? kNan : probability_of_improvement(all[i - first], all[ompl]);
+      rows[i].poi_aco = aco < 0 ? kNan : probability_of_improvement_by_task(by[i - first], by[aco]);
+      rows[i].poi_ompl = ompl < 0 ? kNan : probability_of_improvement_by_task(by[i - first], by[ompl]);
     }
   }
   (void)cfg;

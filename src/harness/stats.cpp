@@ -88,6 +88,42 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata,
   return {quantile(stats, (1 - level) / 2), quantile(stats, (1 + level) / 2)};
 }
 
+Interval two_level_bootstrap(const std::vector<std::vector<double>>& runs,
+                             double (*statistic)(std::vector<double>), int reps, double level,
+                             unsigned long long seed) {
+  if (reps < 1) throw std::invalid_argument("two_level_bootstrap: reps = " + std::to_string(reps) + ", must be >= 1");
+  if (!(level > 0 && level < 1))
+    throw std::invalid_argument("two_level_bootstrap: level = " + std::to_string(level) + ", allowed (0, 1)");
+  std::vector<const std::vector<double>*> kept;
+  for (const auto& r : runs)
+    if (!r.empty()) kept.push_back(&r);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (kept.empty()) return {nan, nan};
+  util::Rng rng(seed, 0xb0075742aaULL);
+  std::vector<double> pooled, stats(static_cast<size_t>(reps));
+  for (int r = 0; r < reps; ++r) {
+    pooled.clear();
+    for (size_t i = 0; i < kept.size(); ++i) {
+      const auto& real = *kept[rng.below(kept.size())];
+      for (size_t s = 0; s < real.size(); ++s) pooled.push_back(real[rng.below(real.size())]);
+    }
+    stats[static_cast<size_t>(r)] = statistic(pooled);
+  }
+  return {quantile(stats, (1 - level) / 2), quantile(stats, (1 + level) / 2)};
+}
+
+double probability_of_improvement_by_task(const std::vector<std::vector<double>>& a,
+                                          const std::vector<std::vector<double>>& b) {
+  double sum = 0;
+  int tasks = 0;
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    if (a[i].empty() || b[i].empty()) continue;
+    sum += probability_of_improvement(a[i], b[i]);
+    ++tasks;
+  }
+  return tasks ? sum / tasks : std::numeric_limits<double>::quiet_NaN();
+}
+
 double probability_of_improvement(const std::vector<double>& a, const std::vector<double>& b) {
   if (a.empty() || b.empty()) return std::numeric_limits<double>::quiet_NaN();
   double wins = 0;

@@ -116,9 +116,10 @@ std::string label_without_seed(const SolverSpec& s);
 
 // One scenario and solver over its training seeds (every run of every seed), after Agarwal et
 // al. (NeurIPS 2021). A failed run ranks behind every successful one (its time counts as +inf),
-// so the interquartile mean is finite while fewer than a quarter of the runs fail, and the
-// probability of improvement counts a failure as the worse of any pair. The bootstrap interval
-// resamples the realizations within each seed (strata = seeds; a planner is one stratum).
+// so the interquartile mean is finite while at most a quarter of the runs (floor(n / 4)) fail,
+// and a failure is the worse of any pair. The interval is a two-level bootstrap (realizations,
+// then the seeds within each: stats.hpp); the probability of improvement compares the runs of
+// each realization and averages over the realizations.
 struct SeedRow {
   int scenario = 0;
   std::string solver;          // label_without_seed
@@ -128,7 +129,7 @@ struct SeedRow {
   std::vector<int> seed_successes;
   int runs = 0, successes = 0;
   double success_lo = 0, success_hi = 0;  // Wilson 95 %
-  double iqm = 0, iqm_lo = 0, iqm_hi = 0;  // s; +inf when a quarter or more of the runs failed
+  double iqm = 0, iqm_lo = 0, iqm_hi = 0;  // s; +inf when more than a quarter of the runs failed
                                            // (seeds.csv: empty; Markdown: -)
   double poi_aco = 0, poi_ompl = 0;        // P(a run beats one of aco / ompl); NaN: no such row
 };
