@@ -536,6 +536,11 @@ py::list compare(std::vector<std::string> solvers, std::optional<std::vector<int
     d["rank"] = x.rank;
     d["belief"] = x.scenario < static_cast<int>(r.belief_labels.size()) ? r.belief_labels[x.scenario] : "truth";
     d["belief_hash"] = x.scenario < static_cast<int>(r.belief_hashes.size()) ? r.belief_hashes[x.scenario] : "truth";
+    // The learner's training seed (runs.csv's train_seed); None for a solver that does not train.
+    if (const long seed = harness::train_seed(sr); seed >= 0)
+      d["train_seed"] = seed;
+    else
+      d["train_seed"] = py::none();
     rows.append(d);
   }
   return rows;

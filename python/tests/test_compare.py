@@ -15,7 +15,7 @@ import tdctm
 RUNS_COLUMNS = ["scenario", "scenario_hash", "K", "solver", "realization", "start_x", "start_y", "start_z",
                 "fading_seed", "status", "error", "success", "mission_time_s", "steps", "flight_distance_m",
                 "hover_time_s", "served", "gts", "violations", "energy_j", "lower_bound_s", "ratio_to_bound", "prepare_s",
-                "plan_s", "act_s", "decision_us", "rank", "belief", "belief_hash"]
+                "plan_s", "act_s", "decision_us", "rank", "belief", "belief_hash", "train_seed"]
 
 
 def nearest_first(gts):
