@@ -171,30 +171,42 @@ TEST(DdpgSolver, DefaultProfileLearnsBetterThanThePaperProfile) {
   EXPECT_GE(def.successes, r.summary[2].successes + 15) << "against random";
 }
 
+// For every algorithm: the same seed gives the same actor bit for bit, another seed another.
 TEST(DdpgTrainer, SameSeedsSameTrainingBitForBit) {
   const env::World w(small());
-  ddpg::Trainer a(w, quick(6), 7), b(w, quick(6), 7), c(w, quick(6), 8);
-  a.run(harness::Budget(), "", false);
-  b.run(harness::Budget(), "", false);
-  c.run(harness::Budget(), "", false);
-  EXPECT_TRUE(a.agent().actor().params() == b.agent().actor().params());
-  EXPECT_TRUE(a.agent().critic().params() == b.agent().critic().params());
-  EXPECT_FALSE(a.agent().actor().params() == c.agent().actor().params());
-  ASSERT_EQ(a.log().size(), 6u);
-  for (size_t i = 0; i < a.log().size(); ++i) EXPECT_EQ(a.log()[i].reward, b.log()[i].reward);
-  EXPECT_GT(a.agent().num_updates(), 0);
+  for (auto v : {ddpg::Variant::kDdpg, ddpg::Variant::kTd3, ddpg::Variant::kSac}) {
+    auto o = quick(6);
+    o.agent.variant = v;
+    ddpg::Trainer a(w, o, 7), b(w, o, 7), c(w, o, 8);
+    a.run(harness::Budget(), "", false);
+    b.run(harness::Budget(), "", false);
+    c.run(harness::Budget(), "", false);
+    EXPECT_TRUE(a.agent().actor().params() == b.agent().actor().params()) << to_string(v);
+    EXPECT_TRUE(a.agent().critic().params() == b.agent().critic().params());
+    EXPECT_FALSE(a.agent().actor().params() == c.agent().actor().params());
+    ASSERT_EQ(a.log().size(), 6u);
+    for (size_t i = 0; i < a.log().size(); ++i) EXPECT_EQ(a.log()[i].reward, b.log()[i].reward);
+    EXPECT_GT(a.agent().num_updates(), 0);
+  }
 }
 
-TEST(DdpgTrainer, ResumeEqualsAnUninterruptedRun) {
+// For every algorithm: a training cut and resumed from its checkpoint equals an uninterrupted one.
+class ResumeEveryAlgorithm : public ::testing::TestWithParam<ddpg::Variant> {};
+INSTANTIATE_TEST_SUITE_P(Algorithms, ResumeEveryAlgorithm,
+                         ::testing::Values(ddpg::Variant::kDdpg, ddpg::Variant::kTd3, ddpg::Variant::kSac),
+                         [](const auto& info) { return std::string(ddpg::to_string(info.param)); });
+TEST_P(ResumeEveryAlgorithm, EqualsAnUninterruptedRun) {
   const env::World w(small());
   const auto dir = test::temp_dir();
-  ddpg::Trainer whole(w, quick(10), 3);
+  auto o = quick(10);
+  o.agent.variant = GetParam();
+  ddpg::Trainer whole(w, o, 3);
   whole.run(harness::Budget(), "", false);
-  ddpg::Trainer first(w, quick(10), 3);
+  ddpg::Trainer first(w, o, 3);
   first.run(harness::Budget(harness::Budget::kNoTimeLimit, 6), dir, false);  // stops after 6
   ASSERT_EQ(first.episodes_done(), 6);
   ASSERT_TRUE(std::filesystem::exists(dir + "/checkpoint.bin"));
-  ddpg::Trainer second(w, quick(10), 3);
+  ddpg::Trainer second(w, o, 3);
   second.load_checkpoint(dir + "/checkpoint.bin");
   EXPECT_EQ(second.episodes_done(), 6);
   second.run(harness::Budget(), dir, false);
