@@ -448,7 +448,7 @@ def plot_curves(args):
     bottom = caption_text(fig, f"tdctm commit {commits}; evaluation every 100 episodes on the trainer's "
                                "own 25 starts; each run's command and world are in its meta.json")
     fig.tight_layout(rect=(0, bottom, 1, 0.95))
-    save(fig, args.out, svg=False, dpi=110)
+    save(fig, args.out, svg=False, dpi=80)
 
 
 def main():
