@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""results/general/README.md and fig_general.{png,svg} from the comparisons of scripts/general.
+"""results/general/README.md and fig_general.png from the comparisons of scripts/general.
 
   scripts/general_report.py OUT FREE_TRAIN_DIR FREE_ACTOR PATH_ACTOR
 
@@ -182,8 +182,7 @@ fig.suptitle("General DDPG actors on worlds they never trained on, against per-w
 fig.text(0.01, 0.005, f"commit {commit}; {os.environ.get('CMDLINE', 'scripts/general')}; 25 realizations per point",
          fontsize=7, color="0.4")
 fig.tight_layout(rect=(0, 0.08, 1, 0.95))
-for ext in ("png", "svg"):
-    fig.savefig(os.path.join(out, f"fig_general.{ext}"), dpi=120)
+fig.savefig(os.path.join(out, "fig_general.png"), dpi=120)  # PNG only: the tracked tree stays small
 lines += ["![General actors against per-world actors, the rule and planners](fig_general.png)", ""]
 open(os.path.join(out, "README.md"), "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))

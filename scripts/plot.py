@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Figures from the files `tdctm compare` and `tdctm train` write (PNG and SVG).
 
-  scripts/plot.py compare DIR [--city CITY.json] [--scenario LABEL] [--realization N]
+  scripts/plot.py compare DIR [--city CITY.json] [--scenario LABEL] [--realization N] [--png-only]
       DIR/fig_trajectories_2d.{png,svg}: the city from above (buildings shaded by height),
           GTs, and each solver's path coloured by time
       DIR/fig_trajectories_3d.{png,svg}: the same in 3D
@@ -71,8 +71,11 @@ def caption(fig, meta):
     return caption_text(fig, f"tdctm {meta.get('tdctm_version', '?')} commit {commit}; scenario {hashes}; {cmd}")
 
 
+PNG_ONLY = False  # compare --png-only: no SVG copies (the committed results/ ship PNG only)
+
+
 def save(fig, path_noext, svg=True, dpi=150):
-    exts = ("png", "svg") if svg else ("png",)
+    exts = ("png", "svg") if svg and not PNG_ONLY else ("png",)
     for ext in exts:
         fig.savefig(f"{path_noext}.{ext}", dpi=dpi)
     plt.close(fig)
@@ -460,6 +463,7 @@ def main():
     c.add_argument("--scenario")
     c.add_argument("--realization", type=int, default=0)
     c.add_argument("--served-by", help="solver whose service times colour the GT markers (default: the first plotted)")
+    c.add_argument("--png-only", action="store_true", help="write PNG only, no SVG copies")
     t = sub.add_parser("train")
     t.add_argument("dirs", nargs="+")
     t.add_argument("--labels")
@@ -469,6 +473,8 @@ def main():
     u.add_argument("--out", required=True)
     u.add_argument("--title")
     a = p.parse_args()
+    global PNG_ONLY
+    PNG_ONLY = getattr(a, "png_only", False)
     try:
         {"compare": plot_compare, "train": plot_train, "curves": plot_curves}[a.cmd](a)
     except FileNotFoundError as e:

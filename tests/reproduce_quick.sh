@@ -9,11 +9,12 @@ fail() { echo "Reproduce.Quick: $*" >&2; exit 1; }
 for f in compare/runs.csv compare/summary.csv compare/summary.md compare/meta.json \
          compare/results.sqlite paper_vs_ours.md meta.json README.md train/K10/train.csv train/K25/train.csv \
          train/K25-paper/train.csv compare-paper/summary.csv compare-paper/runs.csv \
-         compare/fig_mission_time.png compare/fig_mission_time.svg compare/fig_success.png compare/fig_served.png \
-         compare/fig_trajectories_2d.png compare/fig_trajectories_3d.svg compare/fig_training.png; do
+         compare/fig_mission_time.png compare/fig_success.png compare/fig_served.png \
+         compare/fig_trajectories_2d.png compare/fig_trajectories_3d.png compare/fig_training.png; do
   [ -s "$out/$f" ] || fail "missing or empty: $f"
 done
 ls "$out"/models/*.actor >/dev/null 2>&1 || fail "no actor under models/"
+! ls "$out"/compare/*.svg >/dev/null 2>&1 || fail "SVG figures written (the reproduction ships PNG only)"
 /usr/bin/python3 - "$out" <<'PY'
 import csv, json, sys, os
 out = sys.argv[1]
