@@ -444,6 +444,7 @@ def plot_curves(args):
     a_t.set_ylabel("mean mission time of its successes (s)")
     for ax in (a_s, a_t):
         ax.set_xlabel("environment steps trained")
+        ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0))
         ax.grid(alpha=0.3)
     a_s.legend(fontsize=7)
     fig.suptitle(args.title or "sample efficiency on the trainer's held-out starts (median, range over seeds)", fontsize=10)
