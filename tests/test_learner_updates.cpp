@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "ddpg/agent.hpp"
+#include "nn_reference.hpp"
 #include "tdctm/util/rng.hpp"
 
 namespace tdctm::ddpg {
@@ -24,34 +25,8 @@ namespace {
 using Md = Eigen::MatrixXd;
 using Vd = Eigen::VectorXd;
 
-// Forward pass in double from a parameter vector laid out as Mlp::params().
-Md ref_forward(const Mlp& net, const Vd& p, const Md& x) {
-  Md a = x;
-  for (int l = 0; l < net.num_layers(); ++l) {
-    const Eigen::Map<const Md> w(p.data() + net.weight_offset(l), net.layer_out(l), net.layer_in(l));
-    const Eigen::Map<const Vd> b(p.data() + net.bias_offset(l), net.layer_out(l));
-    Md z = w * a;
-    z.colwise() += b;
-    if (net.activation(l) == Activation::kRelu) z = z.cwiseMax(0.0);
-    if (net.activation(l) == Activation::kTanh) z = z.array().tanh().matrix();
-    a = z;
-  }
-  return a;
-}
-
-Vd fd_grad(const std::function<double(const Vd&)>& f, Vd p, double h = 1e-6) {
-  Vd g(p.size());
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    const double keep = p[i];
-    p[i] = keep + h;
-    const double fp = f(p);
-    p[i] = keep - h;
-    const double fm = f(p);
-    p[i] = keep;
-    g[i] = (fp - fm) / (2 * h);
-  }
-  return g;
-}
+using reference::fd_grad;
+using reference::ref_forward;
 
 // Adam's first step from p with gradient g (PyTorch's form, default betas and eps).
 Vd adam_first_step(const Vd& p, const Vd& g, double lr) {

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "csv_cells.hpp"
 #include "tdctm/city/city.hpp"
 #include "tdctm/harness/compare.hpp"
 #include "tdctm/util/atomic_file.hpp"
@@ -42,23 +43,8 @@ std::string one_line(const std::string& s) {
   return out;
 }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
-
-// Doubles in CSV: 17 significant digits round-trip; NaN as an empty field (pandas: NaN).
-std::string num(double v) {
-  if (!std::isfinite(v)) return "";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+using cells::csv_field;
+using cells::num;
 
 std::string safe_name(std::string s) {
   for (char& c : s)

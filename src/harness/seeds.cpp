@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "csv_cells.hpp"
 #include "tdctm/harness/compare.hpp"
 #include "tdctm/harness/stats.hpp"
 
@@ -85,22 +86,8 @@ std::string fmt(double v, const char* f = "%.1f") {
   return b;
 }
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "";
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
-
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"') q += '"';
-    q += c;
-  }
-  return q + "\"";
-}
+using cells::csv_field;
+using cells::num;
 
 }  // namespace
 
@@ -172,10 +159,11 @@ std::string seeds_csv(const CompareConfig& cfg, const CompareResult& r) {
   for (const auto& row : seed_table(cfg, r)) {
     std::string seeds, means, oks;
     for (size_t m = 0; m < row.members.size(); ++m) {
+      // (Appended piece by piece: GCC 12 warns falsely of -Wrestrict on `" " + std::string`.)
       const char* sep = m ? " " : "";
-      if (row.seeds[m] >= 0) seeds += sep + std::to_string(row.seeds[m]);
-      means += sep + fmt(row.seed_means[m], "%.3f");
-      oks += sep + std::to_string(row.seed_successes[m]);
+      if (row.seeds[m] >= 0) seeds.append(sep).append(std::to_string(row.seeds[m]));
+      means.append(sep).append(fmt(row.seed_means[m], "%.3f"));
+      oks.append(sep).append(std::to_string(row.seed_successes[m]));
     }
     os << csv_field(cfg.scenario_labels[row.scenario]) << ',' << cfg.scenarios[row.scenario].gts.count
        << ',' << csv_field(row.solver) << ',' << seeds << ',' << row.members.size() << ',' << row.runs
@@ -196,8 +184,8 @@ std::string seeds_markdown(const CompareConfig& cfg, const CompareResult& r) {
   for (const auto& row : seed_table(cfg, r)) {
     std::string seeds, means;
     for (size_t m = 0; m < row.members.size(); ++m) {
-      if (row.seeds[m] >= 0) seeds += (seeds.empty() ? "" : " ") + std::to_string(row.seeds[m]);
-      means += (m ? " / " : "") + fmt(row.seed_means[m]);
+      if (row.seeds[m] >= 0) seeds.append(seeds.empty() ? "" : " ").append(std::to_string(row.seeds[m]));
+      means.append(m ? " / " : "").append(fmt(row.seed_means[m]));
     }
     std::snprintf(buf, sizeof buf, "%d/%d [%.2f, %.2f]", row.successes, row.runs, row.success_lo,
                   row.success_hi);
