@@ -70,13 +70,7 @@ def main():
     a = ap.parse_args()
     algos = a.algos.split(",")
     seeds_rows = read_csv(os.path.join(a.out, "seeds.csv"))
-    rp = os.path.join(a.out, "runs.csv")
-    if os.path.exists(rp):
-        runs = read_csv(rp)
-    else:
-        import gzip
-        with gzip.open(rp + ".gz", "rt", newline="") as f:
-            runs = list(csv.DictReader(f))
+    runs = read_csv(os.path.join(a.out, "runs.csv"))
     meta = json.load(open(os.path.join(a.out, "meta.json")))
     ks = sorted({int(r["K"]) for r in seeds_rows})
     base = lambda label: label.split(":")[0]
