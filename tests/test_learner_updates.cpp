@@ -111,6 +111,34 @@ double critic_mse(const Mlp& critic, const Vd& th, const Md& x, const Vd& y) {
   return (ref_forward(critic, th, x).row(0).transpose() - y).squaredNorm() / static_cast<double>(y.size());
 }
 
+// min_c Q_c(x) of the twin critics with parameters th[c], one entry per column of x.
+Vd twin_min(const DdpgAgent& agent, const Vd (&th)[2], const Md& x) {
+  return ref_forward(agent.critic(0), th[0], x)
+      .row(0)
+      .cwiseMin(ref_forward(agent.critic(1), th[1], x).row(0))
+      .transpose();
+}
+
+// Both critics' step towards y from th0, checked against the agent (and its critic loss, the
+// sum of both); returns the new parameters and the gradients.
+struct TwinStep {
+  Vd th1[2], g[2];
+};
+TwinStep expect_twin_critic_step(const DdpgAgent& agent, const Vd (&th0)[2], const Batch& t,
+                                 const Vd& y, double lr) {
+  TwinStep out;
+  double loss_sum = 0;
+  for (int c = 0; c < 2; ++c) {
+    auto loss = [&](const Vd& th) { return critic_mse(agent.critic(c), th, stack(t.s, t.a), y); };
+    loss_sum += loss(th0[c]);
+    out.g[c] = fd_grad(loss, th0[c]);
+    out.th1[c] = adam_first_step(th0[c], out.g[c], lr);
+    expect_params(agent.critic(c).params(), out.th1[c], out.g[c], c == 0 ? "critic 1" : "critic 2");
+  }
+  EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));
+  return out;
+}
+
 TEST(LearnerUpdate, DdpgMatchesAStepComputedByHand) {
   const auto o = tiny(Variant::kDdpg);
   DdpgAgent agent(o);
@@ -161,24 +189,11 @@ TEST(LearnerUpdate, Td3MatchesAStepComputedByHand) {
                                   double(o.target_noise_clip));
       a2(i, j) = std::clamp(a2(i, j) + n, -1.0, 1.0);
     }
-  const Md x2 = stack(t.s2, a2);
-  const Vd y = t.r + o.gamma * ref_forward(agent.critic(0), th0[0], x2)
-                                   .row(0)
-                                   .cwiseMin(ref_forward(agent.critic(1), th0[1], x2).row(0))
-                                   .transpose();
-  Vd th1[2], gc[2];
-  double loss_sum = 0;
-  for (int c = 0; c < 2; ++c) {
-    auto loss = [&](const Vd& th) { return critic_mse(agent.critic(c), th, stack(t.s, t.a), y); };
-    loss_sum += loss(th0[c]);
-    gc[c] = fd_grad(loss, th0[c]);
-    th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
-    expect_params(agent.critic(c).params(), th1[c], gc[c], c == 0 ? "critic 1" : "critic 2");
-  }
-  EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));  // both critics
+  const Vd y = t.r + o.gamma * twin_min(agent, th0, stack(t.s2, a2));
+  const TwinStep step = expect_twin_critic_step(agent, th0, t, y, o.critic_lr);
   // policy_delay = 1: the actor steps on the first critic.
   auto actor_loss = [&](const Vd& ph) {
-    return -ref_forward(agent.critic(0), th1[0], stack(t.s, ref_forward(actor, ph, t.s))).mean();
+    return -ref_forward(agent.critic(0), step.th1[0], stack(t.s, ref_forward(actor, ph, t.s))).mean();
   };
   const Vd ga = fd_grad(actor_loss, phi0);
   expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
@@ -228,32 +243,17 @@ TEST(LearnerUpdate, SacMatchesAStepComputedByHand) {
   for (int j = 0; j < 3; ++j)
     for (int i = 0; i < 2; ++i) eps(i, j) = rng.normal();
   const auto next = ref_sample(ref_forward(actor, phi0, t.s2), eps_next);
-  const Md x2 = stack(t.s2, next.a);
-  const Vd qmin = ref_forward(agent.critic(0), th0[0], x2)
-                      .row(0)
-                      .cwiseMin(ref_forward(agent.critic(1), th0[1], x2).row(0))
-                      .transpose();
-  const Vd y = t.r + o.gamma * (qmin - alpha0 * next.logp);
-  Vd th1[2], gc[2];
-  double loss_sum = 0;
-  for (int c = 0; c < 2; ++c) {
-    auto loss = [&](const Vd& th) { return critic_mse(agent.critic(c), th, stack(t.s, t.a), y); };
-    loss_sum += loss(th0[c]);
-    gc[c] = fd_grad(loss, th0[c]);
-    th1[c] = adam_first_step(th0[c], gc[c], o.critic_lr);
-    expect_params(agent.critic(c).params(), th1[c], gc[c], c == 0 ? "critic 1" : "critic 2");
-    // Soft update of the target critics; SAC has no target actor to move.
-    expect_params(agent.target_critic(c).params(), o.tau * th1[c] + (1 - o.tau) * th0[c], gc[c],
-                  "target critic");
-  }
-  EXPECT_NEAR(agent.last_critic_loss(), loss_sum, 1e-5 * (1 + loss_sum));
+  const Vd y = t.r + o.gamma * (twin_min(agent, th0, stack(t.s2, next.a)) - alpha0 * next.logp);
+  const TwinStep step = expect_twin_critic_step(agent, th0, t, y, o.critic_lr);
+  // Soft update of the target critics; SAC has no target actor to move.
+  for (int c = 0; c < 2; ++c)
+    expect_params(agent.target_critic(c).params(), o.tau * step.th1[c] + (1 - o.tau) * th0[c],
+                  step.g[c], "target critic");
   // Actor: mean_j (alpha log pi(a_j|s_j) - min_c Q_c(s_j, a_j)) by the updated critics, eps
   // held fixed; the lesser critic of each sample.
   auto actor_loss = [&](const Vd& ph) {
     const auto smp = ref_sample(ref_forward(actor, ph, t.s), eps);
-    const Md x = stack(t.s, smp.a);
-    const Vd q = ref_forward(agent.critic(0), th1[0], x).row(0).cwiseMin(ref_forward(agent.critic(1), th1[1], x).row(0)).transpose();
-    return (alpha0 * smp.logp - q).mean();
+    return (alpha0 * smp.logp - twin_min(agent, step.th1, stack(t.s, smp.a))).mean();
   };
   const Vd ga = fd_grad(actor_loss, phi0);
   expect_params(agent.actor().params(), adam_first_step(phi0, ga, o.actor_lr), ga, "actor");
