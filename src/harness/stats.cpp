@@ -67,12 +67,19 @@ double iqm(std::vector<double> x) {
   return s / static_cast<double>(x.size() - 2 * cut);
 }
 
+namespace {
+// The arguments every bootstrap takes: at least one resample, a level inside (0, 1).
+void check_bootstrap(const char* name, int reps, double level) {
+  if (reps < 1) throw std::invalid_argument(std::string(name) + ": reps = " + std::to_string(reps) + ", must be >= 1");
+  if (!(level > 0 && level < 1))
+    throw std::invalid_argument(std::string(name) + ": level = " + std::to_string(level) + ", allowed (0, 1)");
+}
+}  // namespace
+
 Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata,
                               double (*statistic)(std::vector<double>), int reps, double level,
                               unsigned long long seed) {
-  if (reps < 1) throw std::invalid_argument("stratified_bootstrap: reps = " + std::to_string(reps) + ", must be >= 1");
-  if (!(level > 0 && level < 1))
-    throw std::invalid_argument("stratified_bootstrap: level = " + std::to_string(level) + ", allowed (0, 1)");
+  check_bootstrap("stratified_bootstrap", reps, level);
   size_t total = 0;
   for (const auto& s : strata) total += s.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -91,9 +98,7 @@ Interval stratified_bootstrap(const std::vector<std::vector<double>>& strata,
 Interval two_level_bootstrap(const std::vector<std::vector<double>>& runs,
                              double (*statistic)(std::vector<double>), int reps, double level,
                              unsigned long long seed) {
-  if (reps < 1) throw std::invalid_argument("two_level_bootstrap: reps = " + std::to_string(reps) + ", must be >= 1");
-  if (!(level > 0 && level < 1))
-    throw std::invalid_argument("two_level_bootstrap: level = " + std::to_string(level) + ", allowed (0, 1)");
+  check_bootstrap("two_level_bootstrap", reps, level);
   std::vector<const std::vector<double>*> kept;
   for (const auto& r : runs)
     if (!r.empty()) kept.push_back(&r);
