@@ -197,6 +197,10 @@ class Ddpg final : public Solver {
              "the UAV and the GTs left (an estimate of the flight left)");
     set_.add("keep_best", &t.keep_best,
              "deploy the actor of the best evaluation on the trainer's own starts (paper: the last)");
+    set_.add("gt_noise_m", &t.gt_noise_m, 0, 1000,
+             "train under wrong GT positions: each episode's actor observes GTs moved by a "
+             "sigma drawn in [0, gt_noise_m] per axis (as belief.gt_sigma_m moves them) while "
+             "the truth is flown and rewards (docs/general.md; 0 = the true positions)");
     set_.add("general", &t.general.on,
              "train over a class of worlds (a fresh city, K and GT layout per episode) and use "
              "the actor for any scenario inside those ranges (state=nearest)");
@@ -212,7 +216,7 @@ class Ddpg final : public Solver {
     // trained actor's observation is built at flight time, no training changes with them),
     // then the run's plumbing.
     set_.tag({"profile", "state", "nearest", "stall", "action", "stay_inside", "rotate",
-              "vertical_scale", "general", "k_min", "k_max", "cities"},
+              "vertical_scale", "general", "k_min", "k_max", "cities", "gt_noise_m"},
              OptionKind::kDefinition);
     if (kind_ == Kind::kPathAssisted) {
       set_.tag({"los", "path", "approach", "lookahead"}, OptionKind::kDefinition);
@@ -394,6 +398,9 @@ class Ddpg final : public Solver {
         m = shipped_kind_mismatch(h);
         if (m.empty() && h.contains("general")) m = general_refusal(h, w.params);
         if (m.empty()) m = ddpg::definition_mismatch(h, with_own_fields(id, h));
+        if (m.empty() && !same_gt_noise(h, id))
+          m = "trained with gt_noise_m = " + h.value("gt_noise_m", nlohmann::json(0.0)).dump() +
+              ", asked for " + id.value("gt_noise_m", nlohmann::json(0.0)).dump();
       } catch (const std::runtime_error& e) {
         m = e.what();
       }
@@ -700,8 +707,14 @@ class Ddpg final : public Solver {
   std::string shipped_general(const scenario::Params& p, const nlohmann::json& id) const {
     return first_shipped("general-" + scenario::world_class_hash(p) + "-", [&](const nlohmann::json& h) {
       return shipped_kind_mismatch(h).empty() && h.contains("general") && general_refusal(h, p).empty() &&
-             ddpg::definition_mismatch(h, with_own_fields(id, h)).empty();
+             ddpg::definition_mismatch(h, with_own_fields(id, h)).empty() && same_gt_noise(h, id);
     });
+  }
+  // Whether the file of header h was trained under the GT noise that `id` asks for (absent =
+  // none): plain ddpg never flies an actor trained on wrong GT positions unasked, and
+  // gt_noise_m=X names the actor trained for them.
+  static bool same_gt_noise(const nlohmann::json& h, const nlohmann::json& id) {
+    return h.value("gt_noise_m", 0.0) == id.value("gt_noise_m", 0.0);
   }
   // The details of a state and action definition a general actor brings with it: what the
   // nearest-GT state lists and adds, and how the Cartesian output is turned and cut back.

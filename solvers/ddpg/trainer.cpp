@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tdctm/env/belief.hpp"
 #include "tdctm/scenario/params.hpp"
 #include "tdctm/util/atomic_file.hpp"
 #include "tdctm/util/rng.hpp"
@@ -120,7 +121,8 @@ const nlohmann::json& identity_defaults() {
                                    {"path_spots", false},
                                    {"path_cover", 0},
                                    {"approach", false},
-                                   {"lookahead", false}};
+                                   {"lookahead", false},
+                                   {"gt_noise_m", 0.0}};
   return d;
 }
 
@@ -286,6 +288,35 @@ Trainer::Trainer(const env::World& world, const TrainOptions& options, std::uint
                                   "on (" + m + ")");
     slot_worlds_.resize(static_cast<size_t>(o_.envs));
   }
+  if (!(o_.gt_noise_m >= 0) || !std::isfinite(o_.gt_noise_m))
+    throw std::invalid_argument("gt_noise_m = " + std::to_string(o_.gt_noise_m) +
+                                ", allowed: a finite value >= 0 (m)");
+  beliefs_.resize(static_cast<size_t>(o_.envs) + 1);
+  seen_envs_.resize(static_cast<size_t>(o_.envs) + 1);
+}
+
+void Trainer::draw_belief(const env::World& truth, int slot, std::uint64_t stream,
+                          std::uint64_t index) {
+  const auto at = static_cast<size_t>(slot < 0 ? o_.envs : slot);
+  beliefs_[at].reset();
+  seen_envs_[at].reset();
+  if (o_.gt_noise_m <= 0) return;
+  const auto pick = [&](std::uint64_t what) { return util::hash_draw(seed_, stream, index, what); };
+  scenario::Params p = truth.params;
+  p.belief = {};
+  p.belief.gt_sigma_m = o_.gt_noise_m * static_cast<double>(pick(6) >> 11) * 0x1.0p-53;
+  p.belief.seed = pick(7);
+  if (p.belief.is_truth()) return;
+  beliefs_[at] = std::make_unique<env::World>(env::believed_params(p, truth.city));
+  const auto& b = *beliefs_[at];
+  seen_envs_[at] = std::make_unique<env::Env>(b.params, b.city, b.model);
+}
+
+const env::Env& Trainer::seen(int slot, const env::Env& e) {
+  auto& s = seen_envs_[static_cast<size_t>(slot < 0 ? o_.envs : slot)];
+  if (!s) return e;
+  s->follow(e);
+  return *s;
 }
 
 std::unique_ptr<env::World> Trainer::draw_world(std::uint64_t stream, std::uint64_t index) const {
@@ -304,10 +335,14 @@ std::unique_ptr<env::World> Trainer::draw_world(std::uint64_t stream, std::uint6
 }
 
 env::Realization Trainer::start_episode(env::Env& e, int slot, int ep) {
-  if (!o_.general.on) return env::make_realization(train_params_, world_.city, ep);
+  if (!o_.general.on) {
+    draw_belief(world_, slot, 0x7a11, static_cast<std::uint64_t>(ep));
+    return env::make_realization(train_params_, world_.city, ep);
+  }
   auto& w = slot_worlds_[static_cast<size_t>(slot)];
   w = draw_world(0x7a11, static_cast<std::uint64_t>(ep));
   e = env::Env(w->params, w->city, w->model);
+  draw_belief(*w, slot, 0x7a11, static_cast<std::uint64_t>(ep));
   return env::make_realization(w->params, w->city, ep);
 }
 
@@ -370,6 +405,7 @@ nlohmann::json Trainer::identity() const {
   if (l.action == ActionKind::kCartesian) id["vertical_scale"] = l.vertical_scale;
   put_if("shaping", l.shaping);
   put_if("reward", to_string(l.reward));
+  put_if("gt_noise_m", o_.gt_noise_m);
   if (o_.keep_best) {
     // What the choice depends on: how often and on how many starts it evaluates.
     id["keep_best"] = true;
@@ -404,13 +440,13 @@ void Trainer::episode() {
   row.noise_std = noise;
   double loss_sum = 0;
   int updates = 0;
-  learner_.observe(env_, s_.data());
+  learner_.observe(seen(0, env_), s_.data());
   double phi = learner_.potential(env_);
   while (!env_.done()) {
     agent_->act_explore(s_.data(), static_cast<float>(noise), u_.data());
     check_finite_action(u_.data(), "training");
-    const auto& info = env_.step(learner_.action(env_, u_.data()));
-    learner_.observe(env_, s2_.data());
+    const auto& info = env_.step(learner_.action(seen(0, env_), u_.data()));
+    learner_.observe(seen(0, env_), s2_.data());
     const double phi2 = learner_.potential(env_);
     const double r = learner_.train_reward(info, phi, phi2, gamma);
     phi = phi2;
@@ -438,6 +474,7 @@ void Trainer::episode() {
 void Trainer::round(int n) {
   struct Slot {
     env::Env* env;
+    int index;  // the slot (its believed world, with gt_noise_m)
     EpisodeLog row;
     std::vector<float> s;
     double noise, phi = 0, loss_sum = 0;
@@ -451,11 +488,11 @@ void Trainer::round(int n) {
     env::Env* e = i == 0 ? &env_ : &more_envs_[i - 1];
     const auto real = start_episode(*e, i, episode_ + i);
     e->reset(real);
-    Slot sl{e, {}, {}, noise_at(episode_ + i)};
+    Slot sl{e, i, {}, {}, noise_at(episode_ + i)};
     sl.row.episode = episode_ + i;
     sl.row.noise_std = sl.noise;
     sl.s.resize(o_.agent.state_dim);
-    learner_.observe(*e, sl.s.data());
+    learner_.observe(seen(i, *e), sl.s.data());
     sl.phi = learner_.potential(*e);
     slots.push_back(std::move(sl));
   }
@@ -468,8 +505,8 @@ void Trainer::round(int n) {
       if (!sl.stepped) continue;
       agent_->act_explore(sl.s.data(), static_cast<float>(sl.noise), u_.data());
       check_finite_action(u_.data(), "training");
-      const auto& info = sl.env->step(learner_.action(*sl.env, u_.data()));
-      learner_.observe(*sl.env, s2_.data());
+      const auto& info = sl.env->step(learner_.action(seen(sl.index, *sl.env), u_.data()));
+      learner_.observe(seen(sl.index, *sl.env), s2_.data());
       const double phi2 = learner_.potential(*sl.env);
       const double r = learner_.train_reward(info, sl.phi, phi2, gamma);
       sl.phi = phi2;
@@ -514,14 +551,16 @@ void Trainer::evaluate() {
       const auto& w = *eval_worlds_[static_cast<size_t>(i)];
       env_ = env::Env(w.params, w.city, w.model);
       env_.reset(env::make_realization(w.params, w.city, i));
+      draw_belief(w, -1, 0xe7a1, static_cast<std::uint64_t>(i));
     } else {
       env_.reset(env::make_realization(eval_params_, world_.city, i));
+      draw_belief(world_, -1, 0xe7a1, static_cast<std::uint64_t>(i));
     }
     while (!env_.done()) {
-      learner_.observe(env_, s_.data());
+      learner_.observe(seen(-1, env_), s_.data());
       agent_->act(s_.data(), u_.data());
       check_finite_action(u_.data(), "evaluation");
-      rsum += env_.step(learner_.action(env_, u_.data())).reward;
+      rsum += env_.step(learner_.action(seen(-1, env_), u_.data())).reward;
     }
     if (env_.metrics().success) ++ok, tsum += env_.metrics().mission_time_s;
     served += env_.metrics().served;

@@ -62,6 +62,13 @@ struct TrainOptions {
   // EvalCallback keeps its best model. The evaluation starts are the trainer's own, disjoint
   // from compare's realizations, so the choice never sees the test.
   bool keep_best = false;
+  // Training under wrong GT positions (beyond the paper): with gt_noise_m > 0 each episode
+  // (and each evaluation start) flies the truth while the actor observes and acts in a
+  // believed world whose GTs are moved as belief.gt_sigma_m moves them (docs/model.md
+  // section 10), with a sigma drawn uniformly in [0, gt_noise_m] per episode. The actor then
+  // meets in training what it meets when flown under such a belief: a GT that stays asleep
+  // where it was said to be. The reward is the truth's.
+  double gt_noise_m = 0;
   GeneralOptions general;      // one world (the paper's way) unless general.on
   AgentOptions agent;          // state_dim is set from the world
   LearnerOptions learner;      // the state, the action map and the reward shaping
@@ -141,6 +148,12 @@ class Trainer {
   // general.on: the environment `e` of slot `slot` rebound to a freshly drawn world for
   // episode `ep`; returns the realization to reset to. Otherwise the realization of the world.
   env::Realization start_episode(env::Env& e, int slot, int ep);
+  // gt_noise_m > 0: the believed world of slot `slot` (or of the evaluation, slot -1) drawn
+  // for `truth` (stream, index), and the environment that follows the truth in it.
+  void draw_belief(const env::World& truth, int slot, std::uint64_t stream, std::uint64_t index);
+  // What the actor of slot `slot` observes and acts in: the believed environment, brought up to
+  // the truth `e` (Env::follow), or `e` itself without GT noise.
+  const env::Env& seen(int slot, const env::Env& e);
 
   const env::World& world_;
   TrainOptions o_;
@@ -152,6 +165,10 @@ class Trainer {
   std::vector<env::Env> more_envs_;  // envs - 1 more, for round()
   std::vector<std::unique_ptr<env::World>> slot_worlds_;  // general.on: each slot's world
   std::vector<std::unique_ptr<env::World>> eval_worlds_;  // general.on: built at the first evaluation
+  // gt_noise_m > 0: per slot (the last one: the evaluation's) the believed world and the
+  // environment that follows the truth in it; null when the episode's sigma is 0.
+  std::vector<std::unique_ptr<env::World>> beliefs_;
+  std::vector<std::unique_ptr<env::Env>> seen_envs_;
   Vector best_params_;
   int best_episode_ = -1;
   double best_success_ = -1, best_time_s_ = 0;
