@@ -6,6 +6,9 @@
 // BM_OmplMission: the whole `ompl` solver per realization in the rician mode (its plan, the
 // route, and the rollout with the replans made during the flight), with and without replanning:
 // all the planning a realization costs, and the mission time it buys (rollout on and off).
+// BM_OmplBeliefMission: the same under a belief (docs/model.md section 10), planned in the
+// believed world and flown in the truth, with replan_effort full and adaptive: what the replans
+// of a mission whose model is stated or found wrong cost, and the mission time they buy.
 // BM_Rollout: plan/rollout.hpp on the search's route from the start (the ompl solver's margin,
 // 0.5 dB), with the los_only flight before and after as counters.
 #include <benchmark/benchmark.h>
@@ -13,6 +16,7 @@
 #include <map>
 #include <memory>
 
+#include "tdctm/env/belief.hpp"
 #include "tdctm/env/world.hpp"
 #include "tdctm/harness/bound.hpp"
 #include "tdctm/harness/solver.hpp"
@@ -145,6 +149,40 @@ void BM_OmplMission(benchmark::State& state, bool replan, bool rollout) {
       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
+// belief: 0 = GTs +-50 m, 1 = no map, 2 = half the buildings missing.
+void BM_OmplBeliefMission(benchmark::State& state, int belief, const char* effort) {
+  const int K = static_cast<int>(state.range(0));
+  auto p = scenario::load_scenario("");
+  p.gts.count = K;
+  if (belief == 0) p.belief.gt_sigma_m = 50;
+  if (belief == 1) p.belief.map = scenario::BeliefMap::kNone;
+  if (belief == 2) p.belief.drop = 0.5;
+  const env::World truth(p);
+  const auto told = env::believed_world(truth);
+  auto ompl = harness::registry().create({"ompl", {{"replan_effort", effort}}});
+  ompl->prepare(*told, harness::Budget());
+  env::Env e(truth.params, truth.city, truth.model);
+  env::Env seen(told->params, told->city, told->model);
+  double t = 0;
+  for (auto _ : state) {
+    t = 0;
+    for (int r = 0; r < kRealizations; ++r) {
+      const auto real = env::make_realization(truth.params, truth.city, r);
+      auto policy = ompl->episode(*told, real).policy;
+      e.reset(real);
+      auto follow = [&](const env::Env& x) {
+        seen.follow(x);
+        return policy(seen);
+      };
+      t += env::rollout(e, real, follow).metrics.mission_time_s / kRealizations;
+    }
+  }
+  state.counters["mission_time_s"] = t;
+  state.counters["s_per_realization"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * kRealizations),
+      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(BM_HoverPlan, search_exact, -1, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
@@ -153,6 +191,12 @@ BENCHMARK_CAPTURE(BM_HoverPlan, rounds_only, 0, false)->Arg(10)->Arg(25)->Arg(40
 BENCHMARK_CAPTURE(BM_OmplMission, replan, true, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OmplMission, replan_no_rollout, true, false)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_OmplMission, no_replan, false, true)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, gt50_full, 0, "full")->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, gt50_adaptive, 0, "adaptive")->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, no_map_full, 1, "full")->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, no_map_adaptive, 1, "adaptive")->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, drop50_full, 2, "full")->Arg(40)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_OmplBeliefMission, drop50_adaptive, 2, "adaptive")->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Rollout)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LowerBound)->Arg(10)->Arg(25)->Arg(40)->Unit(benchmark::kMillisecond);
 

@@ -11,6 +11,7 @@
 #include "tdctm/env/belief.hpp"
 #include "tdctm/env/world.hpp"
 #include "tdctm/harness/compare.hpp"
+#include "tdctm/harness/solver.hpp"
 #include "tdctm/plan/coverage.hpp"
 #include "tdctm/plan/follower.hpp"
 #include "tdctm/plan/sight.hpp"
@@ -368,6 +369,48 @@ TEST(Belief, OmplComesBackForTheGtsItsMapGotWrong) {
   const auto r = compare_under("[belief]\ndrop = 0.5\n", {"ompl"}, 25, 3);
   ASSERT_EQ(r.runs.size(), 3u);
   for (const auto& run : r.runs) EXPECT_TRUE(run.success()) << run.realization << ": " << run.error;
+}
+
+// replan_effort=adaptive (the default) replans in full while the model is the truth's, so a
+// truth run is the run of replan_effort=full step for step; told GT positions 50 m off, its
+// lighter replans fly other routes, and every mission still completes.
+TEST(Belief, OmplReplansInFullInTheTruthAndLighterUnderAWrongModel) {
+  auto runs = [](const std::string& belief, const std::string& effort) {
+    harness::CompareConfig cfg;
+    cfg.scenarios = {scenario::parse_scenario("[gts]\ncount = 10\n" + belief, "s")};
+    cfg.scenario_labels = {"s"};
+    cfg.solvers.push_back({"ompl", {{"replan_effort", effort}}});
+    cfg.realizations = 3;
+    cfg.jobs = 1;
+    cfg.progress = false;
+    return harness::run_compare(cfg).runs;
+  };
+  const auto truth = runs("", "adaptive"), truth_full = runs("", "full");
+  ASSERT_EQ(truth.size(), 3u);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_EQ(truth[i].metrics.mission_time_s, truth_full[i].metrics.mission_time_s) << i;
+    EXPECT_EQ(truth[i].trajectory.size(), truth_full[i].trajectory.size()) << i;
+  }
+  const auto told = runs("[belief]\ngt_sigma_m = 50\n", "adaptive"),
+             told_full = runs("[belief]\ngt_sigma_m = 50\n", "full");
+  bool differs = false;
+  for (size_t i = 0; i < told.size(); ++i) {
+    EXPECT_TRUE(told[i].success()) << i << ": " << told[i].error;
+    EXPECT_TRUE(told_full[i].success()) << i << ": " << told_full[i].error;
+    differs = differs || told[i].trajectory.size() != told_full[i].trajectory.size() ||
+              told[i].metrics.mission_time_s != told_full[i].metrics.mission_time_s;
+  }
+  EXPECT_TRUE(differs) << "the effort should change the replans under a wrong model";
+  // A value outside the choices is refused, naming the key and the choices.
+  auto ompl = harness::registry().create({"ompl", {}});
+  try {
+    ompl->options().set("replan_effort", "some");
+    ADD_FAILURE() << "replan_effort = some was accepted";
+  } catch (const std::exception& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("replan_effort"), std::string::npos) << m;
+    EXPECT_NE(m.find("adaptive"), std::string::npos) << m;
+  }
 }
 
 // Told GT positions 50 m off, the yardsticks search around a GT that stays asleep overhead

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "ddpg/trainer.hpp"
@@ -181,6 +182,84 @@ TEST(GeneralTraining, ResumeEqualsAnUninterruptedRun) {
     EXPECT_EQ(second.log()[i].reward, whole.log()[i].reward) << i;
   }
   EXPECT_EQ(second.agent().actor().params(), whole.agent().actor().params());
+}
+
+// gt_noise_m: the actor observes and acts in a believed world whose GTs are moved per episode,
+// while the truth is flown and scored. The first episode already flies elsewhere than without
+// noise (same seed, same exploration draws: only the observation differs), the training is
+// reproducible and resumes bit for bit, and its identity names the noise (absent at 0).
+TEST(GeneralTraining, GtNoiseTrainsOnWrongPositionsReproducibly) {
+  const env::World w(small());
+  auto o = general_training(8);
+  auto plain = o;
+  o.gt_noise_m = 50;
+  ddpg::Trainer a(w, o, 5), b(w, o, 5), c(w, plain, 5);
+  a.run(harness::Budget(), "", false);
+  b.run(harness::Budget(), "", false);
+  c.run(harness::Budget(), "", false);
+  ASSERT_EQ(a.log().size(), 8u);
+  EXPECT_NE(a.log()[0].distance_m, c.log()[0].distance_m);
+  for (size_t i = 0; i < a.log().size(); ++i) {
+    EXPECT_EQ(a.log()[i].reward, b.log()[i].reward) << i;
+    EXPECT_EQ(a.log()[i].gts, c.log()[i].gts) << "the same worlds are drawn " << i;
+  }
+  EXPECT_EQ(a.agent().actor().params(), b.agent().actor().params());
+  EXPECT_EQ(a.identity().value("gt_noise_m", 0.0), 50.0);
+  EXPECT_FALSE(c.identity().contains("gt_noise_m"));
+  // Resumed from a checkpoint half-way: the same training.
+  const auto dir = test::temp_dir();
+  auto half = o;
+  half.checkpoint_every = 4;
+  ddpg::Trainer first(w, half, 5);
+  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 4), dir, false);
+  ddpg::Trainer second(w, half, 5);
+  second.load_checkpoint(dir + "/checkpoint.bin");
+  second.run(harness::Budget(), "", false);
+  EXPECT_EQ(second.agent().actor().params(), a.agent().actor().params());
+  // Per-world training too (one world, its GTs moved per episode).
+  ddpg::TrainOptions one = plain;
+  one.general = {};
+  auto noisy = one;
+  noisy.gt_noise_m = 50;
+  ddpg::Trainer d(w, one, 5), e(w, noisy, 5);
+  d.run(harness::Budget(harness::Budget::kNoTimeLimit, 1), "", false);
+  e.run(harness::Budget(harness::Budget::kNoTimeLimit, 1), "", false);
+  EXPECT_NE(d.log()[0].distance_m, e.log()[0].distance_m);
+  auto bad = o;
+  bad.gt_noise_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(ddpg::Trainer(w, bad, 1), std::invalid_argument);
+}
+
+// Plain ddpg never flies a general actor trained on wrong GT positions unasked: it says why
+// that file does not fit and trains (one episode here); given by name, the file flies.
+TEST(GeneralActor, AnActorTrainedUnderGtNoiseIsFlownOnlyWhenAskedFor) {
+  const auto dir = test::temp_dir();
+  const env::World w(small());
+  auto o = general_training(2);
+  o.gt_noise_m = 25;
+  ddpg::Trainer t(w, o, 1);
+  t.run(harness::Budget(), dir, false);
+  const auto models = dir + "/models";
+  std::filesystem::create_directories(models);
+  const auto file = models + "/general-" + scenario::world_class_hash(w.params) + "-00000000.actor";
+  t.save_policy_actor(file);
+  auto p = small();
+  p.gts.seed = 777;
+  const env::World unseen(p);
+  auto lookup = harness::registry().create(
+      {"ddpg", {{"models_dir", models}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto why = lookup->prepare(unseen, harness::Budget(harness::Budget::kNoTimeLimit, 1));
+  EXPECT_EQ(why.message.find("using shipped actor"), std::string::npos) << why.message;
+  EXPECT_NE(why.extra.value("trained_because", std::string()).find("trained with gt_noise_m = 25.0, asked for 0.0"),
+            std::string::npos)
+      << why.extra.dump();
+  auto named = harness::registry().create(
+      {"ddpg", {{"checkpoint", file}, {"cache_dir", ""}, {"progress", "false"}}});
+  const auto flown = named->prepare(unseen, harness::Budget());
+  EXPECT_NE(flown.message.find("using the given actor"), std::string::npos) << flown.message;
+  EXPECT_EQ(flown.iterations, 0);
+  // The options recorded as flown name the noise the file was trained under.
+  EXPECT_EQ(flown.extra["flown_options"].value("gt_noise_m", 0.0), 25.0) << flown.extra.dump();
 }
 
 TEST(GeneralActor, UsedForAnyScenarioInsideItsRangesAndRefusedOutside) {

@@ -284,7 +284,7 @@ class Ddpg final : public Solver {
     const auto& d = ddpg::identity_defaults();
     // The details a general actor brings (kOwnFields) with the state and action kinds; not
     // the flight options (path_exact, path_cover), nor for ddpg the planner options it refuses.
-    std::vector<const char*> keys = {"state", "action"};
+    std::vector<const char*> keys = {"state", "action", "gt_noise_m"};
     keys.insert(keys.end(), std::begin(kOwnFields), std::end(kOwnFields));
     for (const char* k : keys) {
       if (kind_ == Kind::kNetwork ? is_planner_field(k) : set_.kind(k) == OptionKind::kFlight) continue;

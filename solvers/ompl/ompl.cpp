@@ -189,6 +189,17 @@ struct OmplOptions {
   bool search = true;
   // Steps a GT may sleep where the model says it wakes before it is searched for.
   int search_after = 4;
+  // The effort of each replan. "full": every replan as above (replan_ils perturbations, the
+  // exact passes of the hover plan, replan_samples fading flights per route compared).
+  // "adaptive" (the default): full while the mission's model is the truth's (the true map and
+  // GT positions: every truth run is as with "full"); without the exact passes and with
+  // inexact_samples fading flights when the model is stated inexact (told no map, or GT
+  // positions with an error); and, once the mission searches (its model was found wrong), no
+  // perturbation, no exact pass and the los_only flight choosing. Such missions replan at a
+  // large share of their steps, and polishing plans of a model known to be wrong bought
+  // nothing measurable: docs/planners.md (K = 40, no map, GTs +-10 and +-50 m).
+  std::string replan_effort = "adaptive";
+  int inexact_samples = 16;
   // Told GT positions with an error of standard deviation sigma per axis (belief.gt_sigma_m),
   // a service position must wake a GT from gt_slack_sigmas x sigma farther away on the ground
   // (plan/coverage.hpp, gt_slack_m). Measured in docs/planners.md.
@@ -222,6 +233,7 @@ struct OmplOptions {
           range("visible_tries", visible_tries, 0, 1000000),
           range("replan_ils", replan_ils, 0, 1000000),
           range("replan_samples", replan_samples, 0, 100000),
+          range("inexact_samples", inexact_samples, 0, 100000),
           range("rollout_margin_db", rollout_margin_db, 0, 30),
           range("rollout_max_gts", rollout_max_gts, 0, 100000),
           range("los_probability_min", los_probability_min, 0, 1),
@@ -230,6 +242,8 @@ struct OmplOptions {
       if (!e.empty()) return e;
     if (rollout != "false" && rollout != "los" && rollout != "fading")
       return "ompl option rollout = " + rollout + ": allowed: false, los, fading";
+    if (replan_effort != "adaptive" && replan_effort != "full")
+      return "ompl option replan_effort = " + replan_effort + ": allowed: adaptive, full";
     if (deep_margin_db > 0 && deep_margin_db <= snr_margin_db)
       return "ompl option deep_margin_db = " + std::to_string(deep_margin_db) +
              " must exceed snr_margin_db = " + std::to_string(snr_margin_db) +
@@ -389,6 +403,13 @@ class Ompl final : public Solver {
              "wakes (with replan)");
     set_.add("search_after", &o.search_after, 1, 1000,
              "steps a GT may sleep where the model says it wakes before it is searched for");
+    set_.add("replan_effort", &o.replan_effort, {"adaptive", "full"},
+             "replans: full always, or adaptive: full while the model is the truth's, no exact "
+             "pass and inexact_samples fading flights when it is stated inexact (no map, GT "
+             "errors), quick once a search began (no perturbation, no exact pass, los_only choice)");
+    set_.add("inexact_samples", &o.inexact_samples, 0, 100000,
+             "replan_effort=adaptive: fading flights per route compared in a replan whose "
+             "model is stated inexact");
     set_.add("gt_slack_sigmas", &o.gt_slack_sigmas, 0, 10,
              "told GT positions with an error of sigma: service positions wake a GT from this "
              "x sigma farther away and see the ground points that far from it");
@@ -649,11 +670,12 @@ class Ompl final : public Solver {
   // flight than the best of them are not considered. Ties go to the current route, then to the
   // earlier alternative (hp's own best is the first).
   Choice choose(const env::World& w, const plan::LosStart& from, const plan::HoverPlan& hp,
-                std::optional<Current> current, std::uint64_t seed) const {
+                std::optional<Current> current, std::uint64_t seed, int samples = -1) const {
     const double cruise = hover_->cruise_mps();
     const bool energy = o_.objective == "energy";
+    if (samples < 0) samples = o_.replan_samples;
     auto mean = [&](const plan::Route& route) {
-      const auto m = plan::mean_flight(w, from, route, o_.replan_samples, seed, cruise);
+      const auto m = plan::mean_flight(w, from, route, samples, seed, cruise);
       return energy ? m.energy_j : m.time_s;
     };
     // With landing=flown, at a replan (current given) the alternatives' routes are built
@@ -921,16 +943,22 @@ class Ompl final : public Solver {
     plan::LosStart from_plan = from;
     for (int k = 0; k < e.gt_count(); ++k)
       if (st.search[k] >= 0) from_plan.served[k] = 1;
-    auto fresh_plan = hover_->plan(from_plan, o_.replan_ils);
+    // OmplOptions::replan_effort: full while the model is the truth's; lighter when it is
+    // stated inexact (no map, GT positions with an error); quick once it was found wrong.
+    const bool adaptive = o_.replan_effort == "adaptive";
+    const bool quick = adaptive && st.world;
+    const bool stated = adaptive && !quick && (!w.map_known || w.gt_sigma_m > 0);
+    const int samples = stated ? std::min(o_.replan_samples, o_.inexact_samples) : o_.replan_samples;
+    auto fresh_plan = hover_->plan(from_plan, quick ? 0 : o_.replan_ils, !quick && !stated);
     if (st.sight) add_searches(fresh_plan, q, e, *st.sight);
     // Common seeds for the fading flights of every route compared, drawn from the state (not
     // the realization).
     const std::uint64_t seed =
         util::hash_draw(static_cast<std::uint64_t>(e.step_index()),
                         std::bit_cast<std::uint64_t>(q.x), std::bit_cast<std::uint64_t>(q.y));
-    if (fading_choice_) {
+    if (fading_choice_ && !quick && samples > 0) {
       // The route being flown and the new plan's alternatives, by fading flights.
-      auto c = choose(m, from, fresh_plan, Current{&rest, &old}, seed);
+      auto c = choose(m, from, fresh_plan, Current{&rest, &old}, seed, samples);
       if (c.planned) {
         rest = std::move(c.planned->route);
         old = std::move(c.planned->sim);
@@ -941,9 +969,9 @@ class Ompl final : public Solver {
                     (fresh.sim.served_count == old.served_count &&
                      (energy ? fresh.sim.energy_j < old.energy_j - 1e-6
                              : fresh.sim.mission_time_s < old.mission_time_s - 1e-9));
-      if (o_.replan_samples > 0 && fresh.sim.served_count == old.served_count) {
-        const auto a = plan::mean_flight(m, from, fresh.route, o_.replan_samples, seed, cruise);
-        const auto b = plan::mean_flight(m, from, rest, o_.replan_samples, seed, cruise);
+      if (!quick && samples > 0 && fresh.sim.served_count == old.served_count) {
+        const auto a = plan::mean_flight(m, from, fresh.route, samples, seed, cruise);
+        const auto b = plan::mean_flight(m, from, rest, samples, seed, cruise);
         better = energy ? a.energy_j < b.energy_j - 1e-6 : a.time_s < b.time_s - 1e-9;
       }
       if (better) {
@@ -955,7 +983,7 @@ class Ompl final : public Solver {
     // said it would wake, the mission stops polishing (measured: GTs +-50 m, K = 25, 1.0 s less
     // planning per realization, no slower).
     if (!st.world)
-      if (auto alt = rolled_out(m, from, rest, old, seed ^ 0x7011, nullptr))
+      if (auto alt = rolled_out(m, from, rest, old, seed ^ 0x7011, nullptr, samples))
         rest = std::move(alt->route), old = std::move(alt->sim);
     st.route = std::move(rest);
     st.next = 0;
@@ -1006,7 +1034,9 @@ class Ompl final : public Solver {
   };
   std::optional<Rolled> rolled_out(const env::World& w, const plan::LosStart& from,
                                    const plan::Route& route, const plan::LosFlight& sim,
-                                   std::uint64_t seed, nlohmann::json* info) const {
+                                   std::uint64_t seed, nlohmann::json* info,
+                                   int samples = -1) const {
+    if (samples < 0) samples = o_.replan_samples;
     if (o_.rollout == "false" || !obs_->empty() || o_.objective != "time") return std::nullopt;
     int unserved = w.city.gt_count();
     for (char c : from.served) unserved -= c != 0;
@@ -1019,12 +1049,12 @@ class Ompl final : public Solver {
     // No move changed: the model's flight is the route's own, and the route stays.
     if (rs.changed > 0) alt.sim = plan::fly_los_only(w, from, alt.route, -1, cruise);
     bool keep = rs.changed > 0 && alt.sim.served_count >= sim.served_count;
-    const bool fading = o_.rollout == "fading" && o_.replan_samples > 0 &&
+    const bool fading = o_.rollout == "fading" && samples > 0 &&
                         w.params.channel.fading == scenario::Fading::kRician;
     double mean_alt = alt.sim.mission_time_s, mean_route = sim.mission_time_s;
     if (keep && fading) {
-      mean_alt = plan::mean_flight(w, from, alt.route, o_.replan_samples, seed, cruise).time_s;
-      mean_route = plan::mean_flight(w, from, route, o_.replan_samples, seed, cruise).time_s;
+      mean_alt = plan::mean_flight(w, from, alt.route, samples, seed, cruise).time_s;
+      mean_route = plan::mean_flight(w, from, route, samples, seed, cruise).time_s;
     }
     keep = keep && mean_alt < mean_route - 1e-9;
     if (info)

@@ -997,7 +997,7 @@ HoverPlan HoverPlanner::plan(const Vec3& start, int ils_iterations) const {
   return plan(LosStart{start, {}, 0}, ils_iterations);
 }
 
-HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
+HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations, bool exact_passes) const {
   if (ils_iterations < 0) ils_iterations = o_.ils_iterations;
   const Vec3& start = from.position;
   Search s(*this, start);
@@ -1018,9 +1018,9 @@ HoverPlan HoverPlanner::plan(const LosStart& from, int ils_iterations) const {
   std::vector<int> wanted_gts;
   for (int k = 0; k < k_; ++k)
     if (s.wanted(k) && !by_gt_[k].empty()) wanted_gts.push_back(k);
-  if (!wanted_gts.empty() && static_cast<int>(wanted_gts.size()) <= o_.exact_max_gts)
+  if (exact_passes && !wanted_gts.empty() && static_cast<int>(wanted_gts.size()) <= o_.exact_max_gts)
     run.exact_all(wanted_gts, out.exact_gain_s);
-  if (o_.exact_window_gts > 0 && static_cast<int>(wanted_gts.size()) > o_.exact_max_gts)
+  if (exact_passes && o_.exact_window_gts > 0 && static_cast<int>(wanted_gts.size()) > o_.exact_max_gts)
     run.exact_windows(out.windows_accepted);
   if (o_.step_positions && o_.objective == Objective::kTime && !run.best.empty())
     run.place_in_steps();

@@ -135,8 +135,9 @@ class HoverPlanner {
   // ils_iterations >= 0 overrides the option (0: the rounds of 3 only).
   HoverPlan plan(const Vec3& start, int ils_iterations = -1) const;
   // The same for a mission under way: a plan for the GTs not yet served (from.served), scored
-  // from that state (a replanning planner's call).
-  HoverPlan plan(const LosStart& from, int ils_iterations = -1) const;
+  // from that state (a replanning planner's call). exact_passes = false leaves out the exact
+  // search and its windows (HoverOptions::exact_max_gts, exact_window_gts): a quick replan.
+  HoverPlan plan(const LosStart& from, int ils_iterations = -1, bool exact_passes = true) const;
   // The exact search of HoverOptions::exact_max_gts for the GTs not served at `from` (at most
   // 16; the option's limit is not applied), with seed's points in its pool: the sequence of
   // pool points of least step_cost_s, each GT given to the first point serving it. Empty points
