@@ -77,6 +77,20 @@ def opened(path):
     return gzip.open(path, "rt", newline="") if path.endswith(".gz") else open(path, newline="")
 
 
+# OUT/runs.csv keeps times to the microsecond and planning times to 0.1 ms (the tables print
+# tenths of a second; the file is half the size of full doubles).
+ROUND = {"mission_time_s": 6, "plan_s": 4, "act_s": 4}
+
+
+def short(col, v):
+    if col not in ROUND or v in ("", None):
+        return v
+    try:
+        return f"{float(v):.{ROUND[col]}f}"
+    except ValueError:
+        return v
+
+
 runs = {}  # (K, level, solver) -> {realization: row}
 paths = sorted(glob.glob(os.path.join(work, "K*", "*", "runs.csv*")))
 fresh = bool(paths)
@@ -91,7 +105,7 @@ for path in paths:
                 continue
             key = (int(r["K"]), level_of(r["scenario"]), name)
             runs.setdefault(key, {})[r["realization"]] = r
-            kept.append({c: r[c] for c in KEEP})
+            kept.append({c: short(c, r[c]) for c in KEEP})
 ks = sorted({k for k, _, _ in runs})
 levels = [lv for lv in LEVELS if any((k, lv[0], s) in runs for k in ks for s in SOLVERS)]
 
@@ -167,12 +181,16 @@ lines = ["# What each solver is told, and what that knowledge is worth", "",
          f"`{prov.get('command', 'scripts/belief')}` (tdctm commit "
          f"{str(meta.get('git_commit', '?'))[:12]}): the paper's city, Rician fading, every solver planning on "
          "what it is told and every run flown and scored in the truth (docs/model.md section 10). "
-         "`ddpg` flies the per-world actor in the truth and the planner-free general actor under "
-         "every other belief (the per-world actor belongs to the true world). `ompl` plans with "
-         "the line-of-sight probability of the city generator's statistics when told no map, "
-         "with the GT positions' stated accuracy as slack, and searches for a GT that slept "
-         "where its model said it would wake; `aco`, `greedy` and `scan` read no map, and their "
-         "follower searches around a GT that stays asleep overhead.", ""]
+         "`ddpg` flies the per-world actor in the truth, the planner-free general actor under "
+         "the map beliefs (the per-world actor belongs to the true world), and the general actor "
+         "trained under GT position errors (`ddpg:profile=general:gt_noise_m=50`, its network "
+         "alone deciding from the believed positions) when told GT positions with an error. "
+         "`ompl` plans with the line-of-sight probability of the city generator's statistics "
+         "when told no map, with the GT positions' stated accuracy as slack, searches for a GT "
+         "that slept where its model said it would wake, and replans more lightly when its "
+         "model is stated or found inexact (`replan_effort=adaptive`, docs/planners.md); `aco`, "
+         "`greedy` and `scan` read no map, and their follower searches around a GT that stays "
+         "asleep overhead.", ""]
 statements = []
 for k in ks:
     lines += [f"## K = {k}", "",
