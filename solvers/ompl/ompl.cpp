@@ -192,14 +192,18 @@ struct OmplOptions {
   // The effort of each replan. "full": every replan as above (replan_ils perturbations, the
   // exact passes of the hover plan, replan_samples fading flights per route compared).
   // "adaptive" (the default): full while the mission's model is the truth's (the true map and
-  // GT positions: every truth run is as with "full"); without the exact passes and with
-  // inexact_samples fading flights when the model is stated inexact (told no map, or GT
-  // positions with an error); and, once the mission searches (its model was found wrong), no
+  // GT positions: every truth run is as with "full"); with inexact_samples fading flights, and
+  // the exact passes only while at most inexact_exact_max_gts GTs are left, when the model is
+  // stated inexact (told no map, or GT positions with an error); and, once the mission
+  // searches (its model was found wrong), no
   // perturbation, no exact pass and the los_only flight choosing. Such missions replan at a
   // large share of their steps, and polishing plans of a model known to be wrong bought
   // nothing measurable: docs/planners.md (K = 40, no map, GTs +-10 and +-50 m).
   std::string replan_effort = "adaptive";
   int inexact_samples = 16;
+  // replan_effort=adaptive, the model stated inexact: the hover plan's exact passes only while
+  // at most this many GTs are left to plan (their cost grows with the points).
+  int inexact_exact_max_gts = 25;
   // Told GT positions with an error of standard deviation sigma per axis (belief.gt_sigma_m),
   // a service position must wake a GT from gt_slack_sigmas x sigma farther away on the ground
   // (plan/coverage.hpp, gt_slack_m). Measured in docs/planners.md.
@@ -234,6 +238,7 @@ struct OmplOptions {
           range("replan_ils", replan_ils, 0, 1000000),
           range("replan_samples", replan_samples, 0, 100000),
           range("inexact_samples", inexact_samples, 0, 100000),
+          range("inexact_exact_max_gts", inexact_exact_max_gts, 0, 100000),
           range("rollout_margin_db", rollout_margin_db, 0, 30),
           range("rollout_max_gts", rollout_max_gts, 0, 100000),
           range("los_probability_min", los_probability_min, 0, 1),
@@ -407,6 +412,9 @@ class Ompl final : public Solver {
              "replans: full always, or adaptive: full while the model is the truth's, no exact "
              "pass and inexact_samples fading flights when it is stated inexact (no map, GT "
              "errors), quick once a search began (no perturbation, no exact pass, los_only choice)");
+    set_.add("inexact_exact_max_gts", &o.inexact_exact_max_gts, 0, 100000,
+             "replan_effort=adaptive: a replan whose model is stated inexact runs the hover "
+             "plan's exact passes only while at most this many GTs are left");
     set_.add("inexact_samples", &o.inexact_samples, 0, 100000,
              "replan_effort=adaptive: fading flights per route compared in a replan whose "
              "model is stated inexact");
@@ -949,7 +957,10 @@ class Ompl final : public Solver {
     const bool quick = adaptive && st.world;
     const bool stated = adaptive && !quick && (!w.map_known || w.gt_sigma_m > 0);
     const int samples = stated ? std::min(o_.replan_samples, o_.inexact_samples) : o_.replan_samples;
-    auto fresh_plan = hover_->plan(from_plan, quick ? 0 : o_.replan_ils, !quick && !stated);
+    int left = 0;
+    for (char c : from_plan.served) left += c == 0;
+    const bool exact = !quick && (!stated || left <= o_.inexact_exact_max_gts);
+    auto fresh_plan = hover_->plan(from_plan, quick ? 0 : o_.replan_ils, exact);
     if (st.sight) add_searches(fresh_plan, q, e, *st.sight);
     // Common seeds for the fading flights of every route compared, drawn from the state (not
     // the realization).
