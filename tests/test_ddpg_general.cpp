@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <set>
 
 #include "ddpg/trainer.hpp"
@@ -48,6 +49,19 @@ ddpg::TrainOptions general_training(int episodes) {
   o.learner.stall = def["stall"].get<int>();
   o.general = general(2, 4, {"paper", "urban"});
   return o;
+}
+// A training of o cut after 4 episodes (a checkpoint every 4) and resumed from its checkpoint
+// to the end.
+std::unique_ptr<ddpg::Trainer> resumed_half_way(const env::World& w, ddpg::TrainOptions o,
+                                                std::uint64_t seed) {
+  const auto dir = test::temp_dir();
+  o.checkpoint_every = 4;
+  ddpg::Trainer first(w, o, seed);
+  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 4), dir, false);
+  auto second = std::make_unique<ddpg::Trainer>(w, o, seed);
+  second->load_checkpoint(dir + "/checkpoint.bin");
+  second->run(harness::Budget(), "", false);
+  return second;
 }
 }  // namespace
 
@@ -165,23 +179,16 @@ TEST(GeneralTraining, DrawsAFreshWorldPerEpisodeReproduciblyAndNamesItsRanges) {
 }
 
 TEST(GeneralTraining, ResumeEqualsAnUninterruptedRun) {
-  const auto dir = test::temp_dir();
   const env::World w(small());
   ddpg::Trainer whole(w, general_training(8), 3);
   whole.run(harness::Budget(), "", false);
-  auto o = general_training(8);
-  o.checkpoint_every = 4;
-  ddpg::Trainer first(w, o, 3);
-  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 4), dir, false);
-  ddpg::Trainer second(w, o, 3);
-  second.load_checkpoint(dir + "/checkpoint.bin");
-  second.run(harness::Budget(), "", false);
-  ASSERT_EQ(second.log().size(), whole.log().size());
+  const auto second = resumed_half_way(w, general_training(8), 3);
+  ASSERT_EQ(second->log().size(), whole.log().size());
   for (size_t i = 0; i < whole.log().size(); ++i) {
-    EXPECT_EQ(second.log()[i].gts, whole.log()[i].gts) << i;
-    EXPECT_EQ(second.log()[i].reward, whole.log()[i].reward) << i;
+    EXPECT_EQ(second->log()[i].gts, whole.log()[i].gts) << i;
+    EXPECT_EQ(second->log()[i].reward, whole.log()[i].reward) << i;
   }
-  EXPECT_EQ(second.agent().actor().params(), whole.agent().actor().params());
+  EXPECT_EQ(second->agent().actor().params(), whole.agent().actor().params());
 }
 
 // gt_noise_m: the actor observes and acts in a believed world whose GTs are moved per episode,
@@ -207,15 +214,7 @@ TEST(GeneralTraining, GtNoiseTrainsOnWrongPositionsReproducibly) {
   EXPECT_EQ(a.identity().value("gt_noise_m", 0.0), 50.0);
   EXPECT_FALSE(c.identity().contains("gt_noise_m"));
   // Resumed from a checkpoint half-way: the same training.
-  const auto dir = test::temp_dir();
-  auto half = o;
-  half.checkpoint_every = 4;
-  ddpg::Trainer first(w, half, 5);
-  first.run(harness::Budget(harness::Budget::kNoTimeLimit, 4), dir, false);
-  ddpg::Trainer second(w, half, 5);
-  second.load_checkpoint(dir + "/checkpoint.bin");
-  second.run(harness::Budget(), "", false);
-  EXPECT_EQ(second.agent().actor().params(), a.agent().actor().params());
+  EXPECT_EQ(resumed_half_way(w, o, 5)->agent().actor().params(), a.agent().actor().params());
   // Per-world training too (one world, its GTs moved per episode).
   ddpg::TrainOptions one = plain;
   one.general = {};

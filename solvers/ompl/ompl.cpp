@@ -409,9 +409,10 @@ class Ompl final : public Solver {
     set_.add("search_after", &o.search_after, 1, 1000,
              "steps a GT may sleep where the model says it wakes before it is searched for");
     set_.add("replan_effort", &o.replan_effort, {"adaptive", "full"},
-             "replans: full always, or adaptive: full while the model is the truth's, no exact "
-             "pass and inexact_samples fading flights when it is stated inexact (no map, GT "
-             "errors), quick once a search began (no perturbation, no exact pass, los_only choice)");
+             "replans: full always, or adaptive: full while the model is the truth's, "
+             "inexact_samples fading flights and the exact passes only while at most "
+             "inexact_exact_max_gts GTs are left when it is stated inexact (no map, GT errors), "
+             "quick once a search began (no perturbation, no exact pass, los_only choice)");
     set_.add("inexact_exact_max_gts", &o.inexact_exact_max_gts, 0, 100000,
              "replan_effort=adaptive: a replan whose model is stated inexact runs the hover "
              "plan's exact passes only while at most this many GTs are left");
