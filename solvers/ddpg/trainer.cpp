@@ -440,13 +440,16 @@ void Trainer::episode() {
   row.noise_std = noise;
   double loss_sum = 0;
   int updates = 0;
-  learner_.observe(seen(0, env_), s_.data());
+  // What the actor observes and acts in, brought up to the truth once per step.
+  const env::Env* view = &seen(0, env_);
+  learner_.observe(*view, s_.data());
   double phi = learner_.potential(env_);
   while (!env_.done()) {
     agent_->act_explore(s_.data(), static_cast<float>(noise), u_.data());
     check_finite_action(u_.data(), "training");
-    const auto& info = env_.step(learner_.action(seen(0, env_), u_.data()));
-    learner_.observe(seen(0, env_), s2_.data());
+    const auto& info = env_.step(learner_.action(*view, u_.data()));
+    view = &seen(0, env_);
+    learner_.observe(*view, s2_.data());
     const double phi2 = learner_.potential(env_);
     const double r = learner_.train_reward(info, phi, phi2, gamma);
     phi = phi2;
@@ -474,7 +477,8 @@ void Trainer::episode() {
 void Trainer::round(int n) {
   struct Slot {
     env::Env* env;
-    int index;  // the slot (its believed world, with gt_noise_m)
+    const env::Env* view;  // what its actor observes and acts in (seen())
+    int index;             // the slot (its believed world, with gt_noise_m)
     EpisodeLog row;
     std::vector<float> s;
     double noise, phi = 0, loss_sum = 0;
@@ -488,11 +492,11 @@ void Trainer::round(int n) {
     env::Env* e = i == 0 ? &env_ : &more_envs_[i - 1];
     const auto real = start_episode(*e, i, episode_ + i);
     e->reset(real);
-    Slot sl{e, i, {}, {}, noise_at(episode_ + i)};
+    Slot sl{e, &seen(i, *e), i, {}, {}, noise_at(episode_ + i)};
     sl.row.episode = episode_ + i;
     sl.row.noise_std = sl.noise;
     sl.s.resize(o_.agent.state_dim);
-    learner_.observe(seen(i, *e), sl.s.data());
+    learner_.observe(*sl.view, sl.s.data());
     sl.phi = learner_.potential(*e);
     slots.push_back(std::move(sl));
   }
@@ -505,8 +509,9 @@ void Trainer::round(int n) {
       if (!sl.stepped) continue;
       agent_->act_explore(sl.s.data(), static_cast<float>(sl.noise), u_.data());
       check_finite_action(u_.data(), "training");
-      const auto& info = sl.env->step(learner_.action(seen(sl.index, *sl.env), u_.data()));
-      learner_.observe(seen(sl.index, *sl.env), s2_.data());
+      const auto& info = sl.env->step(learner_.action(*sl.view, u_.data()));
+      sl.view = &seen(sl.index, *sl.env);
+      learner_.observe(*sl.view, s2_.data());
       const double phi2 = learner_.potential(*sl.env);
       const double r = learner_.train_reward(info, sl.phi, phi2, gamma);
       sl.phi = phi2;
@@ -557,10 +562,11 @@ void Trainer::evaluate() {
       draw_belief(world_, -1, 0xe7a1, static_cast<std::uint64_t>(i));
     }
     while (!env_.done()) {
-      learner_.observe(seen(-1, env_), s_.data());
+      const env::Env& view = seen(-1, env_);
+      learner_.observe(view, s_.data());
       agent_->act(s_.data(), u_.data());
       check_finite_action(u_.data(), "evaluation");
-      rsum += env_.step(learner_.action(seen(-1, env_), u_.data())).reward;
+      rsum += env_.step(learner_.action(view, u_.data())).reward;
     }
     if (env_.metrics().success) ++ok, tsum += env_.metrics().mission_time_s;
     served += env_.metrics().served;

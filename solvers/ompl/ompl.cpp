@@ -192,13 +192,14 @@ struct OmplOptions {
   // The effort of each replan. "full": every replan as above (replan_ils perturbations, the
   // exact passes of the hover plan, replan_samples fading flights per route compared).
   // "adaptive" (the default): full while the mission's model is the truth's (the true map and
-  // GT positions: every truth run is as with "full"); with inexact_samples fading flights, and
-  // the exact passes only while at most inexact_exact_max_gts GTs are left, when the model is
-  // stated inexact (told no map, or GT positions with an error); and, once the mission
-  // searches (its model was found wrong), no
-  // perturbation, no exact pass and the los_only flight choosing. Such missions replan at a
-  // large share of their steps, and polishing plans of a model known to be wrong bought
-  // nothing measurable: docs/planners.md (K = 40, no map, GTs +-10 and +-50 m).
+  // GT positions) and it has not searched; with inexact_samples fading flights, and the exact
+  // passes only while at most inexact_exact_max_gts GTs are left, when the model is stated
+  // inexact (told no map, or GT positions with an error); and, once the mission searches (its
+  // model was found wrong), no perturbation, no exact pass and the los_only flight choosing.
+  // A truth run differs from "full" only if it searches (none of results/compare or
+  // results/general does). Such missions replan at a large share of their steps, and
+  // polishing plans of a model known to be wrong bought nothing measurable: docs/planners.md
+  // (K = 40, no map, GTs +-10 and +-50 m).
   std::string replan_effort = "adaptive";
   int inexact_samples = 16;
   // replan_effort=adaptive, the model stated inexact: the hover plan's exact passes only while
